@@ -1,0 +1,2 @@
+# No ablation: the full method.
+name: none

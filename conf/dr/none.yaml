@@ -1,0 +1,2 @@
+# Domain randomization off.
+enabled: false

@@ -1,0 +1,14 @@
+# MuJoCo C engine batched over worlds with mujoco.rollout (CPU default).
+# Timing from the paper (appendix "Simulation"): 5 ms physics, decimation 4 (50 Hz control).
+# Solver settings as in mjlab's G1 tracking task (the paper used PhysX, 8/4 iterations).
+backend: cpu
+timestep: 0.005
+decimation: 4
+nthread: 0                # 0: one thread per core
+integrator: implicitfast
+cone: pyramidal
+solver: newton
+iterations: 10
+ls_iterations: 20
+tolerance: 1.0e-8
+ls_tolerance: 0.01

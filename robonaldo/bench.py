@@ -1,0 +1,106 @@
+"""``robonaldo bench``: physics throughput of each layer, measured side by side on the same worlds,
+model, solver settings, initial states and controls; medians over ``bench.repeats``."""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+from pathlib import Path
+from typing import Callable
+
+import mujoco
+import numpy as np
+import torch
+from mujoco import rollout
+
+from robonaldo.config import Config
+from robonaldo.physics import make_backend
+from robonaldo.scene import build_scene, reset_qpos
+
+
+def _median_seconds(fn: Callable[[], None], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
+    n, steps, k = cfg.bench.num_envs, cfg.bench.steps, cfg.sim.decimation
+    scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
+    model = scene.model
+    backend = make_backend(scene, cfg.sim, n)
+    nthread = backend.nthread
+    rng = np.random.default_rng(cfg.seed)
+    q0 = np.tile(reset_qpos(scene, cfg.robot, cfg.scene), (n, 1))
+    ctrl = q0[:, 7:7 + model.nu] + 0.05 * rng.standard_normal((n, model.nu))
+
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)),
+                       mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data.qpos[:] = q0[0]
+    mujoco.mj_forward(model, data)
+    init = np.zeros((n, mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    for i in range(n):
+        data.qpos[:] = q0[i]
+        mujoco.mj_getState(model, data, init[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    raw_ctrl = np.repeat(ctrl[:, None, :], steps * k, axis=1)
+    raw_state = np.zeros((n, steps * k, init.shape[1]))
+    raw_sens = np.zeros((n, steps * k, model.nsensordata))
+    datas = [mujoco.MjData(model) for _ in range(nthread)]
+    models = [model] * n
+
+    with rollout.Rollout(nthread=nthread) as pool:
+        def raw():
+            pool.rollout(models, datas, init, raw_ctrl, skip_checks=True, nstep=steps * k,
+                         state=raw_state, sensordata=raw_sens)
+
+        raw()  # warm-up
+        t_raw = _median_seconds(raw, cfg.bench.repeats)
+
+    q0_t, qd0_t, ctrl_t = torch.from_numpy(q0), torch.zeros(n, model.nv, dtype=torch.float64), torch.from_numpy(ctrl)
+    all_ids = torch.arange(n)
+
+    def backend_steps():
+        backend.reset(all_ids, q0_t, qd0_t)
+        for _ in range(steps):
+            backend.step(ctrl_t)
+
+    backend_steps()
+    t_backend = _median_seconds(backend_steps, cfg.bench.repeats)
+    backend.close()
+
+    phys = n * steps * k
+    rows = {
+        "raw_rollout": {"seconds": t_raw, "phys_steps_per_s": phys / t_raw, "env_steps_per_s": n * steps / t_raw},
+        "backend_step": {"seconds": t_backend, "phys_steps_per_s": phys / t_backend,
+                         "env_steps_per_s": n * steps / t_backend},
+    }
+    for r in rows.values():
+        r["ratio_to_raw"] = rows["raw_rollout"]["seconds"] / r["seconds"]
+    result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": nthread, "repeats": cfg.bench.repeats,
+              "timestep": cfg.sim.timestep, "solver": cfg.sim.solver, "mujoco": mujoco.__version__,
+              "torch": torch.__version__, "rows": rows,
+              "note": "backend_step includes resets of all worlds once per repeat; "
+                      "the environment step arrives with issue 4"}
+    _print_table(result)
+    if run_dir is not None:
+        (Path(run_dir) / "bench.json").write_text(json.dumps(result, indent=2))
+    return result
+
+
+def _print_table(result: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=f"robonaldo bench: {result['num_envs']} worlds x {result['steps']} control steps "
+                    f"(decimation {result['decimation']}, {result['nthread']} threads, median of {result['repeats']})")
+    for col in ("layer", "seconds", "physics steps/s", "env steps/s", "ratio to raw"):
+        t.add_column(col, justify="right")
+    for name, r in result["rows"].items():
+        t.add_row(name, f"{r['seconds']:.3f}", f"{r['phys_steps_per_s']:,.0f}", f"{r['env_steps_per_s']:,.0f}",
+                  f"{r['ratio_to_raw']:.3f}")
+    Console().print(t)

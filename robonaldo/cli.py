@@ -1,0 +1,145 @@
+"""The ``robonaldo`` command line: Typer commands; experiment commands dispatch to Hydra.
+
+Experiment commands (``train``, ``eval``, ``bench``) take Hydra overrides as arguments and Hydra's flags
+(``--multirun/-m``, ``--cfg job``, ``--info``); each run gets ``outputs/<command>/<date>/<time>/.hydra``.
+"""
+
+from __future__ import annotations
+
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Callable, Optional
+
+import typer
+
+CONFIG_PATH = "pkg://robonaldo.conf"
+HYDRA_STYLE = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": ["--help"]}
+
+app = typer.Typer(no_args_is_help=True, pretty_exceptions_show_locals=False, add_completion=False,
+                  help="RoboNaldo: motion-guided curriculum RL for humanoid soccer shooting, in MuJoCo.")
+motion_app = typer.Typer(no_args_is_help=True, help="Reference motions: import, fetch, synth, inspect.")
+app.add_typer(motion_app, name="motion")
+
+Multirun = Annotated[bool, typer.Option("--multirun", "-m", help="Sweep with the configured sweeper/launcher.")]
+ShowCfg = Annotated[Optional[str], typer.Option("--cfg", "-c", help="Print the config (job|hydra|all) and exit.")]
+Info = Annotated[Optional[str], typer.Option("--info", "-i", help="Hydra info (all|config|defaults|searchpath|...).")]
+Resolve = Annotated[bool, typer.Option("--resolve", help="Resolve interpolations when printing --cfg.")]
+
+
+def config_groups() -> set[str]:
+    """Names of the config groups (sub-directories of the packaged conf/)."""
+    root = resources.files("robonaldo.conf")
+    return {p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_")}
+
+
+def quote_numeric_group_choices(overrides: list[str], groups: set[str]) -> list[str]:
+    """``stage=3`` -> ``stage="3"`` (Hydra rejects a bare number as a group option)."""
+    out = []
+    for ov in overrides:
+        key, sep, value = ov.partition("=")
+        if sep and key.lstrip("+~") in groups and value:
+            parts = value.split(",")
+            if any(p.strip().lstrip("-").replace(".", "", 1).isdigit() for p in parts):
+                value = ",".join(f'"{p}"' if p.strip().lstrip("-").replace(".", "", 1).isdigit() else p for p in parts)
+                ov = f"{key}={value}"
+        out.append(ov)
+    return out
+
+
+def hydra_argv(job: str, overrides: list[str], multirun: bool = False, cfg: Optional[str] = None,
+               info: Optional[str] = None, resolve: bool = False) -> list[str]:
+    flags = (["--multirun"] if multirun else []) + (["--cfg", cfg] if cfg else []) + (["--info", info] if info else [])
+    flags += ["--resolve"] if resolve else []
+    passthrough = [o for o in overrides if o.startswith("-")]
+    plain = [o for o in overrides if not o.startswith("-")]
+    return [*flags, *passthrough, *quote_numeric_group_choices(plain, config_groups()), f"hydra.job.name={job}"]
+
+
+def run_hydra(task: Callable, argv: list[str]) -> None:
+    import hydra
+
+    main = hydra.main(config_path=CONFIG_PATH, config_name="config", version_base="1.3")(task)
+    saved, sys.argv = sys.argv, [sys.argv[0], *argv]
+    try:
+        main()
+    finally:
+        sys.argv = saved
+
+
+def _experiment_command(name: str, task_name: str, doc: str):
+    def command(ctx: typer.Context, multirun: Multirun = False, cfg: ShowCfg = None, info: Info = None,
+                resolve: Resolve = False):
+        from robonaldo import tasks
+
+        run_hydra(getattr(tasks, task_name), hydra_argv(name, ctx.args, multirun, cfg, info, resolve))
+
+    command.__doc__ = doc
+    app.command(name, context_settings=HYDRA_STYLE)(command)
+
+
+_experiment_command("train", "train_task",
+                    "Train a stage. Extra args are Hydra overrides: stage=2 seed=3 env.num_envs=256; -m seed=0,1,2")
+_experiment_command("eval", "eval_task",
+                    "Evaluate a checkpoint: checkpoint=PATH regime=free_kick|moving eval.episodes=N; -m to sweep")
+_experiment_command("bench", "bench_task",
+                    "Throughput of raw mujoco.rollout, the physics backend (and the environment), with ratios. "
+                    "Overrides: bench.num_envs=256 bench.steps=100 sim.nthread=2")
+
+
+def not_implemented(what: str, issue: int) -> None:
+    typer.secho(f"robonaldo {what}: not implemented yet (tracked in issue {issue}).", err=True, fg="red")
+    raise typer.Exit(code=2)
+
+
+@app.command()
+def report(results: Annotated[Optional[list[str]], typer.Argument(help="Result dirs or globs.")] = None,
+           out: Annotated[Path, typer.Option(help="Output directory.")] = Path("report")):
+    """LaTeX tables and figures from eval results."""
+    not_implemented("report", 5)
+
+
+@app.command()
+def scene(out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the compiled scene as MJCF XML.")] = None,
+          overrides: Annotated[Optional[list[str]], typer.Argument(help="Hydra overrides (robot.*, scene.*, sim.*).")] = None):
+    """Compose the G1 soccer scene, print a summary, optionally write it as XML for MuJoCo's viewer."""
+    from robonaldo.tasks import compose_config, write_scene
+
+    cfg = compose_config(overrides or [])
+    summary = write_scene(cfg, out)
+    for k, v in summary.items():
+        typer.echo(f"{k:>16}: {v}")
+    if out is not None:
+        typer.echo(f"wrote {out}")
+
+
+@motion_app.command("import")
+def motion_import(file: Path):
+    """Import a reference motion (official npz or retargeted CSV)."""
+    not_implemented("motion import", 3)
+
+
+@motion_app.command("fetch")
+def motion_fetch():
+    """Download the official right_kick.npz at a pinned commit."""
+    not_implemented("motion fetch", 3)
+
+
+@motion_app.command("synth")
+def motion_synth():
+    """Synthesize the project's own kick by IK."""
+    not_implemented("motion synth", 3)
+
+
+@motion_app.command("inspect")
+def motion_inspect(file: Path):
+    """Summarize a motion and plot it."""
+    not_implemented("motion inspect", 3)
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,58 @@
+"""The physics backend interface: N worlds of one scene, stepped together.
+
+The environment talks only to this interface, so the CPU engine (``mujoco.rollout``) and a GPU engine
+(MuJoCo Warp) are interchangeable. All tensors are batched over worlds, shape ``[num_worlds, ...]``.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, Sequence
+
+import torch
+
+
+class PhysicsBackend(Protocol):
+    num_worlds: int
+    device: torch.device
+    nq: int
+    nv: int
+    nu: int
+    nsensordata: int
+
+    def step(self, ctrl: torch.Tensor) -> None:
+        """Advance every world by ``decimation`` physics substeps holding ``ctrl`` [N, nu]."""
+
+    def reset(self, world_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None:
+        """Set the state of worlds ``world_ids`` and recompute their sensors (no time passes)."""
+
+    @property
+    def qpos(self) -> torch.Tensor:
+        """[N, nq] joint positions (a live view: do not keep it across steps)."""
+
+    @property
+    def qvel(self) -> torch.Tensor:
+        """[N, nv] joint velocities."""
+
+    @property
+    def sensordata(self) -> torch.Tensor:
+        """[N, nsensordata] sensors at the last substep (or after the last reset)."""
+
+    def set_qvel(self, world_ids: torch.Tensor, qvel: torch.Tensor) -> None:
+        """Overwrite velocities of some worlds (e.g. pushes) without moving them."""
+
+    def set_model_field(self, field: str, world_ids: torch.Tensor, values: torch.Tensor,
+                        index: Sequence[int] | slice | None = None) -> None:
+        """Per-world model variation: ``model.<field>[index] = values[i]`` for each world in ``world_ids``."""
+
+    def close(self) -> None:
+        """Release threads and buffers."""
+
+
+def make_backend(scene, sim_cfg, num_worlds: int, device: str = "cpu") -> PhysicsBackend:
+    """Build the backend named by ``sim.backend``."""
+    if sim_cfg.backend == "cpu":
+        from robonaldo.physics.cpu import CpuRolloutBackend
+
+        return CpuRolloutBackend(scene.model, num_worlds, sim_cfg.decimation, sim_cfg.nthread)
+    raise ValueError(f"sim.backend={sim_cfg.backend!r} is not available; valid backends: ['cpu'] "
+                     "(the MuJoCo Warp backend arrives with the GPU issue)")

@@ -1,0 +1,32 @@
+from pathlib import Path
+
+import pytest
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+REFERENCE = SHARED / "reference"
+PAPER = SHARED / "paper" / "RoboNaldo.tex"
+
+# Isaac Lab breadth-first -> MuJoCo depth-first (official-robonaldo-code.md section 8)
+MJ_FROM_IL = [0, 3, 6, 9, 13, 17, 1, 4, 7, 10, 14, 18, 2, 5, 8, 11, 15, 19, 21, 23, 25, 27, 12, 16, 20, 22, 24, 26, 28]
+MJB_FROM_ILB = [0, 1, 4, 7, 10, 14, 18, 2, 5, 8, 11, 15, 19, 3, 6, 9, 12, 16, 20, 22, 24, 26, 28, 13, 17, 21, 23,
+                25, 27, 29]
+
+
+@pytest.fixture(scope="session")
+def cfg():
+    from robonaldo.tasks import compose_config
+
+    return compose_config([])
+
+
+@pytest.fixture(scope="session")
+def scene(cfg):
+    from robonaldo.scene import build_scene
+
+    return build_scene(cfg.robot, cfg.scene, cfg.sim)
+
+
+def require(path: Path) -> Path:
+    if not path.exists():
+        pytest.skip(f"{path} not available (../shared/ sits beside the checkout in CI)")
+    return path

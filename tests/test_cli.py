@@ -1,0 +1,66 @@
+import json
+from pathlib import Path
+
+import mujoco
+import pytest
+from typer.testing import CliRunner
+
+from robonaldo.cli import app
+
+runner = CliRunner()
+
+
+@pytest.fixture(autouse=True)
+def _in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+
+
+def test_help_lists_commands():
+    r = runner.invoke(app, ["--help"])
+    assert r.exit_code == 0
+    for cmd in ("train", "eval", "report", "bench", "motion", "scene"):
+        assert cmd in r.output
+
+
+def test_train_cfg_job_prints_composed_stage():
+    r = runner.invoke(app, ["train", "--cfg", "job", "stage=2"])
+    assert r.exit_code == 0, r.output
+    assert "name: adapt" in r.output and "w_task: 0.8" in r.output
+
+
+def test_bad_option_fails_before_work(tmp_path):
+    r = runner.invoke(app, ["train", "ablation=no_planer", "--cfg", "job"])
+    assert r.exit_code != 0
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_unimplemented_command_exits_nonzero():
+    r = runner.invoke(app, ["report"])
+    assert r.exit_code == 2
+
+
+def test_bench_writes_json_in_run_dir(tmp_path):
+    r = runner.invoke(app, ["bench", "bench.num_envs=4", "bench.steps=3", "bench.repeats=1", "sim.nthread=2"])
+    assert r.exit_code == 0, r.output
+    files = list((tmp_path / "outputs" / "bench").glob("*/*/bench.json"))
+    assert len(files) == 1
+    result = json.loads(files[0].read_text())
+    assert set(result["rows"]) >= {"raw_rollout", "backend_step"}
+    assert all(row["phys_steps_per_s"] > 0 for row in result["rows"].values())
+    assert (files[0].parent / ".hydra" / "config.yaml").exists()
+
+
+def test_multirun_makes_one_job_dir_per_seed(tmp_path):
+    r = runner.invoke(app, ["bench", "-m", "seed=0,1", "bench.num_envs=2", "bench.steps=1", "bench.repeats=1"])
+    assert r.exit_code == 0, r.output
+    jobs = sorted(p.parent.name for p in (tmp_path / "multirun" / "bench").glob("*/*/*/bench.json"))
+    assert jobs == ["0", "1"]
+
+
+def test_scene_writes_loadable_xml(tmp_path):
+    out = tmp_path / "scene.xml"
+    r = runner.invoke(app, ["scene", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "actuators" in r.output
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert m.nu == 29 and abs(m.body_subtreemass[m.body("pelvis").id] - 33.34) < 0.01

@@ -1,0 +1,74 @@
+import re
+
+import pytest
+from hydra import compose, initialize_config_module
+from hydra.errors import ConfigCompositionException, MissingConfigException
+from omegaconf.errors import ConfigKeyError, ValidationError
+
+from robonaldo.cli import config_groups, quote_numeric_group_choices
+from robonaldo.config import Config, UnknownConfigKeyError, to_object
+from tests.conftest import PAPER, require
+
+
+def _compose(overrides):
+    with initialize_config_module(config_module="robonaldo.conf", version_base="1.3"):
+        return compose("config", overrides=quote_numeric_group_choices(overrides, config_groups()))
+
+
+@pytest.mark.parametrize("stage", ["1", "2", "3"])
+def test_every_stage_composes_to_typed_config(stage):
+    cfg = to_object(_compose([f"stage={stage}"]))
+    assert isinstance(cfg, Config)
+    assert cfg.stage.id == int(stage)
+
+
+@pytest.mark.parametrize("group,option", [("dr", "none"), ("regime", "moving"), ("motion", "right_kick")])
+def test_other_group_options_compose(group, option):
+    cfg = to_object(_compose([f"{group}={option}"]))
+    assert getattr(cfg, group) is not None
+
+
+def test_numeric_group_choices_are_quoted():
+    groups = config_groups()
+    assert "stage" in groups
+    assert quote_numeric_group_choices(["stage=3", "seed=3", "stage=1,3"], groups) == [
+        'stage="3"', "seed=3", 'stage="1","3"']
+
+
+def test_unknown_option_lists_valid_ones():
+    with pytest.raises(MissingConfigException) as e:
+        _compose(["ablation=no_planer"])
+    assert "none" in str(e.value.options) or "none" in str(e.value)
+
+
+def test_misspelt_key_and_wrong_type_fail():
+    with pytest.raises(ConfigCompositionException):
+        _compose(["train.max_iteration=5"])
+    with pytest.raises(ConfigCompositionException) as e:
+        _compose(["train.max_iterations=abc"])
+    assert isinstance(e.value.__cause__, ValidationError)
+
+
+def test_added_keys_are_rejected():
+    cfg = _compose(["+train.max_iteration=5"])
+    with pytest.raises(UnknownConfigKeyError, match="max_iteration"):
+        to_object(cfg)
+    with pytest.raises(UnknownConfigKeyError, match="bogus"):
+        to_object(_compose(["+reward.motion.motion_body_pos.bogus=1"]))
+
+
+def test_curriculum_weights_match_the_paper():
+    """conf/stage/* against the paper's Table "Three-stage curriculum" (parsed from the .tex)."""
+    tex = require(PAPER).read_text()
+    table = tex[tex.index(r"\label{tab:curriculum}"):]
+    table = table[:table.index(r"\end{tabular}")]
+
+    def row(name):
+        line = next(l for l in table.splitlines() if l.strip().startswith(name))
+        return [float(x) for x in re.findall(r"(\d+\.\d+)", line)[:3]]
+
+    w_task, w_reg, w_motion = row(r"$w_{\text{task}}$"), row(r"$w_{\text{reg}}$"), row(r"$w_{\text{motion}}$")
+    for i, stage in enumerate(["1", "2", "3"]):
+        s = to_object(_compose([f"stage={stage}"])).stage
+        assert (s.w_task, s.w_reg, s.w_motion) == (w_task[i], w_reg[i], w_motion[i])
+    assert to_object(_compose(["stage=3"])).stage.w_motion_loco == 0.1
