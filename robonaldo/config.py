@@ -94,6 +94,7 @@ class RewardCfg:
     reg: Dict[str, RewardTermCfg] = field(default_factory=dict)
     goal_burst_steps: int = 10
     goal_burst_delay_steps: int = 100
+    feet_min_contact_s: float = 0.25
     interaction: InteractionCfg = field(default_factory=InteractionCfg)
 
 
@@ -215,9 +216,46 @@ class SceneCfg:
 
 
 @dataclass
+class ObsNoiseCfg:
+    """Uniform additive noise bounds of the actor observation (the critic is noise-free)."""
+
+    anchor_pos: float = 0.05
+    anchor_ori: float = 0.05
+    base_ang_vel: float = 0.2
+    joint_pos: float = 0.01
+    joint_vel: float = 0.5
+    ball_pos: float = 0.03
+    target_pos: float = 0.1
+
+
+@dataclass
+class RsiCfg:
+    """Reference-state initialisation noise (BeyondMimic; beyondmimic-in-mjlab section 3.5)."""
+
+    pos_xy: float = 0.05
+    pos_z: float = 0.01
+    roll_pitch: float = 0.1
+    yaw: float = 0.2
+    lin_vel: List[float] = field(default_factory=lambda: [0.5, 0.5, 0.2])
+    ang_vel: List[float] = field(default_factory=lambda: [0.52, 0.52, 0.78])
+    joint_pos: float = 0.1
+
+
+@dataclass
+class TerminationCfg:
+    anchor_ori: float = 0.8          # |g_z^ref - g_z^rob| of gravity projected in the anchor frame
+    max_qvel: float = 1000.0         # a simulation instability: |qvel| above this (or non-finite) resets the world
+
+
+@dataclass
 class EnvCfg:
     num_envs: int = 64
     episode_length_s: float = 10.0
+    history: int = 5
+    ball_frame: str = "pelvis"
+    noise: ObsNoiseCfg = field(default_factory=ObsNoiseCfg)
+    rsi: RsiCfg = field(default_factory=RsiCfg)
+    termination: TerminationCfg = field(default_factory=TerminationCfg)
 
 
 @dataclass

@@ -61,8 +61,15 @@ def _not_yet(what: str, issue: int) -> None:
 
 
 def train_task(cfg: DictConfig) -> None:
-    _typed(cfg)
-    _not_yet("train", 4)
+    from robonaldo.train import CheckpointMismatch, train
+
+    typed = _typed(cfg)
+    try:
+        path = train(typed, _run_dir())
+    except (CheckpointMismatch, FileNotFoundError) as e:
+        print(f"robonaldo train: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
+    print(f"final checkpoint: {path}")
 
 
 def eval_task(cfg: DictConfig) -> None:

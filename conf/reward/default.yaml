@@ -35,6 +35,7 @@ reg:
 # official-robonaldo-code.md): the goal burst length and delay, and the interaction reward's constants.
 goal_burst_steps: 10
 goal_burst_delay_steps: 100
+feet_min_contact_s: 0.25   # s, feet_contact_time penalises lift-off after a shorter contact (official code)
 interaction:
   sigma_f: 1.0          # m, R_contact length scale
   sigma_g: 2.0          # m, R_goal scale

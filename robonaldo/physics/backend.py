@@ -37,6 +37,14 @@ class PhysicsBackend(Protocol):
     def sensordata(self) -> torch.Tensor:
         """[N, nsensordata] sensors at the last substep (or after the last reset)."""
 
+    @property
+    def sensordata_substeps(self) -> torch.Tensor:
+        """[N, decimation, nsensordata] sensors of every substep of the last step."""
+
+    @property
+    def time(self) -> torch.Tensor:
+        """[N] simulation time of each world."""
+
     def set_qvel(self, world_ids: torch.Tensor, qvel: torch.Tensor) -> None:
         """Overwrite velocities of some worlds (e.g. pushes) without moving them."""
 

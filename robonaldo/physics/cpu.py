@@ -54,6 +54,7 @@ class CpuRolloutBackend:
         self._qvel_sl = slice(1 + self.nq, 1 + self.nq + self.nv)
         self._t_state = torch.from_numpy(self._state)
         self._t_sens = torch.from_numpy(self._sens)
+        self._t_sens_sub = torch.from_numpy(self._out_sens)
 
     # -- reads ---------------------------------------------------------------------------------------
     @property
@@ -67,6 +68,11 @@ class CpuRolloutBackend:
     @property
     def sensordata(self) -> torch.Tensor:
         return self._t_sens
+
+    @property
+    def sensordata_substeps(self) -> torch.Tensor:
+        """[N, decimation, nsensordata]: every substep of the last step (contacts last only a few)."""
+        return self._t_sens_sub
 
     @property
     def time(self) -> torch.Tensor:
@@ -131,6 +137,7 @@ class CpuRolloutBackend:
             mujoco.mj_setState(m, d, self._state[w], _FULL)
             mujoco.mj_forward(m, d)
             self._sens[w] = d.sensordata
+            self._out_sens[w] = d.sensordata
 
 
 def _ids(world_ids) -> np.ndarray:

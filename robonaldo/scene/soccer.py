@@ -150,6 +150,11 @@ def _add_sensors(spec: mujoco.MjSpec, robot: RobotCfg) -> dict[str, SensorBlock]
         ("left_foot_floor", dict(objtype=O.mjOBJ_BODY, objname="left_ankle_roll_link", reftype=O.mjOBJ_GEOM, refname=FLOOR)),
         ("right_foot_floor", dict(objtype=O.mjOBJ_BODY, objname="right_ankle_roll_link", reftype=O.mjOBJ_GEOM, refname=FLOOR)),
         ("ball_floor", dict(objtype=O.mjOBJ_BODY, objname=BALL, reftype=O.mjOBJ_GEOM, refname=FLOOR)),
+        ("robot_floor", dict(objtype=O.mjOBJ_XBODY, objname="pelvis", reftype=O.mjOBJ_GEOM, refname=FLOOR)),
+        ("left_hand_floor", dict(objtype=O.mjOBJ_XBODY, objname="left_wrist_roll_link", reftype=O.mjOBJ_GEOM,
+                                 refname=FLOOR)),
+        ("right_hand_floor", dict(objtype=O.mjOBJ_XBODY, objname="right_wrist_roll_link", reftype=O.mjOBJ_GEOM,
+                                  refname=FLOOR)),
     ]
     for name, kw in contacts:
         plan.append((f"contact_{name}", [(f"contact_{name}", dict(type=S.mjSENS_CONTACT, intprm=_CONTACT_FOUND_FORCE_NET, **kw))], 4))

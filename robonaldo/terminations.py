@@ -1,0 +1,39 @@
+"""Terminations (BeyondMimic's, with the paper's per-stage end-effector threshold, Table "Three-stage
+curriculum") and the simulation-instability check."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import torch
+
+from robonaldo.math import quat_apply_inverse
+
+if TYPE_CHECKING:
+    from robonaldo.env import SoccerEnv
+
+
+def anchor_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:
+    return (env.ref.anchor_pos_w[:, 2] - env.robot.anchor_pos_w[:, 2]).abs() > threshold
+
+
+def anchor_orientation(env: "SoccerEnv", threshold: float) -> torch.Tensor:
+    """|g_z^ref - g_z^rob|: gravity projected into the reference and the robot anchor frames."""
+    down = torch.tensor([0.0, 0.0, -1.0], device=env.device).expand(env.num_envs, 3)
+    g_ref = quat_apply_inverse(env.ref.anchor_quat_w, down)[:, 2]
+    g_rob = quat_apply_inverse(env.robot.anchor_quat_w, down)[:, 2]
+    return (g_ref - g_rob).abs() > threshold
+
+
+def end_effector_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:
+    """Any end effector with |z^relref - z| > threshold (the paper's EEF Delta p_z)."""
+    ee = env.ee_idx
+    dz = (env.ref.body_pos_rel_w[:, ee, 2] - env.robot.body_pos_w[:, ee, 2]).abs()
+    return (dz > threshold).any(-1)
+
+
+def instability(env: "SoccerEnv", max_qvel: float) -> torch.Tensor:
+    """NaN/inf state, a huge velocity, or a rollout that stopped advancing time (MuJoCo warning)."""
+    qpos, qvel = env.backend.qpos, env.backend.qvel
+    bad = ~torch.isfinite(qpos).all(-1) | ~torch.isfinite(qvel).all(-1) | (qvel.abs() > max_qvel).any(-1)
+    return bad | env.stalled
