@@ -1,0 +1,189 @@
+import math
+
+import pytest
+import torch
+
+from robonaldo import rewards
+from robonaldo.observations import actor_terms, critic_extra_terms, layout
+from tests.conftest import REFERENCE, require
+
+
+@pytest.fixture(scope="module")
+def motion():
+    from robonaldo.motion.importer import import_npz
+
+    return import_npz(require(REFERENCE / "motions" / "right_kick.npz"), "isaaclab").motion
+
+
+def make_env(motion, overrides=(), n=4):
+    from robonaldo.env import SoccerEnv
+    from robonaldo.tasks import compose_config
+
+    return SoccerEnv(compose_config(list(overrides)), num_envs=n, motion=motion)
+
+
+def test_actor_observation_layout_is_the_papers_547():
+    lay = layout(actor_terms(), 5)
+    dims = {k: s.stop - s.start for k, s in lay.items()}
+    assert dims == {"ref_joint_pos": 29, "ref_joint_vel": 29, "anchor_pos_b": 3, "anchor_ori_b": 6,
+                    "base_ang_vel": 15, "joint_pos": 145, "joint_vel": 145, "actions": 145, "ball_pos_b": 15,
+                    "target_pos_b": 15}
+    assert list(lay) == [t.name for t in actor_terms()]
+    assert max(s.stop for s in lay.values()) == 547
+    critic = layout(actor_terms() + critic_extra_terms(), 5)
+    assert max(s.stop for s in critic.values()) == 547 + 42 + 84 + 42 + 42 + 3
+
+
+def test_env_steps_and_observations_match_layout(motion):
+    env = make_env(motion, ["stage=2"])
+    try:
+        obs = env.get_observations()
+        assert obs["actor"].shape == (4, 547) and obs["critic"].shape == (4, 760)
+        for _ in range(5):
+            obs, rew, done, extras = env.step(torch.zeros(4, 29))
+        assert torch.isfinite(obs["actor"]).all() and torch.isfinite(rew).all()
+        assert "time_outs" in extras
+        # target observation is the target in the pelvis frame: its norm is the distance to the pelvis
+        tgt = obs["critic"][:, env.critic_layout["target_pos_b"]].reshape(4, 5, 3)[:, -1]
+        dist = (env.target_pos - env.robot.body_pos_w[:, 0]).norm(dim=-1)
+        torch.testing.assert_close(tgt.norm(dim=-1), dist, atol=1e-4, rtol=1e-4)
+        # the critic is noise-free; the actor is not
+        a, c = obs["actor"], obs["critic"][:, :547]
+        assert not torch.allclose(a, c)
+        ref = env.critic_layout["ref_joint_pos"]
+        torch.testing.assert_close(a[:, ref], c[:, ref])
+    finally:
+        env.close()
+
+
+def test_effective_weights_apply_stage_weights_and_dt(motion):
+    from robonaldo.tasks import compose_config
+
+    for stage, w_task, w_reg, alpha in (("1", 0.0, 0.0, 1.0), ("2", 0.8, 0.2, 2.0), ("3", 1.0, 0.25, 2.0)):
+        cfg = compose_config([f"stage={stage}"])
+        terms = {t.name: t for t in rewards.effective_weights(cfg, 0.02)}
+        assert terms["motion_body_pos"].weight == pytest.approx(1.0 * 0.02)
+        assert terms["motion_body_pos"].sigma == pytest.approx(0.3 / alpha)
+        if w_task:
+            assert terms["predicted_error_ball_to_target"].weight == pytest.approx(10 * w_task * 0.02)
+            assert terms["predicted_error_ball_to_target"].sigma == pytest.approx(1.0 / alpha)
+        else:
+            assert "robot_ball_contact" not in terms
+        # joint limit is always active; other regularisers scale with w_reg (and the Stage-3 scale)
+        s3 = 1.5 if stage == "3" else 1.0
+        assert terms["joint_limit"].weight == pytest.approx(-10 * s3 * 0.02)
+        if w_reg:
+            assert terms["action_rate"].weight == pytest.approx(-0.1 * w_reg * s3 * 0.02)
+
+
+class Stub:
+    """The minimum an env exposes to the task terms."""
+
+    def __init__(self, n=3):
+        from robonaldo.soccer_state import SoccerState
+        from robonaldo.tasks import compose_config
+
+        self.cfg = compose_config(["stage=2"])
+        self.soccer = SoccerState.zeros(n, "cpu")
+        self.ball_pos = torch.zeros(n, 3)
+        self.ball_vel = torch.zeros(n, 3)
+        self.target_pos = torch.tensor([[5.0, 1.0, 1.0]]).repeat(n, 1)
+        self.kick_foot_pos = torch.zeros(n, 3)
+        self.kick_foot_vel = torch.zeros(n, 3)
+
+
+def test_densified_reward_matches_analytic_ballistic_crossing():
+    """A ball launched so that its ballistic path crosses the goal plane exactly at the target gives
+    r = 1; a miss by 0.5 m gives exp(-0.25 / sigma^2)."""
+    env = Stub()
+    g = rewards.GRAVITY
+    p0 = torch.tensor([1.0, 0.0, 0.115])
+    vx, t_fly = 10.0, 0.4
+    tgt = env.target_pos[0]
+    vy = (tgt[1] - p0[1]) / t_fly
+    vz = (tgt[2] - p0[2] + 0.5 * g * t_fly**2) / t_fly
+    env.soccer.contacted[:] = True
+    env.ball_pos[:] = p0
+    env.ball_vel[:] = torch.tensor([vx, vy, vz])
+    env.target_pos[:, 0] = p0[0] + vx * t_fly
+    env.target_pos[1, 1] += 0.5  # world 1: target 0.5 m to the side
+    env.ball_vel[2, 0] = -vx     # world 2: ball moving away from the goal -> t* < 0 -> 0
+    r = rewards.predicted_error_ball_to_target(env, sigma=0.5)
+    assert r[0] == pytest.approx(1.0, abs=1e-5)
+    assert r[1] == pytest.approx(math.exp(-0.25 / 0.25), rel=1e-4)
+    assert r[2] == 0.0
+    env.soccer.contacted[0] = False
+    assert rewards.predicted_error_ball_to_target(env, sigma=0.5)[0] == 0.0  # gated per world
+
+
+def test_interaction_reward_factors_at_contact_and_far_away():
+    env = Stub(2)
+    c = env.cfg.reward.interaction
+    r_b = env.cfg.scene.ball_radius
+    # world 0: far away, ball at rest, never near the target: R_contact small, R_vel = R_force = 0
+    env.kick_foot_pos[0] = torch.tensor([-2.0, 0.0, 0.0])
+    env.soccer.min_dist_all[:] = 4.0
+    # world 1: at contact, fast ball, strong force, d_hat within sigma_g / 2
+    env.soccer.contacted[1] = True
+    env.kick_foot_pos[1] = torch.tensor([-r_b, 0.0, 0.0])
+    env.ball_vel[1] = torch.tensor([12.0, 0.0, 0.0])
+    env.soccer.kick_force[1] = 50.0
+    env.soccer.min_dist_all[1] = 0.5
+    r = rewards.robot_ball_contact(env)
+    assert r[0] == 0.0  # (R_c + R_g) * (0 + 0) / 4
+    r_vel = 1 - math.exp(-((12.0 - c.v_min) ** 2) / 10)
+    assert r[1] == pytest.approx((1 + 1) * (r_vel + 1) / 4, rel=1e-5)
+    env.ball_vel[0] = torch.tensor([c.v_min + 1.0, 0, 0])
+    d = 2.0 - r_b
+    r_c = math.exp(-d / c.sigma_f)
+    r_g = math.exp(-((4.0 - c.sigma_g / 2) ** 2) / (2 * c.sigma_g) ** 2)
+    assert rewards.robot_ball_contact(env)[0] == pytest.approx((r_c + r_g) * (1 - math.exp(-0.1)) / 4, rel=1e-4)
+
+
+def test_shot_state_tracks_post_contact_minimum_and_success():
+    from robonaldo.soccer_state import SoccerState
+
+    s = SoccerState.zeros(2, "cpu")
+    tgt = torch.tensor([[5.0, 0.0, 1.0]] * 2)
+    kw = dict(target=tgt, kick_force=torch.zeros(2), goal_plane_x=5.0, shot_threshold=0.5, burst_steps=10)
+    # before contact the ball passes the target: no shot error recorded
+    s.update(step=torch.tensor([1, 1]), ball_pos=tgt.clone(), ball_vel=torch.zeros(2, 3),
+             kick_contact_found=torch.tensor([False, False]), **kw)
+    assert torch.isinf(s.min_dist_post).all() and not s.success.any()
+    s.update(step=torch.tensor([2, 2]), ball_pos=torch.tensor([[1.0, 0, 0.1]] * 2), ball_vel=torch.tensor([[9.0, 0, 0]] * 2),
+             kick_contact_found=torch.tensor([True, False]), **kw)
+    s.update(step=torch.tensor([3, 3]), ball_pos=torch.tensor([[5.1, 0.2, 1.0]] * 2), ball_vel=torch.zeros(2, 3),
+             kick_contact_found=torch.tensor([False, False]), **kw)
+    assert s.contacted.tolist() == [True, False]
+    assert s.min_dist_post[0] == pytest.approx(math.hypot(0.1, 0.2), rel=1e-5)
+    assert s.success.tolist() == [True, False] and s.burst_left[0] == 10
+    assert s.crossed.tolist() == [True, False] and s.peak_speed[0] == pytest.approx(9.0)
+
+
+def test_instability_resets_the_world_and_is_counted(motion):
+    env = make_env(motion, ["dr=none"], n=3)
+    try:
+        env.step(torch.zeros(3, 29))
+        q = env.backend.qpos.clone()
+        qd = env.backend.qvel.clone()
+        qd[1, 0] = float("nan")
+        env.backend.set_qvel(torch.tensor([1]), qd[1:2])
+        obs, rew, done, _ = env.step(torch.zeros(3, 29))
+        assert done[1] and env.instabilities >= 1
+        assert torch.isfinite(obs["actor"]).all() and torch.isfinite(rew).all()
+        assert torch.isfinite(env.backend.qvel).all()
+        del q
+    finally:
+        env.close()
+
+
+def test_end_effector_termination_uses_stage_threshold(motion):
+    env = make_env(motion, ["stage=1", "dr=none"], n=2)
+    try:
+        from robonaldo import terminations
+
+        env.robot.body_pos_w[0, env.ee_idx[0], 2] += 0.3
+        assert terminations.end_effector_height(env, 0.25).tolist()[0] is True
+        assert terminations.end_effector_height(env, 0.5).tolist()[0] is False
+    finally:
+        env.close()
