@@ -114,15 +114,47 @@ def scene(out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Write
 
 
 @motion_app.command("import")
-def motion_import(file: Path):
-    """Import a reference motion (official npz or retargeted CSV)."""
-    not_implemented("motion import", 3)
+def motion_import(
+    file: Annotated[Path, typer.Argument(help="Official motion .npz or retargeted .csv.")],
+    order: Annotated[str, typer.Option(help="Joint/body order of the file: isaaclab (breadth-first) | mujoco.")] = "isaaclab",
+    fps: Annotated[Optional[float], typer.Option(help="Frame rate of a CSV, resampled to 50 Hz [default: 30].")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="Output .npz [default: <cache>/motions/<name>.npz].")] = None,
+    name: Annotated[Optional[str], typer.Option(help="Motion name [default: the file stem].")] = None,
+    tau_kick: Annotated[Optional[int], typer.Option(help="Locomotion-to-kick frame [default: stage 3 planner].")] = None,
+):
+    """Import a reference motion (official npz or retargeted CSV): MuJoCo order, 50 Hz, facing +x, FK-checked."""
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.motion.importer import import_motion, write_motion
+    from robonaldo.motion.paths import cached_motion_path
+
+    try:
+        report = import_motion(file, order, fps, tau_kick=tau_kick)
+        path = write_motion(report.motion, out or cached_motion_path(name or file.stem))
+    except MotionFormatError as e:
+        typer.secho(f"robonaldo motion import: {e}", err=True, fg="red")
+        raise typer.Exit(code=1)
+    for line in report.summary():
+        typer.echo(line)
+    typer.echo(f"wrote {path}")
 
 
 @motion_app.command("fetch")
-def motion_fetch():
-    """Download the official right_kick.npz at a pinned commit."""
-    not_implemented("motion fetch", 3)
+def motion_fetch(
+    url: Annotated[Optional[str], typer.Option(help="Source URL (https:// or file://) [default: pinned commit].")] = None,
+    sha256: Annotated[Optional[str], typer.Option(help="Expected sha256 of the download [default: pinned].")] = None,
+):
+    """Download the official right_kick.npz at a pinned commit, verify it and import it into the cache."""
+    from robonaldo.motion import fetch
+    from robonaldo.motion.format import MotionFormatError
+
+    try:
+        path, report = fetch.fetch_official_motion(url or fetch.OFFICIAL_URL, sha256 or fetch.OFFICIAL_SHA256)
+    except (MotionFormatError, fetch.MotionFetchError) as e:
+        typer.secho(f"robonaldo motion fetch: {e}", err=True, fg="red")
+        raise typer.Exit(code=1)
+    for line in report.summary():
+        typer.echo(line)
+    typer.echo(f"wrote {path}")
 
 
 @motion_app.command("synth")

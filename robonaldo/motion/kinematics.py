@@ -18,6 +18,7 @@ def g1_model() -> mujoco.MjModel:
     from robonaldo.config import RobotCfg
 
     spec = mujoco.MjSpec()
+    spec.compiler.degree = False  # g1.yaml ranges are in rad (MjSpec defaults to degrees)
     build_g1(spec, RobotCfg())
     return spec.compile()
 
@@ -32,6 +33,13 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def quat_conj(q: np.ndarray) -> np.ndarray:
     return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``v`` [..., 3] by wxyz quaternions ``q`` [..., 4] (broadcast over leading axes)."""
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
 
 
 def quat_to_rotvec(q: np.ndarray) -> np.ndarray:

@@ -1,0 +1,117 @@
+"""Batched torch quaternion helpers (wxyz, Hamilton convention), shared by the motion library and the
+environment. Every function broadcasts over leading axes."""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+
+def quat_mul(a: Tensor, b: Tensor) -> Tensor:
+    """Hamilton product a * b."""
+    aw, ax, ay, az = a.unbind(-1)
+    bw, bx, by, bz = b.unbind(-1)
+    return torch.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                        aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], dim=-1)
+
+
+def quat_conj(q: Tensor) -> Tensor:
+    """Conjugate (the inverse of a unit quaternion)."""
+    return torch.cat([q[..., :1], -q[..., 1:]], dim=-1)
+
+
+def quat_apply(q: Tensor, v: Tensor) -> Tensor:
+    """Rotate vectors v [..., 3] by unit quaternions q [..., 4]: v + 2w(u x v) + 2u x (u x v)."""
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * torch.linalg.cross(u, v, dim=-1)
+    return v + w * t + torch.linalg.cross(u, t, dim=-1)
+
+
+def yaw_from_quat(q: Tensor) -> Tensor:
+    """Heading angle atan2(2(wz + xy), 1 - 2(y^2 + z^2)) (beyondmimic-in-mjlab section 3.3)."""
+    w, x, y, z = q.unbind(-1)
+    return torch.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quat_from_axis_angle(axis: Tensor, angle: Tensor) -> Tensor:
+    """Unit quaternion of a rotation by ``angle`` [...] about unit ``axis`` [..., 3]."""
+    half = 0.5 * angle.unsqueeze(-1)
+    return torch.cat([torch.cos(half), axis * torch.sin(half)], dim=-1)
+
+
+def quat_from_yaw(yaw: Tensor) -> Tensor:
+    """Rotation by ``yaw`` [...] about world z."""
+    z = torch.zeros(yaw.shape + (3,), dtype=yaw.dtype, device=yaw.device)
+    z[..., 2] = 1.0
+    return quat_from_axis_angle(z, yaw)
+
+
+def yaw_quat(q: Tensor) -> Tensor:
+    """The heading-only (z-rotation) part of q."""
+    return quat_from_yaw(yaw_from_quat(q))
+
+
+def quat_apply_inverse(q: Tensor, v: Tensor) -> Tensor:
+    return quat_apply(quat_conj(q), v)
+
+
+def quat_from_euler_xyz(roll: Tensor, pitch: Tensor, yaw: Tensor) -> Tensor:
+    """q = q_z(yaw) q_y(pitch) q_x(roll)."""
+    cr, sr = torch.cos(roll / 2), torch.sin(roll / 2)
+    cp, sp = torch.cos(pitch / 2), torch.sin(pitch / 2)
+    cy, sy = torch.cos(yaw / 2), torch.sin(yaw / 2)
+    return torch.stack([cy * cr * cp + sy * sr * sp, cy * sr * cp - sy * cr * sp,
+                        cy * cr * sp + sy * sr * cp, sy * cr * cp - cy * sr * sp], dim=-1)
+
+
+def quat_error_angle(a: Tensor, b: Tensor) -> Tensor:
+    """Rotation angle of a * b^-1, in [0, pi]."""
+    d = quat_mul(a, quat_conj(b))
+    return 2.0 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())
+
+
+def matrix_from_quat(q: Tensor) -> Tensor:
+    w, x, y, z = q.unbind(-1)
+    return torch.stack([
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], dim=-1).reshape(q.shape[:-1] + (3, 3))
+
+
+def rot6d(q: Tensor) -> Tensor:
+    """First two columns of R(q), flattened row-major [R00, R01, R10, R11, R20, R21] (BeyondMimic)."""
+    return matrix_from_quat(q)[..., :, :2].reshape(q.shape[:-1] + (6,))
+
+
+def quat_apply_inverse(q: Tensor, v: Tensor) -> Tensor:
+    """Rotate vectors v by q^-1 (world -> frame of q)."""
+    return quat_apply(quat_conj(q), v)
+
+
+def quat_from_euler_xyz(roll: Tensor, pitch: Tensor, yaw: Tensor) -> Tensor:
+    """q_z(yaw) * q_y(pitch) * q_x(roll) (beyondmimic-in-mjlab section 3.5)."""
+    cr, sr = torch.cos(roll / 2), torch.sin(roll / 2)
+    cp, sp = torch.cos(pitch / 2), torch.sin(pitch / 2)
+    cy, sy = torch.cos(yaw / 2), torch.sin(yaw / 2)
+    return torch.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                        cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], dim=-1)
+
+
+def matrix_from_quat(q: Tensor) -> Tensor:
+    """Rotation matrices [..., 3, 3] of unit quaternions."""
+    w, x, y, z = q.unbind(-1)
+    return torch.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], dim=-1).unflatten(-1, (3, 3))
+
+
+def rot6d(q: Tensor) -> Tensor:
+    """First two columns of R(q), flattened row-major [R00, R01, R10, R11, R20, R21] (beyondmimic-in-mjlab
+    section 4, motion_anchor_ori_b)."""
+    return matrix_from_quat(q)[..., :2].flatten(-2)
+
+
+def quat_error_angle(a: Tensor, b: Tensor) -> Tensor:
+    """Angle in [0, pi] of the rotation between a and b: 2 atan2(|vec(a^-1 b)|, |w(a^-1 b)|)."""
+    d = quat_mul(quat_conj(a), b)
+    return 2.0 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())

@@ -1,0 +1,284 @@
+"""Import a reference motion into the project's format: the official RoboNaldo npz or a retargeted CSV.
+
+Both are permuted to MuJoCo depth-first order, resampled to 50 Hz (CSV), re-oriented so the pelvis starts
+at x = y = 0 facing +x, and re-derived through the project's G1 (``motion_from_trajectory``: FK and
+finite-difference velocities). For an npz the FK body positions are checked against the file's own
+(re-oriented) body positions, which catches a wrong ``--order``.
+
+Orders (official-robonaldo-code.md section 8): Isaac Lab lists bodies breadth-first over the kinematic
+tree (children in MJCF order) and joint i drives body i + 1; MuJoCo lists them depth-first.
+CSV (beyondmimic-in-mjlab.md section 10): no header; root xyz, root quaternion xyzw, 29 joint angles.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import deque
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, validate_arrays
+from robonaldo.motion.kinematics import motion_from_trajectory, quat_conj, quat_mul
+from robonaldo.scene.g1 import body_names, g1_table, joint_names
+
+ORDERS = ("isaaclab", "mujoco")
+CSV_COLUMNS = 3 + 4 + len(joint_names())
+FK_TOLERANCE_M = 0.01  # FK vs file body positions; a wrong joint order gives decimetres
+CSV_FPS = 30.0  # default input rate of a retargeted CSV (csv_to_npz, beyondmimic-in-mjlab section 10)
+ROOT_BODY = "pelvis"
+
+
+# --- orders -------------------------------------------------------------------------------------------
+
+def isaaclab_body_names() -> list[str]:
+    """The 30 bodies breadth-first from the pelvis, children in MJCF order."""
+    bodies = g1_table()["bodies"]
+    children: dict[str, list[str]] = {b["name"]: [] for b in bodies}
+    roots = []
+    for b in bodies:
+        (children[b["parent"]] if b["parent"] else roots).append(b["name"])
+    order, queue = [], deque(roots)
+    while queue:
+        name = queue.popleft()
+        order.append(name)
+        queue.extend(children[name])
+    return order
+
+
+def isaaclab_joint_names() -> list[str]:
+    """Joint i drives Isaac Lab body i + 1."""
+    joint_of = {b["name"]: b["joint"]["name"] for b in g1_table()["bodies"] if "joint" in b}
+    return [joint_of[b] for b in isaaclab_body_names() if b in joint_of]
+
+
+def mujoco_from(order: str) -> tuple[np.ndarray, np.ndarray]:
+    """Index arrays (joints, bodies) with ``mujoco[i] = source[perm[i]]`` for a source in ``order``."""
+    if order not in ORDERS:
+        raise MotionFormatError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
+    if order == "mujoco":
+        return np.arange(len(joint_names())), np.arange(len(body_names()))
+    il_j, il_b = isaaclab_joint_names(), isaaclab_body_names()
+    return np.array([il_j.index(n) for n in joint_names()]), np.array([il_b.index(n) for n in body_names()])
+
+
+# --- geometry -----------------------------------------------------------------------------------------
+
+def yaw_of(q: np.ndarray) -> np.ndarray:
+    """Heading of wxyz quaternions: atan2(2(wz + xy), 1 - 2(y^2 + z^2))."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quat_from_yaw(yaw: float) -> np.ndarray:
+    return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+
+
+def reorient_positions(p: np.ndarray, yaw: float, origin_xy: np.ndarray) -> np.ndarray:
+    """Rotate positions [..., 3] about z by -yaw after moving ``origin_xy`` to x = y = 0; z is kept."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    x, y = p[..., 0] - origin_xy[0], p[..., 1] - origin_xy[1]
+    return np.stack([c * x + s * y, -s * x + c * y, p[..., 2]], axis=-1)
+
+
+def reorient_quats(q: np.ndarray, yaw: float) -> np.ndarray:
+    """Pre-multiply orientations [..., 4] by the rotation -yaw about z."""
+    return quat_mul(np.broadcast_to(quat_from_yaw(-yaw), q.shape), q)
+
+
+def slerp(q0: np.ndarray, q1: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Spherical interpolation of wxyz quaternions [T, 4] at fractions a [T] (shortest arc)."""
+    dot = (q0 * q1).sum(-1)
+    q1 = np.where(dot[:, None] < 0, -q1, q1)
+    theta = np.arccos(np.clip(np.abs(dot), 0.0, 1.0))
+    sin = np.sin(theta)
+    small = sin < 1e-9
+    safe = np.where(small, 1.0, sin)
+    w0 = np.where(small, 1.0 - a, np.sin((1.0 - a) * theta) / safe)
+    w1 = np.where(small, a, np.sin(a * theta) / safe)
+    q = w0[:, None] * q0 + w1[:, None] * q1
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def resample(root_pos: np.ndarray, root_quat: np.ndarray, joint_pos: np.ndarray, fps_in: float,
+             fps_out: float = FPS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """To ``fps_out`` at times arange(0, (N-1)/fps_in, 1/fps_out) (endpoint excluded): lerp positions
+    and joints, slerp the root quaternion (beyondmimic-in-mjlab section 10). Equal rates: unchanged."""
+    if fps_in <= 0 or not np.isfinite(fps_in):
+        raise MotionFormatError(f"input fps must be a positive number, got {fps_in}")
+    if fps_in == fps_out:
+        return root_pos, root_quat, joint_pos
+    n = root_pos.shape[0]
+    duration = (n - 1) / fps_in
+    phase = np.arange(0.0, duration, 1.0 / fps_out) / duration * (n - 1)
+    i0 = np.floor(phase).astype(int)
+    i1 = np.minimum(i0 + 1, n - 1)
+    a = phase - i0
+    lerp = lambda x: x[i0] + a[:, None] * (x[i1] - x[i0])  # noqa: E731
+    return lerp(root_pos), slerp(root_quat[i0], root_quat[i1], a), lerp(joint_pos)
+
+
+# --- readers ------------------------------------------------------------------------------------------
+
+def _require_file(path: Path) -> None:
+    if not path.is_file():
+        raise MotionFormatError(f"{path}: no such file")
+
+
+def read_official_npz(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an official (BeyondMimic/RoboNaldo) npz, validated: shapes, finiteness, 50 Hz."""
+    _require_file(path)
+    try:
+        z = np.load(path, allow_pickle=False)
+    except Exception as e:  # noqa: BLE001 - zip errors: say which file
+        raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: {e})") from None
+    with z:
+        missing = [k for k in (*ARRAYS, "fps") if k not in z.files]
+        if missing:
+            raise MotionFormatError(f"{path}: missing keys {missing}; an official motion npz has "
+                                    f"{[*ARRAYS, 'fps']} (joints [T, 29], bodies [T, 30, 3|4], quaternions wxyz)")
+        arrays = {k: np.asarray(z[k], dtype=np.float64) for k in ARRAYS}
+        fps = float(np.asarray(z["fps"]).reshape(-1)[0])
+    validate_arrays(arrays, str(path))
+    if abs(fps - FPS) > 1e-6:
+        raise MotionFormatError(f"{path}: fps is {fps:g}; an official npz is consumed at {FPS:g} Hz "
+                                f"(import its CSV with --fps to resample)")
+    return arrays
+
+
+def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Root position [T, 3], root quaternion [T, 4] (converted xyzw -> wxyz) and joint angles [T, 29]."""
+    _require_file(path)
+    layout = f"{CSV_COLUMNS} columns, no header: root xyz (3), root quaternion xyzw (4), 29 joint angles (rad)"
+    try:
+        data = np.loadtxt(path, delimiter=",", ndmin=2)
+    except ValueError as e:
+        raise MotionFormatError(f"{path}: not a numeric CSV ({e}); expected {layout}") from None
+    if data.shape[1] != CSV_COLUMNS:
+        raise MotionFormatError(f"{path}: {data.shape[1]} columns, expected {layout}")
+    if data.shape[0] < 2:
+        raise MotionFormatError(f"{path}: a motion needs at least 2 rows, got {data.shape[0]}")
+    bad = ~np.isfinite(data)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise MotionFormatError(f"{path}: {int(bad.sum())} non-finite values (first at row {row + 1}, column {col + 1})")
+    quat = data[:, [6, 3, 4, 5]]
+    norm = np.linalg.norm(quat, axis=-1)
+    if (norm < 0.5).any():
+        raise MotionFormatError(f"{path}: root quaternion (columns 4-7, xyzw) is near zero at row "
+                                f"{int(np.argmax(norm < 0.5)) + 1}")
+    return data[:, 0:3], quat / norm[:, None], data[:, 7:]
+
+
+# --- import -------------------------------------------------------------------------------------------
+
+@lru_cache(maxsize=1)
+def conf_defaults() -> tuple[int, str]:
+    """(tau_kick, kick_foot) from conf: stage 3 planner tau_kick (paper, for the official motion) and
+    robot.kick_foot."""
+    from robonaldo.tasks import compose_config
+
+    cfg = compose_config(["stage=3"])
+    return cfg.stage.planner.tau_kick, cfg.robot.kick_foot
+
+
+def kick_foot_peak(motion: Motion) -> tuple[int, float]:
+    """Strike frame = the frame of peak kick-foot speed, and that speed (m/s)."""
+    speed = np.linalg.norm(motion.body_lin_vel_w[:, motion.body_names.index(motion.kick_foot)], axis=-1)
+    frame = int(np.argmax(speed))
+    return frame, float(speed[frame])
+
+
+@dataclass
+class ImportReport:
+    motion: Motion
+    source_heading_deg: float  # pelvis yaw at frame 0 in the file (removed)
+    peak_foot_speed: float
+    fk_error_m: Optional[float]  # max |FK - file| body position (npz only)
+
+    def summary(self) -> list[str]:
+        m = self.motion
+        fk = "n/a (CSV has no body positions)" if self.fk_error_m is None else f"{self.fk_error_m:.2e} m"
+        return [f"source: {m.source}", f"frames: {m.num_frames} at {m.fps:g} Hz ({m.duration_s:.2f} s)",
+                f"start heading: {self.source_heading_deg:+.1f} deg -> +x",
+                f"strike frame: {m.strike_frame} ({m.strike_frame / m.fps:.2f} s), peak {m.kick_foot} speed "
+                f"{self.peak_foot_speed:.2f} m/s", f"tau_kick: {m.tau_kick}", f"FK body position error: {fk}"]
+
+
+def motion_from_root_and_joints(root_pos: np.ndarray, root_quat: np.ndarray, joint_pos: np.ndarray, *, source: str,
+                                tau_kick: Optional[int]) -> tuple[Motion, float, np.ndarray, float]:
+    """Re-orient (start at x = y = 0 facing +x), FK, and label strike frame and tau_kick.
+    Returns (motion, removed yaw, removed xy offset, peak kick-foot speed)."""
+    default_tau, kick_foot = conf_defaults()
+    tau = default_tau if tau_kick is None else tau_kick
+    yaw, origin = float(yaw_of(root_quat[0])), root_pos[0, :2].copy()
+    motion = motion_from_trajectory(reorient_positions(root_pos, yaw, origin), reorient_quats(root_quat, yaw),
+                                    joint_pos, fps=FPS, source=source, kick_foot=kick_foot,
+                                    tau_kick=tau if 0 <= tau < joint_pos.shape[0] else -1)
+    motion.strike_frame, peak = kick_foot_peak(motion)
+    return motion.validate(source), yaw, origin, peak
+
+
+def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[int] = None,
+               source: Optional[str] = None, tolerance_m: float = FK_TOLERANCE_M) -> ImportReport:
+    """An official npz: permute, re-orient, FK, and check FK against the file's re-oriented body positions."""
+    path = Path(path)
+    jperm, bperm = mujoco_from(order)
+    src = read_official_npz(path)
+    body_pos, body_quat = src["body_pos_w"][:, bperm], src["body_quat_w"][:, bperm]
+    root = body_names().index(ROOT_BODY)
+    motion, yaw, origin, peak = motion_from_root_and_joints(
+        body_pos[:, root], body_quat[:, root], src["joint_pos"][:, jperm], source=source or path.name,
+        tau_kick=tau_kick)
+    err = np.linalg.norm(motion.body_pos_w - reorient_positions(body_pos, yaw, origin), axis=-1)
+    worst = float(err.max())
+    if worst > tolerance_m:
+        t, b = np.unravel_index(np.argmax(err), err.shape)
+        other = [o for o in ORDERS if o != order][0]
+        raise MotionFormatError(f"{path}: FK of the joint angles misses the file's body positions by {worst:.3f} m "
+                                f"(frame {t}, {body_names()[b]}; tolerance {tolerance_m} m): the file is not in "
+                                f"{order!r} order (try --order {other})")
+    return ImportReport(motion, float(np.degrees(yaw)), peak, worst)
+
+
+def import_csv(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
+               tau_kick: Optional[int] = None, source: Optional[str] = None) -> ImportReport:
+    """A retargeted CSV at ``fps`` (default ``CSV_FPS``): permute joints, resample to 50 Hz, re-orient, FK."""
+    path = Path(path)
+    jperm, _ = mujoco_from(order)
+    root_pos, root_quat, joints = resample(*read_csv(path), fps_in=CSV_FPS if fps is None else fps)
+    motion, yaw, _, peak = motion_from_root_and_joints(root_pos, root_quat, joints[:, jperm],
+                                                       source=source or path.name, tau_kick=tau_kick)
+    return ImportReport(motion, float(np.degrees(yaw)), peak, None)
+
+
+def import_motion(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
+                  tau_kick: Optional[int] = None, source: Optional[str] = None) -> ImportReport:
+    """Dispatch on the suffix: ``.npz`` (official format) or ``.csv`` (``fps``: its frame rate)."""
+    path = Path(path)
+    if path.suffix == ".npz":
+        if fps is not None:
+            raise MotionFormatError(f"{path}: an npz carries its own fps; --fps is the frame rate of a CSV")
+        return import_npz(path, order, tau_kick=tau_kick, source=source)
+    if path.suffix == ".csv":
+        return import_csv(path, order, fps, tau_kick=tau_kick, source=source)
+    _require_file(path)
+    raise MotionFormatError(f"{path}: unknown motion file type {path.suffix!r}; valid: .npz (official), .csv")
+
+
+def write_motion(motion: Motion, out: str | Path) -> Path:
+    """Save atomically (a partial write never replaces ``out``)."""
+    out = Path(out)
+    if out.suffix != ".npz":
+        raise MotionFormatError(f"{out}: a motion file must end in .npz")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.stem}.partial.npz")
+    try:
+        motion.save(tmp)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out

@@ -1,0 +1,143 @@
+"""The reference motion on the training device: batched per-world frame lookup, start-frame sampling
+(BeyondMimic uniform / start / failure-binned adaptive), Stage 3 kick-entry sampling and the
+anchor-relative reference (beyondmimic-in-mjlab.md sections 3.3-3.4; paper appendix "Heuristic planner").
+
+Positions are in the motion's own frame (pelvis starting at x = y = 0); the environment adds its
+world origins. Every lookup takes a LongTensor of frames [N], one per world, each in [0, T).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from robonaldo.config import MotionCfg
+from robonaldo.math import quat_apply, quat_conj, quat_mul, yaw_quat
+from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
+
+SAMPLING_MODES = ("adaptive", "uniform", "start")
+
+
+class MotionLibrary:
+    def __init__(self, motion: Motion, cfg: MotionCfg, tracked_bodies: list[str], anchor_body: str,
+                 device: str | torch.device = "cpu", dt: float = 0.02):
+        if abs(motion.fps * dt - 1.0) > 1e-6:
+            raise MotionFormatError(f"motion {motion.source!r} is at {motion.fps:g} Hz but one frame is consumed "
+                                    f"per control step of {dt} s; import it at {1 / dt:g} Hz")
+        unknown = [b for b in (*tracked_bodies, anchor_body) if b not in motion.body_names]
+        if unknown:
+            raise MotionFormatError(f"bodies {unknown} are not in the motion; valid: {motion.body_names}")
+        if cfg.sampling not in SAMPLING_MODES:
+            raise ValueError(f"motion.sampling={cfg.sampling!r}; valid: {', '.join(SAMPLING_MODES)}")
+        self.cfg, self.device = cfg, torch.device(device)
+        self.tracked_bodies, self.anchor_body = list(tracked_bodies), anchor_body
+        self.num_frames = motion.num_frames
+        tensor = lambda a: torch.as_tensor(a, dtype=torch.float32, device=self.device)  # noqa: E731
+        ids = [motion.body_names.index(b) for b in tracked_bodies]
+        anchor = motion.body_names.index(anchor_body)
+        self._data = {k: tensor(getattr(motion, k)) for k in ("joint_pos", "joint_vel")}
+        self._data.update({k: tensor(getattr(motion, k)[:, ids]) for k in ARRAYS if k.startswith("body_")})
+        self._data["anchor_pos_w"] = tensor(motion.body_pos_w[:, anchor])
+        self._data["anchor_quat_w"] = tensor(motion.body_quat_w[:, anchor])
+        # adaptive sampling state (section 3.4): about one bin per second of motion
+        self.num_bins = int(self.num_frames // round(1.0 / dt)) + 1
+        self.bin_failed_count = torch.zeros(self.num_bins, device=self.device)
+        self._current_bin_failed = torch.zeros(self.num_bins, device=self.device)
+        k = torch.arange(cfg.adaptive_kernel_size, dtype=torch.float32, device=self.device)
+        w = cfg.adaptive_lambda ** k
+        self._kernel = (w / w.sum()).view(1, 1, -1)
+
+    # --- lookup ---------------------------------------------------------------------------------------
+    def joint_pos(self, frames: Tensor) -> Tensor:  # [N, 29]
+        return self._data["joint_pos"][frames]
+
+    def joint_vel(self, frames: Tensor) -> Tensor:  # [N, 29]
+        return self._data["joint_vel"][frames]
+
+    def body_pos_w(self, frames: Tensor) -> Tensor:  # [N, B, 3], tracked bodies
+        return self._data["body_pos_w"][frames]
+
+    def body_quat_w(self, frames: Tensor) -> Tensor:  # [N, B, 4] wxyz
+        return self._data["body_quat_w"][frames]
+
+    def body_lin_vel_w(self, frames: Tensor) -> Tensor:  # [N, B, 3]
+        return self._data["body_lin_vel_w"][frames]
+
+    def body_ang_vel_w(self, frames: Tensor) -> Tensor:  # [N, B, 3]
+        return self._data["body_ang_vel_w"][frames]
+
+    def anchor_pos_w(self, frames: Tensor) -> Tensor:  # [N, 3]
+        return self._data["anchor_pos_w"][frames]
+
+    def anchor_quat_w(self, frames: Tensor) -> Tensor:  # [N, 4]
+        return self._data["anchor_quat_w"][frames]
+
+    # --- anchor-relative reference (section 3.3) ------------------------------------------------------
+    def relative_body_poses(self, frames: Tensor, robot_anchor_pos_w: Tensor,
+                            robot_anchor_quat_w: Tensor) -> tuple[Tensor, Tensor]:
+        """The reference pose re-anchored on the robot anchor's xy and heading, keeping the reference height,
+        roll and pitch: dp = (p_rob.x, p_rob.y, p_ref.z), dq = yaw(q_rob * q_ref^-1),
+        p_i_rel = dp + R(dq)(p_i - p_ref), q_i_rel = dq * q_i. Returns ([N, B, 3], [N, B, 4])."""
+        ref_pos, ref_quat = self.anchor_pos_w(frames), self.anchor_quat_w(frames)
+        dp = torch.cat([robot_anchor_pos_w[:, :2], ref_pos[:, 2:]], dim=-1)
+        dq = yaw_quat(quat_mul(robot_anchor_quat_w, quat_conj(ref_quat))).unsqueeze(1)
+        body_pos, body_quat = self.body_pos_w(frames), self.body_quat_w(frames)
+        pos = dp.unsqueeze(1) + quat_apply(dq, body_pos - ref_pos.unsqueeze(1))
+        return pos, quat_mul(dq.expand_as(body_quat), body_quat)
+
+    # --- start frames (section 3.4) -------------------------------------------------------------------
+    def sample_start(self, n: int, generator: Optional[torch.Generator] = None) -> Tensor:
+        """Start frames [n] for ``cfg.sampling``: adaptive, uniform (randint over [0, T)) or start (0)."""
+        t = self.num_frames
+        if self.cfg.sampling == "start":
+            return torch.zeros(n, dtype=torch.long, device=self.device)
+        if self.cfg.sampling == "uniform":
+            return torch.randint(0, t, (n,), generator=generator, device=self.device)
+        bins = self.sample_bins(n, generator)
+        u = torch.rand(n, generator=generator, device=self.device)
+        return ((bins + u) / self.num_bins * (t - 1)).long()
+
+    def sample_bins(self, n: int, generator: Optional[torch.Generator] = None) -> Tensor:
+        return torch.multinomial(self.sampling_probabilities(), n, replacement=True, generator=generator)
+
+    def sampling_probabilities(self) -> Tensor:
+        """p_b = failed_b + uniform_ratio / B, smoothed by the non-causal kernel w_k = lambda^k / sum
+        (right-padded by replication), normalised."""
+        k = self.cfg.adaptive_kernel_size
+        p = self.bin_failed_count + self.cfg.adaptive_uniform_ratio / self.num_bins
+        p = F.pad(p.view(1, 1, -1), (0, k - 1), mode="replicate") if k > 1 else p.view(1, 1, -1)
+        p = F.conv1d(p, self._kernel).view(-1)
+        return p / p.sum()
+
+    def record_failures(self, frames_at_failure: Tensor) -> None:
+        """Count terminated worlds (not time-outs) by the bin of their frame at failure. BeyondMimic assigns
+        once per step; this accumulates until ``update`` so several calls per step are safe."""
+        bins = torch.clamp(frames_at_failure * self.num_bins // self.num_frames, 0, self.num_bins - 1)
+        self._current_bin_failed += torch.bincount(bins, minlength=self.num_bins).to(self._current_bin_failed)
+
+    def update(self) -> None:
+        """Once per env step: failed = alpha * current + (1 - alpha) * failed, then current = 0."""
+        a = self.cfg.adaptive_alpha
+        self.bin_failed_count.mul_(1.0 - a).add_(a * self._current_bin_failed)
+        self._current_bin_failed.zero_()
+
+    def metrics(self) -> dict[str, float]:
+        """Normalised entropy H / ln B, top-1 probability and top-1 bin / B of the sampling distribution."""
+        p = self.sampling_probabilities()
+        h = -(p * torch.log(p.clamp_min(1e-12))).sum().item()
+        return {"sampling_entropy": h / math.log(self.num_bins) if self.num_bins > 1 else 1.0,
+                "sampling_top1_prob": p.max().item(), "sampling_top1_bin": p.argmax().item() / self.num_bins}
+
+    # --- Stage 3 kick entry (paper appendix "Heuristic planner") --------------------------------------
+    def sample_kick_entry(self, n: int, tau_kick: int, window: int,
+                          generator: Optional[torch.Generator] = None) -> Tensor:
+        """Frames uniform in [tau_kick - window, tau_kick + window], clamped to the clip."""
+        if not 0 <= tau_kick < self.num_frames:
+            raise ValueError(f"tau_kick={tau_kick} is outside the motion's frames [0, {self.num_frames - 1}] "
+                             f"(the motion has no locomotion-to-kick boundary?)")
+        offset = torch.randint(-window, window + 1, (n,), generator=generator, device=self.device)
+        return torch.clamp(tau_kick + offset, 0, self.num_frames - 1)

@@ -1,0 +1,49 @@
+"""Where a configured motion lives: an explicit file, the packaged data, or the user cache."""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+from pathlib import Path
+
+from robonaldo.config import MotionCfg
+from robonaldo.motion.format import Motion, MotionFormatError
+
+CACHE_ENV = "ROBONALDO_CACHE"
+FETCHABLE = ("right_kick",)
+
+
+def cache_dir() -> Path:
+    """``$ROBONALDO_CACHE`` if set, else ``~/.cache/robonaldo``."""
+    env = os.environ.get(CACHE_ENV)
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "robonaldo"
+
+
+def cached_motion_path(name: str) -> Path:
+    return cache_dir() / "motions" / f"{name}.npz"
+
+
+def packaged_motion_path(name: str) -> Path:
+    return Path(str(resources.files("robonaldo.motion").joinpath("data", f"{name}.npz")))
+
+
+def resolve_motion_path(motion_cfg: MotionCfg) -> Path:
+    """``motion.file`` if set, else the packaged ``robonaldo/motion/data/<name>.npz``, else the cached
+    ``<cache>/motions/<name>.npz``."""
+    if motion_cfg.file:
+        path = Path(motion_cfg.file).expanduser()
+        if not path.is_file():
+            raise MotionFormatError(f"motion.file={motion_cfg.file} does not exist")
+        return path
+    candidates = [packaged_motion_path(motion_cfg.name), cached_motion_path(motion_cfg.name)]
+    for path in candidates:
+        if path.is_file():
+            return path
+    how = ("fetch it: robonaldo motion fetch" if motion_cfg.name in FETCHABLE
+           else "make it: robonaldo motion synth, or robonaldo motion import FILE --name " + motion_cfg.name)
+    raise MotionFormatError(f"motion {motion_cfg.name!r} not found; searched {', '.join(map(str, candidates))} "
+                            f"(motion.file is unset); {how}, or set motion.file=PATH")
+
+
+def load_motion(motion_cfg: MotionCfg) -> Motion:
+    return Motion.load(resolve_motion_path(motion_cfg))
