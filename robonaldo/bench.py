@@ -73,23 +73,50 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
     t_backend = _median_seconds(backend_steps, cfg.bench.repeats)
     backend.close()
 
+    env_seconds = _env_seconds(cfg, n, steps)
+
     phys = n * steps * k
     rows = {
         "raw_rollout": {"seconds": t_raw, "phys_steps_per_s": phys / t_raw, "env_steps_per_s": n * steps / t_raw},
         "backend_step": {"seconds": t_backend, "phys_steps_per_s": phys / t_backend,
                          "env_steps_per_s": n * steps / t_backend},
     }
+    if env_seconds is not None:
+        rows["env_step"] = {"seconds": env_seconds, "phys_steps_per_s": phys / env_seconds,
+                            "env_steps_per_s": n * steps / env_seconds}
     for r in rows.values():
         r["ratio_to_raw"] = rows["raw_rollout"]["seconds"] / r["seconds"]
     result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": nthread, "repeats": cfg.bench.repeats,
               "timestep": cfg.sim.timestep, "solver": cfg.sim.solver, "mujoco": mujoco.__version__,
               "torch": torch.__version__, "rows": rows,
-              "note": "backend_step includes resets of all worlds once per repeat; "
-                      "the environment step arrives with issue 4"}
+              "note": "backend_step includes resets of all worlds once per repeat; env_step is SoccerEnv.step "
+                      "with zero actions (observations, rewards, terminations, resets included)"}
     _print_table(result)
     if run_dir is not None:
         (Path(run_dir) / "bench.json").write_text(json.dumps(result, indent=2))
     return result
+
+
+def _env_seconds(cfg: Config, n: int, steps: int) -> float | None:
+    """Median time of ``steps`` full environment steps, or None when no motion is available."""
+    from robonaldo.env import SoccerEnv
+    from robonaldo.motion.format import MotionFormatError
+
+    try:
+        env = SoccerEnv(cfg, num_envs=n)
+    except MotionFormatError as e:
+        print(f"env_step skipped: {e}")
+        return None
+    actions = torch.zeros(n, env.num_actions)
+
+    def run():
+        for _ in range(steps):
+            env.step(actions)
+
+    run()
+    seconds = _median_seconds(run, cfg.bench.repeats)
+    env.close()
+    return seconds
 
 
 def _print_table(result: dict) -> None:
