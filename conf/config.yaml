@@ -8,7 +8,7 @@ defaults:
   - method: robonaldo
   - regime: free_kick
   - sim: cpu
-  - motion: synth_kick
+  - motion: right_kick        # synth_kick (offline) once robonaldo motion synth ships its data
   - robot: g1
   - scene: soccer
   - _self_
