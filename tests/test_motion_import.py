@@ -205,7 +205,8 @@ def test_npz_with_nan(tmp_path, synthetic_motion):
 def test_malformed_csv(tmp_path):
     good = np.tile(np.r_[0, 0, 0.75, 0, 0, 0, 1, np.zeros(29)], (5, 1))
     cases = {"cols.csv": (good[:, :35], "35 columns, expected 36 columns"),
-             "nan.csv": (np.where(np.arange(36) == 9, np.nan, good), r"non-finite values \(first at row 1, column 10\)"),
+             "nan.csv": (np.where(np.arange(36) == 9, np.nan, good),
+                         r"non-finite values \(first at row 1, column 10\)"),
              "quat.csv": (np.where((np.arange(36) >= 3) & (np.arange(36) < 7), 0.0, good), "quaternion"),
              "one.csv": (good[:1], "at least 2 rows")}
     for name, (rows, match) in cases.items():

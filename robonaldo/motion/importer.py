@@ -164,7 +164,8 @@ def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     bad = ~np.isfinite(data)
     if bad.any():
         row, col = np.argwhere(bad)[0]
-        raise MotionFormatError(f"{path}: {int(bad.sum())} non-finite values (first at row {row + 1}, column {col + 1})")
+        raise MotionFormatError(f"{path}: {int(bad.sum())} non-finite values "
+                                f"(first at row {row + 1}, column {col + 1})")
     quat = data[:, [6, 3, 4, 5]]
     norm = np.linalg.norm(quat, axis=-1)
     if (norm < 0.5).any():
