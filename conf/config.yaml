@@ -8,7 +8,7 @@ defaults:
   - method: robonaldo
   - regime: free_kick
   - sim: cpu
-  - motion: right_kick        # synth_kick (offline) once robonaldo motion synth ships its data
+  - motion: synth_kick        # the project's own kick, shipped; right_kick after robonaldo motion fetch
   - robot: g1
   - scene: soccer
   - _self_

@@ -116,11 +116,11 @@ def scene(out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Write
 @motion_app.command("import")
 def motion_import(
     file: Annotated[Path, typer.Argument(help="Official motion .npz or retargeted .csv.")],
-    order: Annotated[str, typer.Option(help="Joint/body order of the file: isaaclab (breadth-first) | mujoco.")] = "isaaclab",
-    fps: Annotated[Optional[float], typer.Option(help="Frame rate of a CSV, resampled to 50 Hz [default: 30].")] = None,
-    out: Annotated[Optional[Path], typer.Option(help="Output .npz [default: <cache>/motions/<name>.npz].")] = None,
-    name: Annotated[Optional[str], typer.Option(help="Motion name [default: the file stem].")] = None,
-    tau_kick: Annotated[Optional[int], typer.Option(help="Locomotion-to-kick frame [default: stage 3 planner].")] = None,
+    order: Annotated[str, typer.Option(help="Order of the file: isaaclab (breadth-first) | mujoco.")] = "isaaclab",
+    fps: Annotated[Optional[float], typer.Option(help="Frame rate of a CSV, resampled to 50 Hz (default: 30).")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="Output .npz (default: <cache>/motions/<name>.npz).")] = None,
+    name: Annotated[Optional[str], typer.Option(help="Motion name (default: the file stem).")] = None,
+    tau_kick: Annotated[Optional[int], typer.Option(help="Locomotion-to-kick frame (default: stage 3's).")] = None,
 ):
     """Import a reference motion (official npz or retargeted CSV): MuJoCo order, 50 Hz, facing +x, FK-checked."""
     from robonaldo.motion.format import MotionFormatError
@@ -140,8 +140,8 @@ def motion_import(
 
 @motion_app.command("fetch")
 def motion_fetch(
-    url: Annotated[Optional[str], typer.Option(help="Source URL (https:// or file://) [default: pinned commit].")] = None,
-    sha256: Annotated[Optional[str], typer.Option(help="Expected sha256 of the download [default: pinned].")] = None,
+    url: Annotated[Optional[str], typer.Option(help="https:// or file:// URL (default: pinned commit).")] = None,
+    sha256: Annotated[Optional[str], typer.Option(help="Expected sha256 of the download (default: pinned).")] = None,
 ):
     """Download the official right_kick.npz at a pinned commit, verify it and import it into the cache."""
     from robonaldo.motion import fetch
@@ -158,15 +158,48 @@ def motion_fetch(
 
 
 @motion_app.command("synth")
-def motion_synth():
-    """Synthesize the project's own kick by IK."""
-    not_implemented("motion synth", 3)
+def motion_synth(
+    out: Annotated[Optional[Path], typer.Option(help="Output .npz (default: the packaged data/synth_kick.npz).")] = None,
+    seed: Annotated[int, typer.Option(help="0: the nominal (shipped) kick; other: jittered footsteps/strike speed.")] = 0,
+):
+    """Synthesize the project's own right-foot kick by IK (mink) from motion/synth_kick.yaml and check it."""
+    from robonaldo.motion.checks import check_motion
+    from robonaldo.motion.synth import synth_command
+    from robonaldo.tasks import compose_config
+
+    path, motion = synth_command(out, seed)
+    for line in check_motion(motion, compose_config([]).scene.ball_nominal).lines():
+        typer.echo(line)
+    typer.echo(f"wrote {path}")
 
 
 @motion_app.command("inspect")
-def motion_inspect(file: Path):
-    """Summarize a motion and plot it."""
-    not_implemented("motion inspect", 3)
+def motion_inspect(
+    file: Annotated[Path, typer.Argument(help="A motion .npz (the project's format).")],
+    out: Annotated[Optional[Path], typer.Option(help="Output PNG (default: <file stem>_inspect.png beside it).")] = None,
+    ball: Annotated[Optional[str], typer.Option(help="Ball centre x,y,z in the motion's world frame "
+                                                     "(default: scene.ball_nominal in the start frame).")] = None,
+    render: Annotated[bool, typer.Option(help="Render the filmstrip (needs OpenGL: EGL, OSMesa or GLFW).")] = True,
+):
+    """Check a motion (limits, foot height and slide, CoM support, strike), plot it, write PNG + JSON."""
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.motion.inspect import inspect_file
+
+    try:
+        ball_pos = None if ball is None else [float(v) for v in ball.split(",")]
+        if ball_pos is not None and len(ball_pos) != 3:
+            raise ValueError
+    except ValueError:
+        typer.secho(f"robonaldo motion inspect: --ball wants x,y,z, got {ball!r}", err=True, fg="red")
+        raise typer.Exit(code=2)
+    try:
+        summary, report = inspect_file(file, out, ball_pos, render)
+    except MotionFormatError as e:
+        typer.secho(f"robonaldo motion inspect: {e}", err=True, fg="red")
+        raise typer.Exit(code=1)
+    for line in summary.lines():
+        typer.echo(line)
+    typer.echo(f"wrote {report['png']} and {Path(report['png']).with_suffix('.json')}")
 
 
 def main() -> None:
