@@ -11,6 +11,7 @@ defaults:
   - motion: synth_kick        # the project's own kick, shipped; right_kick after robonaldo motion fetch
   - robot: g1
   - scene: soccer
+  - experiment: none
   - _self_
 
 seed: 0
@@ -33,7 +34,23 @@ train:
   save_interval: 1000         # checkpoints every 1e3
   experiment: robonaldo
 eval:
-  episodes: 16384             # section "Setup and metrics"
+  episodes: 16384             # section "Setup and metrics": 16,384 held-out episodes
+  seed_offset: 1000003        # eval seeds = seed + offset, disjoint from training seeds
+  success_thresholds: [0.5, 1.0]
+  weak_shot_speed: 3.0        # m/s, failure label "weak shot" (not in the paper)
+  direction_delay_steps: 5    # PAiD's ball-direction metric, 5 control steps after contact
+  start_frame: 0              # episodes start at the reference's first frame
+report:
+  launch_speed: 1.0           # m/s, n_valid of the real-world table: contact with this post-contact speed
+  heatmap_bins: [8, 4]        # goal-plane bins (y, z) of the target-conditioned heatmaps
+  # Paper Table "Comparison of different humanoid soccer systems": Point-acc, Speed, Moving, Ego, Out
+  related_work:
+    STOFT: [false, false, false, false, false]
+    Reactive: [false, false, false, true, true]
+    Striker: [false, false, false, true, false]
+    HumanX: [false, false, true, false, false]
+    PAiD: [false, false, true, true, true]
+    RoboNaldo (ours): [true, true, true, true, true]
 
 hydra:
   job:

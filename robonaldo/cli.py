@@ -93,10 +93,21 @@ def not_implemented(what: str, issue: int) -> None:
 
 
 @app.command()
-def report(results: Annotated[Optional[list[str]], typer.Argument(help="Result dirs or globs.")] = None,
-           out: Annotated[Path, typer.Option(help="Output directory.")] = Path("report")):
-    """LaTeX tables and figures from eval results."""
-    not_implemented("report", 5)
+def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dirs or globs (containing summary.json).")],
+           out: Annotated[Path, typer.Option(help="Output directory.")] = Path("report"),
+           trials: Annotated[Optional[Path], typer.Option(help="CSV of real trials for the real-world table.")] = None):
+    """LaTeX Table 1 (paper layout), ours vs the paper, heatmaps (PNG+PDF), real-world and related-work tables."""
+    from robonaldo.report import ReportError, make_report
+
+    try:
+        result = make_report(results, out, trials)
+    except ReportError as e:
+        typer.secho(f"robonaldo report: {e}", err=True, fg="red")
+        raise typer.Exit(code=1)
+    typer.echo(f"{result['runs']} runs -> rows {result['rows_with_results']}")
+    typer.echo(f"rows without results (--): {', '.join(result['rows_missing'])}")
+    typer.echo(result["latex"])
+    typer.echo(f"wrote {out}/table1.tex, report.tex, paper_comparison.csv, {len(result['figures'])} heatmap files")
 
 
 @app.command()

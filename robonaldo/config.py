@@ -157,6 +157,9 @@ class RegimeCfg:
     name: str = MISSING
     ball_square: float = 1.0
     ball_speed: List[float] = field(default_factory=lambda: [0.0, 0.0])
+    incoming_half_angle_deg: float = 60.0
+    arrival_jitter_s: float = 0.25
+    start_before_strike_s: Optional[float] = None   # None: episodes start at eval.start_frame
 
 
 @dataclass
@@ -267,7 +270,30 @@ class TrainCfg:
 
 @dataclass
 class EvalCfg:
+    """Paper section "Setup and metrics"."""
+
     episodes: int = 16384
+    seed_offset: int = 1_000_003      # evaluation seeds are seed + offset: disjoint from training seeds
+    success_thresholds: List[float] = field(default_factory=lambda: [0.5, 1.0])
+    weak_shot_speed: float = 3.0      # m/s: a contact whose peak ball speed stays below is a "weak shot"
+    direction_delay_steps: int = 5    # PAiD measures the ball direction 5 control steps after contact
+    start_frame: int = 0
+
+
+@dataclass
+class ExperimentCfg:
+    """One row of the paper's Table "Simulation results and ablations" (conf/experiment/)."""
+
+    row: str = "none"
+    label: str = ""
+    section: str = ""
+    regime: str = ""
+    method: str = "robonaldo"
+    ablation: str = "none"
+    chain: List[str] = field(default_factory=list)
+    implemented: bool = True
+    missing_reason: str = ""
+    paper: Dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -275,6 +301,15 @@ class BenchCfg:
     num_envs: int = 256
     steps: int = 100
     repeats: int = 3
+
+
+@dataclass
+class ReportCfg:
+    """``robonaldo report`` settings (not from the paper unless noted)."""
+
+    launch_speed: float = 1.0            # m/s: a real-world-style "valid launch" needs this post-contact speed
+    heatmap_bins: List[int] = field(default_factory=lambda: [8, 4])   # goal-plane bins along y and z
+    related_work: Dict[str, List[bool]] = field(default_factory=dict)  # paper Table "Comparison ..." rows
 
 
 @dataclass
@@ -299,6 +334,8 @@ class Config:
     motion: MotionCfg = field(default_factory=MotionCfg)
     robot: RobotCfg = field(default_factory=RobotCfg)
     scene: SceneCfg = field(default_factory=SceneCfg)
+    experiment: ExperimentCfg = field(default_factory=ExperimentCfg)
+    report: ReportCfg = field(default_factory=ReportCfg)
 
 
 def register() -> None:

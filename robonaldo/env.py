@@ -54,11 +54,13 @@ class Reference(BodyStates):
 class SoccerEnv:
     """rsl-rl VecEnv (duck-typed: num_envs, num_actions, max_episode_length, episode_length_buf, device, cfg)."""
 
-    def __init__(self, cfg: Config, num_envs: int | None = None, device: str = "cpu", motion=None):
+    def __init__(self, cfg: Config, num_envs: int | None = None, device: str = "cpu", motion=None,
+                 evaluation: bool = False):
         from robonaldo.motion.library import MotionLibrary
         from robonaldo.motion.paths import load_motion
 
         self.cfg = cfg
+        self.evaluation = evaluation  # regime ball sampling, fixed start frame, per-episode records
         self.num_envs = num_envs or cfg.env.num_envs
         self.device = torch.device(device)
         self.gen = torch.Generator(device=self.device).manual_seed(cfg.seed)
@@ -72,6 +74,10 @@ class SoccerEnv:
         motion = motion if motion is not None else load_motion(cfg.motion)
         tracked = list(cfg.robot.tracked_bodies)
         self.motion = MotionLibrary(motion, cfg.motion, tracked, cfg.robot.anchor_body, device=device, dt=self.step_dt)
+        self.motion_strike_frame = motion.strike_frame
+        lead = cfg.regime.start_before_strike_s
+        self.eval_start_frame = cfg.eval.start_frame if lead is None or motion.strike_frame < 0 else \
+            max(motion.strike_frame - int(round(lead / self.step_dt)), 0)
         self.anchor_idx = tracked.index(cfg.robot.anchor_body)
         self.feet_idx = [tracked.index(b) for b in cfg.robot.feet_bodies]
         self.ee_idx = [tracked.index(b) for b in cfg.robot.ee_bodies]
@@ -191,7 +197,8 @@ class SoccerEnv:
         self.soccer.update(step=self.episode_length_buf, ball_pos=self.ball_pos, ball_vel=self.ball_vel,
                            target=self.target_pos, kick_contact_found=self.kick_contact_found,
                            kick_force=self.kick_contact_force, goal_plane_x=self.cfg.scene.goal_plane_x,
-                           shot_threshold=self.cfg.stage.shot_threshold, burst_steps=self.cfg.reward.goal_burst_steps)
+                           shot_threshold=self.cfg.stage.shot_threshold, burst_steps=self.cfg.reward.goal_burst_steps,
+                           direction_delay=self.cfg.eval.direction_delay_steps)
 
         st, tc = self.cfg.stage, self.cfg.env.termination
         unstable = terminations.instability(self, tc.max_qvel)
@@ -219,6 +226,8 @@ class SoccerEnv:
         self.motion.record_failures(self.frame[self.terminated & ~unstable])
         self.motion.update()
         if done_ids.numel():
+            if self.evaluation:
+                self.extras["episodes"] = self.episode_records(done_ids)
             self._log_episodes(done_ids)
             self._reset(done_ids)
         self.extras["log"]["/Metrics/instabilities_total"] = float(self.instabilities)
@@ -228,9 +237,14 @@ class SoccerEnv:
     # -- resets ------------------------------------------------------------------------------------------
     def _reset(self, ids: torch.Tensor) -> None:
         n = ids.numel()
-        frames = self.motion.sample_start(n, self.gen)
+        if self.evaluation:
+            frames = torch.full((n,), self.eval_start_frame, dtype=torch.long, device=self.device)
+        else:
+            frames = self.motion.sample_start(n, self.gen)
         qpos, qvel = events.reference_state(self, ids, frames)
         ball, ball_vel, target = events.ball_and_target(self, n)
+        if self.evaluation:
+            ball, ball_vel = events.regime_ball(self, n, frames)
         full_q = torch.zeros(n, self.backend.nq, dtype=torch.float64)
         full_v = torch.zeros(n, self.backend.nv, dtype=torch.float64)
         full_q[:, :qpos.shape[1]] = qpos.double().cpu()
@@ -258,6 +272,16 @@ class SoccerEnv:
         self.feet_contact[ids] = False
         self._update_reference()
         self.ctrl = self.target_hist[0].clone()
+
+    def episode_records(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
+        """What the evaluator needs of finished episodes (read before their reset)."""
+        s = self.soccer
+        return {"contacted": s.contacted[ids].clone(), "min_dist_post": s.min_dist_post[ids].clone(),
+                "min_dist_all": s.min_dist_all[ids].clone(), "peak_speed": s.peak_speed_any[ids].clone(),
+                "peak_speed_post": s.peak_speed[ids].clone(), "fell": self.terminated[ids].clone(),
+                "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),
+                "target": self.target_pos[ids].clone(), "direction_cos": s.direction_cos[ids].clone(),
+                "length": self.episode_length_buf[ids].clone()}
 
     def _log_episodes(self, ids: torch.Tensor) -> None:
         log = self.extras["log"]

@@ -59,6 +59,23 @@ def ball_and_target(env: "SoccerEnv", n: int):
     return ball, vel, target
 
 
+def regime_ball(env: "SoccerEnv", n: int, start_frames: torch.Tensor):
+    """Evaluation ball (paper "Setup and metrics"): free-kick, a stationary ball in a ``ball_square`` square
+    around the nominal ball; moving, a ground ball launched at U(ball_speed) toward a random point of that
+    square, arriving at the reference's strike time (+- jitter) from within +-incoming_half_angle of -x."""
+    sc, rg, gen, dev = env.cfg.scene, env.cfg.regime, env.gen, env.device
+    aim = torch.tensor(sc.ball_nominal, dtype=torch.float32, device=dev).repeat(n, 1)
+    aim[:, :2] += sym(gen, (n, 2), rg.ball_square / 2, dev)
+    speed = uniform(gen, (n,), rg.ball_speed[0], rg.ball_speed[1], dev)
+    heading = math.pi + sym(gen, (n,), math.radians(rg.incoming_half_angle_deg), dev)
+    direction = torch.stack([torch.cos(heading), torch.sin(heading), torch.zeros_like(heading)], -1)
+    strike = env.motion_strike_frame if env.motion_strike_frame >= 0 else 0
+    t_arrive = ((strike - start_frames).clamp(min=0).float() * env.step_dt + sym(gen, (n,), rg.arrival_jitter_s, dev))
+    ball = aim - direction * (speed * t_arrive.clamp(min=0.0))[:, None]
+    ball[:, 2] = sc.ball_radius
+    return ball, direction * speed[:, None]
+
+
 def restitution_to_dampratio(e: torch.Tensor) -> torch.Tensor:
     """MuJoCo has no restitution: a spring-damper contact with damping ratio z bounces with
     e = exp(-z pi / sqrt(1 - z^2)), so z = -ln e / sqrt(pi^2 + ln^2 e) (e -> 0 gives critical damping)."""

@@ -73,5 +73,13 @@ def train_task(cfg: DictConfig) -> None:
 
 
 def eval_task(cfg: DictConfig) -> None:
-    _typed(cfg)
-    _not_yet("eval", 5)
+    from robonaldo.evaluation import EvalError, run_eval
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.train import CheckpointMismatch
+
+    typed = _typed(cfg)
+    try:
+        run_eval(typed, _run_dir())
+    except (EvalError, CheckpointMismatch, MotionFormatError) as e:
+        print(f"robonaldo eval: {e}", file=sys.stderr)
+        raise SystemExit(1) from None

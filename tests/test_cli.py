@@ -34,9 +34,9 @@ def test_bad_option_fails_before_work(tmp_path):
     assert not (tmp_path / "outputs").exists()
 
 
-def test_unimplemented_command_exits_nonzero():
-    r = runner.invoke(app, ["report"])
-    assert r.exit_code == 2
+def test_report_without_results_is_a_clear_error(tmp_path):
+    r = runner.invoke(app, ["report", str(tmp_path / "none")])
+    assert r.exit_code == 1 and "no results" in r.output
 
 
 def test_bench_writes_json_in_run_dir(tmp_path):

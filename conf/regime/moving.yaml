@@ -3,3 +3,10 @@
 name: moving
 ball_square: 2.0
 ball_speed: [0.0, 5.0]
+# Not given by the paper: incoming directions within +-60 deg of straight at the robot, and the arrival
+# time of the ball at its aim point jittered +-0.25 s around the reference's strike time.
+incoming_half_angle_deg: 60.0
+arrival_jitter_s: 0.25
+# Episodes start this long before the reference's strike, so the ball travels at most ~5.5 m (the official
+# code releases the ball 0.95-1.2 s before it reaches its spot).
+start_before_strike_s: 1.1

@@ -1,0 +1,4 @@
+# @package _global_
+# No experiment row selected.
+experiment:
+  row: none

@@ -1,0 +1,153 @@
+"""``robonaldo eval``: held-out episodes with the paper's metrics (section "Setup and metrics").
+
+Per episode:
+- ``contact``: a valid kick-foot/ball contact happened;
+- ``shot_error``: the nearest ball-target distance after the first valid contact. An episode without
+  contact counts with the nearest distance of the (untouched) ball to the target, so a policy that never
+  kicks scores the ~4-5 m of a resting ball, as the paper's PPO row (shot error 4.721 m at 0% contact);
+- ``success_0.5`` / ``success_1.0``: contact and shot error within 0.5 / 1.0 m;
+- ``peak_speed``: the peak ball speed over the episode (the paper's PPO rows report ball speed without
+  foot contact, so it is not gated on contact; ``peak_speed_post`` is the post-contact one);
+- ``alive``: the episode ended by time-out, not by a termination (fall);
+- the target, the goal-plane crossing point, a failure label and PAiD's ball-direction cosine.
+Deterministic policy (the Gaussian mean), evaluation-only seeds (``seed + eval.seed_offset``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+
+from robonaldo.config import Config
+
+METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
+
+
+class EvalError(RuntimeError):
+    pass
+
+
+def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
+    """Per-episode metrics from the environment's episode records."""
+    contacted = rec["contacted"].astype(bool)
+    shot_error = np.where(contacted, rec["min_dist_post"], rec["min_dist_all"])
+    lo, hi = cfg.eval.success_thresholds
+    fell = rec["fell"].astype(bool)
+    failure = np.select([fell, ~contacted, rec["peak_speed_post"] < cfg.eval.weak_shot_speed, shot_error > hi],
+                        ["fell", "no_contact", "weak_shot", "missed"], default="ok")
+    cross = rec["cross_point"]
+    crossed = rec["crossed"].astype(bool)
+    return pd.DataFrame({
+        "success_05": contacted & (shot_error <= lo), "success_10": contacted & (shot_error <= hi),
+        "shot_error": shot_error, "peak_speed": rec["peak_speed"], "peak_speed_post": rec["peak_speed_post"],
+        "contact": contacted, "alive": ~fell, "failure": failure,
+        "target_x": rec["target"][:, 0], "target_y": rec["target"][:, 1], "target_z": rec["target"][:, 2],
+        "crossed": crossed, "cross_y": np.where(crossed, cross[:, 1], np.nan),
+        "cross_z": np.where(crossed, cross[:, 2], np.nan), "direction_cos": rec["direction_cos"],
+        "length_steps": rec["length"],
+    })
+
+
+def summarize(df: pd.DataFrame) -> dict:
+    """Table 1's metrics: rates in %, shot error (m) and peak speed (m/s) as means."""
+    out = {"episodes": int(len(df))}
+    for m in ("success_05", "success_10", "contact", "alive"):
+        out[m] = float(100.0 * df[m].mean())
+    out["shot_error"] = float(df.shot_error.mean())
+    out["peak_speed"] = float(df.peak_speed.mean())
+    out["direction_cos"] = float(np.nanmean(df.direction_cos)) if df.direction_cos.notna().any() else float("nan")
+    out["failures"] = {k: int(v) for k, v in df.failure.value_counts().items()}
+    return out
+
+
+def load_policy(env, cfg: Config, ckpt: Path):
+    from rsl_rl.runners import OnPolicyRunner
+
+    from robonaldo.train import check_compatible, checkpoint_signature, train_cfg_dict
+
+    saved = torch.load(ckpt, weights_only=False)
+    check_compatible(saved.get("infos"), checkpoint_signature(cfg, env), ckpt)
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the networks
+        runner = OnPolicyRunner(env, train_cfg_dict(cfg, Path(".")), log_dir=None, device=cfg.device)
+        runner.load(str(ckpt))
+    return runner.get_inference_policy(cfg.device)
+
+
+def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
+    """The user's config with the checkpoint's stage and motion (what the policy was trained on)."""
+    from omegaconf import OmegaConf
+
+    if not ckpt.exists():
+        raise EvalError(f"checkpoint {ckpt} does not exist")
+    saved = (torch.load(ckpt, weights_only=False).get("infos") or {}).get("config")
+    if saved is None:
+        raise EvalError(f"{ckpt} carries no config; it was not written by robonaldo train")
+    base = OmegaConf.structured(Config)
+    stage = OmegaConf.to_object(OmegaConf.merge(base.stage, saved["stage"]))
+    motion = OmegaConf.to_object(OmegaConf.merge(base.motion, saved["motion"]))
+    return dataclasses.replace(cfg, stage=stage, motion=motion)
+
+
+def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
+    from robonaldo.train import latest_checkpoint
+
+    exp = cfg.experiment
+    if exp.row != "none" and not exp.implemented:
+        raise EvalError(f"experiment={exp.row} ({exp.label}) is declared but missing: {exp.missing_reason}")
+    if cfg.checkpoint:
+        return Path(cfg.checkpoint)
+    if exp.row != "none":
+        last = exp.chain[-1]
+        stage = int(last.split("=")[1].split()[0])
+        found = latest_checkpoint(train_root, stage, cfg.train.experiment)
+        if found is None:
+            raise EvalError(f"experiment={exp.row} needs a stage-{stage} checkpoint (chain {exp.chain}); "
+                            f"none under {train_root}: train it or pass checkpoint=PATH")
+        return found
+    raise EvalError("no checkpoint: pass checkpoint=PATH (a model_*.pt of robonaldo train) or experiment=<row>")
+
+
+def run_eval(cfg: Config, run_dir: Path, train_root: Path = Path("outputs/train")) -> dict:
+    from rich.progress import Progress
+
+    from robonaldo.env import SoccerEnv
+
+    ckpt = resolve_checkpoint(cfg, train_root)
+    cfg = checkpoint_config(ckpt, cfg)
+    cfg = dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
+    target = cfg.eval.episodes
+    n = min(cfg.env.num_envs, target)
+    env = SoccerEnv(cfg, num_envs=n, device=cfg.device, evaluation=True)
+    try:
+        policy = load_policy(env, cfg, ckpt)
+        records: dict[str, list] = {}
+        collected = 0
+        obs = env.get_observations()
+        with Progress(transient=False) as bar, torch.inference_mode():
+            task = bar.add_task(f"eval {cfg.regime.name}", total=target)
+            while collected < target:
+                obs, _, _, extras = env.step(policy(obs))
+                eps = extras.get("episodes")
+                if eps:
+                    take = min(target - collected, int(eps["contacted"].numel()))
+                    for k, v in eps.items():
+                        records.setdefault(k, []).append(v[:take].cpu().numpy())
+                    collected += take
+                    bar.update(task, advance=take)
+    finally:
+        env.close()
+    rec = {k: np.concatenate(v) for k, v in records.items()}
+    df = episode_table(rec, cfg)
+    df.to_parquet(run_dir / "episodes.parquet", index=False)
+    summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
+               "experiment": cfg.experiment.row, "seed": cfg.seed, **summarize(df)}
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(json.dumps({k: summary[k] for k in ("episodes", *METRICS)}, indent=1))
+    return summary

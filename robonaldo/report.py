@@ -1,0 +1,334 @@
+"""``robonaldo report``: the paper's Table "Simulation results and ablations" (LaTeX, paper layout and row
+order), our figures beside the paper's, target-conditioned heatmaps, the real-world table's format and the
+related-work capability table, from ``robonaldo eval`` run directories."""
+
+from __future__ import annotations
+
+import glob
+import json
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from robonaldo.evaluation import METRICS
+
+SECTIONS = {"main_free_kick": "Main comparison: free-kick", "main_moving": "Main comparison: moving-ball shooting",
+            "ablation_curriculum": "Ablations: curriculum", "ablation_mechanism": "Ablations: mechanism",
+            "ablation_interaction": "Ablations: interaction reward"}
+BOLD_SECTIONS = ("main_free_kick", "main_moving")
+HIGHER_IS_BETTER = {"success_05": True, "success_10": True, "shot_error": False, "peak_speed": True,
+                    "contact": True, "alive": True}
+HEADER = [r"0.5m suc. (\%) $\uparrow$", r"1.0m suc. (\%) $\uparrow$", r"Shot err. (m) $\downarrow$",
+          r"$v^{max}_\text{ball}$ (m/s) $\uparrow$", r"Contact (\%) $\uparrow$", r"Alive (\%) $\uparrow$"]
+DECIMALS = {"success_05": 1, "success_10": 1, "shot_error": 3, "peak_speed": 3, "contact": 1, "alive": 1}
+REGIME_LABEL = {"free_kick": "Free-kick", "moving": "Moving"}
+# A run without an experiment row is placed by (stage, regime).
+IMPLICIT_ROWS = {(1, "free_kick"): "stage1_free_kick", (2, "free_kick"): "stage2_free_kick",
+                 (2, "moving"): "stage2_zero_shot_moving", (3, "free_kick"): "stage3_free_kick",
+                 (3, "moving"): "stage3_moving"}
+IGNORED_KEYS = ("seed", "checkpoint", "hydra", "eval", "env", "bench", "sim", "device", "logger")
+
+
+class ReportError(ValueError):
+    pass
+
+
+@dataclass
+class Run:
+    path: Path
+    summary: dict
+    config: dict
+    row: str
+
+
+def registry() -> list[dict]:
+    """The rows of Table 1, in the paper's order (conf/experiment/)."""
+    from importlib import resources
+
+    import yaml
+
+    root = resources.files("robonaldo.conf").joinpath("experiment")
+    rows = []
+    for f in root.iterdir():
+        if f.name.endswith(".yaml") and f.name != "none.yaml":
+            text = f.read_text()
+            order = int(re.search(r"row (\d+):", text).group(1))
+            rows.append((order, yaml.safe_load(text)["experiment"]))
+    return [r for _, r in sorted(rows, key=lambda x: x[0])]
+
+
+def find_runs(patterns: list[str]) -> list[Run]:
+    import yaml
+
+    dirs: list[Path] = []
+    for pat in patterns:
+        matches = [Path(p) for p in glob.glob(pat, recursive=True)] or [Path(pat)]
+        for m in matches:
+            if m.is_file() and m.name == "summary.json":
+                dirs.append(m.parent)
+            elif m.is_dir():
+                dirs += [p.parent for p in m.rglob("summary.json")]
+    runs = []
+    for d in sorted(set(dirs)):
+        try:
+            summary = json.loads((d / "summary.json").read_text())
+        except json.JSONDecodeError as e:
+            raise ReportError(f"{d / 'summary.json'} is not valid JSON ({e})") from None
+        cfg_file = d / ".hydra" / "config.yaml"
+        config = yaml.safe_load(cfg_file.read_text()) if cfg_file.exists() else {}
+        row = summary.get("experiment") or "none"
+        if row == "none":
+            row = IMPLICIT_ROWS.get((summary.get("stage"), summary.get("regime")), "none")
+        runs.append(Run(d, summary, config, row))
+    if not runs:
+        raise ReportError(f"no results: no summary.json under {patterns}; run `robonaldo eval checkpoint=...` "
+                          "first and pass its run or sweep directories")
+    return runs
+
+
+def _config_key(config: dict) -> dict:
+    return {k: v for k, v in config.items() if k not in IGNORED_KEYS}
+
+
+def check_rows_consistent(runs: list[Run]) -> None:
+    """All runs of one row must share their config up to the seed and the checkpoint."""
+    by_row: dict[str, list[Run]] = {}
+    for r in runs:
+        by_row.setdefault(r.row, []).append(r)
+    for row, rs in by_row.items():
+        ref = _config_key(rs[0].config)
+        for r in rs[1:]:
+            other = _config_key(r.config)
+            diff = sorted(k for k in set(ref) | set(other) if ref.get(k) != other.get(k))
+            if diff:
+                raise ReportError(f"row {row!r} mixes results of different configs: {rs[0].path} and {r.path} "
+                                  f"differ in {diff}; report them separately or fix the sweep")
+
+
+def aggregate(runs: list[Run]) -> pd.DataFrame:
+    """mean and std across runs (seeds) of each row's metrics."""
+    check_rows_consistent(runs)
+    recs = [{"row": r.row, **{m: r.summary[m] for m in METRICS}} for r in runs]
+    df = pd.DataFrame(recs)
+    g = df.groupby("row")
+    mean, std = g.mean(), g.std(ddof=0).fillna(0.0)
+    out = pd.concat({"mean": mean, "std": std}, axis=1)
+    out[("n", "")] = g.size()
+    return out
+
+
+def table1(agg: pd.DataFrame) -> tuple[str, list[str]]:
+    """LaTeX Table 1 in the paper's layout; returns the .tex and the rows without results."""
+    reg = registry()
+    missing, cells, labels = [], [], []
+    for r in reg:
+        labels.append(r["label"])
+        if r["row"] in agg.index:
+            cells.append([REGIME_LABEL[r["regime"]]] + [
+                f"${agg.loc[r['row'], ('mean', m)]:.{DECIMALS[m]}f}\\pm{agg.loc[r['row'], ('std', m)]:.{DECIMALS[m]}f}$"
+                for m in METRICS])
+        else:
+            missing.append(r["row"])
+            cells.append([REGIME_LABEL[r["regime"]]] + ["--"] * len(METRICS))
+    keys = [r["row"] for r in reg]
+    df = pd.DataFrame(cells, index=keys, columns=["Regime", *HEADER])
+    bold = pd.DataFrame(False, index=df.index, columns=df.columns)
+    for sec in BOLD_SECTIONS:
+        idx = [i for i, r in enumerate(reg) if r["section"] == sec and r["row"] in agg.index]
+        for j, m in enumerate(METRICS):
+            if not idx:
+                continue
+            vals = [agg.loc[reg[i]["row"], ("mean", m)] for i in idx]
+            best = max(vals) if HIGHER_IS_BETTER[m] else min(vals)
+            for i, v in zip(idx, vals):
+                bold.iloc[i, j + 1] = v == best
+    styler = df.style.apply(lambda _: np.where(bold, "boldmath:--wrap;", ""), axis=None)
+    latex = styler.to_latex(hrules=True, column_format="llcccccc", position="t", position_float="centering",
+                            caption=r"\textbf{Simulation results and ablations} (mean $\pm$ std over seeds; "
+                                    r"rows without results are --).", label="tab:main")
+    latex = latex.replace(r"\boldmath{", r"{\boldmath")
+    lines = latex.splitlines()
+    out, seen = [], set()
+    for line in lines:
+        for r, lab in zip(reg, labels):
+            if line.startswith(f"{r['row']} &"):
+                if r["section"] not in seen:
+                    if seen:
+                        out.append(r"\addlinespace[3pt]")
+                    out.append(f"\\multicolumn{{8}}{{l}}{{\\emph{{{SECTIONS[r['section']]}}}}} \\\\")
+                    seen.add(r["section"])
+                line = f"\\quad {lab}" + line[len(r["row"]):]
+        out.append(line)
+    tex = "\n".join(out).replace(r"\begin{tabular}", r"\resizebox{\linewidth}{!}{%" + "\n" + r"\begin{tabular}")
+    tex = tex.replace(r"\end{tabular}", r"\end{tabular}}")
+    tex = tex.replace(" & Regime &", r"Entry & Regime &")
+    return tex + "\n", missing
+
+
+def comparison(agg: pd.DataFrame) -> pd.DataFrame:
+    """Ours next to the paper's figures, and the difference, per row and metric."""
+    out = []
+    for r in registry():
+        if r["row"] not in agg.index:
+            continue
+        for m in METRICS:
+            ours = float(agg.loc[r["row"], ("mean", m)])
+            paper = float(r["paper"][m])
+            out.append({"row": r["row"], "metric": m, "ours": ours, "paper": paper, "difference": ours - paper})
+    return pd.DataFrame(out)
+
+
+def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path, area=(8.0, 2.0)) -> list[Path]:
+    """Target-conditioned heatmaps over the goal plane: shot error, peak speed, 1.0 m and 0.5 m success."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ny, nz = bins
+    w, h = area
+    ey, ez = np.linspace(-w / 2, w / 2, ny + 1), np.linspace(0.0, h, nz + 1)
+    iy = np.clip(np.digitize(episodes.target_y, ey) - 1, 0, ny - 1)
+    iz = np.clip(np.digitize(episodes.target_z, ez) - 1, 0, nz - 1)
+    panels = [("shot_error", "shot error (m)", "viridis_r", None), ("peak_speed", "peak ball speed (m/s)", "magma", None),
+              ("success_10", "1.0 m success (%)", "Greens", (0, 100)), ("success_05", "0.5 m success (%)", "Greens", (0, 100))]
+    fig, axes = plt.subplots(1, 4, figsize=(18, 3.4), constrained_layout=True)
+    for ax, (col, name, cmap, lim) in zip(axes, panels):
+        grid = np.full((nz, ny), np.nan)
+        vals = episodes[col].astype(float) * (100.0 if col.startswith("success") else 1.0)
+        for a in range(ny):
+            for b in range(nz):
+                sel = (iy == a) & (iz == b)
+                if sel.any():
+                    grid[b, a] = vals[sel].mean()
+        im = ax.imshow(grid, origin="lower", extent=[w / 2, -w / 2, 0, h], cmap=cmap, aspect="auto",
+                       vmin=None if lim is None else lim[0], vmax=None if lim is None else lim[1])
+        for a in range(ny):
+            for b in range(nz):
+                if not np.isnan(grid[b, a]):
+                    r, g, bl, _ = im.cmap(im.norm(grid[b, a]))
+                    ax.text(w / 2 - (a + 0.5) * w / ny, (b + 0.5) * h / nz, f"{grid[b, a]:.1f}", ha="center",
+                            va="center", fontsize=7, color="black" if 0.3 * r + 0.6 * g + 0.1 * bl > 0.5 else "white")
+        ax.set(title=name, xlabel="target y (m), robot's left <- -> right", ylabel="target z (m)")
+        fig.colorbar(im, ax=ax, shrink=0.85)
+    fig.suptitle(f"{title}: {len(episodes)} episodes")
+    paths = [out_base.with_suffix(".png"), out_base.with_suffix(".pdf")]
+    for p in paths:
+        fig.savefig(p, dpi=130)
+    plt.close(fig)
+    return paths
+
+
+def real_world_table(trials: pd.DataFrame, launch_speed: float, width: float = 8.0) -> pd.DataFrame:
+    """Table "Real-world shooting results" format: n_total, n_valid, success over valid launches, shot error and
+    speed mean +- std over valid, contact and alive over all attempts; left / center / right by target y."""
+    side = np.where(trials.target_y > width / 6, "Left", np.where(trials.target_y < -width / 6, "Right", "Center"))
+    groups = {"Overall": trials, **{s: trials[side == s] for s in ("Left", "Center", "Right")}}
+    rows = {}
+    for name, t in groups.items():
+        valid = t[t.contact & (t.peak_speed_post >= launch_speed)]
+        rows[name] = {"n_total": len(t), "n_valid": len(valid),
+                      "success_05": 100 * valid.shot_error.le(0.5).mean() if len(valid) else np.nan,
+                      "success_10": 100 * valid.shot_error.le(1.0).mean() if len(valid) else np.nan,
+                      "shot_error": f"{valid.shot_error.mean():.2f} ± {valid.shot_error.std(ddof=0):.2f}" if len(valid) else "--",
+                      "speed": f"{valid.peak_speed_post.mean():.2f} ± {valid.peak_speed_post.std(ddof=0):.2f}" if len(valid) else "--",
+                      "contact": 100 * t.contact.mean() if len(t) else np.nan,
+                      "alive": 100 * t.alive.mean() if len(t) else np.nan}
+    return pd.DataFrame(rows).T
+
+
+def read_trials_csv(path: Path) -> pd.DataFrame:
+    """A CSV of real trials: target_y, contact, alive, shot_error, peak_speed_post (one row per attempt)."""
+    need = ["target_y", "contact", "alive", "shot_error", "peak_speed_post"]
+    df = pd.read_csv(path)
+    missing = [c for c in need if c not in df.columns]
+    if missing:
+        raise ReportError(f"{path}: missing columns {missing}; a trials CSV has {need}")
+    for c in ("contact", "alive"):
+        df[c] = df[c].astype(bool)
+    return df
+
+
+def related_work_table(rows: dict[str, list[bool]]) -> str:
+    df = pd.DataFrame({k: [r"\cmark" if v else r"\xmark" for v in vals] for k, vals in rows.items()},
+                      index=["Point-acc", "Speed", "Moving", "Ego", "Out"]).T
+    return df.style.to_latex(hrules=True, column_format="lccccc", caption="Comparison of humanoid soccer systems.",
+                             label="tab:related")
+
+
+def load_episodes(run: Run) -> pd.DataFrame:
+    path = run.path / "episodes.parquet"
+    try:
+        return pd.read_parquet(path)
+    except Exception as e:  # noqa: BLE001 - a truncated or foreign file: say which
+        raise ReportError(f"{path} cannot be read ({type(e).__name__}: {e}); re-run that eval") from None
+
+
+PREAMBLE = r"""\documentclass{article}
+\usepackage[margin=1.5cm,landscape]{geometry}
+\usepackage{booktabs}
+\usepackage{amsmath}
+\usepackage{amssymb}
+\usepackage{graphicx}
+\newcommand{\method}{RoboNaldo}
+\newcommand{\cmark}{\checkmark}
+\newcommand{\xmark}{$\times$}
+\begin{document}
+"""
+
+
+def compile_pdf(tex: Path) -> str:
+    exe = shutil.which("pdflatex")
+    if exe is None:
+        return "pdflatex not found: .tex written, not compiled"
+    r = subprocess.run([exe, "-interaction=nonstopmode", "-halt-on-error", tex.name], cwd=tex.parent,
+                       capture_output=True, text=True, timeout=120)
+    if r.returncode != 0:
+        raise ReportError(f"pdflatex failed on {tex}:\n{r.stdout[-2000:]}")
+    return f"compiled {tex.with_suffix('.pdf')}"
+
+
+def make_report(patterns: list[str], out: Path, trials_csv: Path | None = None, cfg=None) -> dict:
+    from robonaldo.tasks import compose_config
+
+    cfg = cfg or compose_config([])
+    out.mkdir(parents=True, exist_ok=True)
+    runs = find_runs(patterns)
+    agg = aggregate(runs)
+    tex_table, missing = table1(agg)
+    (out / "table1.tex").write_text(tex_table)
+    agg.to_csv(out / "table1.csv")
+    comp = comparison(agg)
+    comp.to_csv(out / "paper_comparison.csv", index=False)
+    figures = []
+    for row in agg.index:
+        eps = pd.concat([load_episodes(r) for r in runs if r.row == row], ignore_index=True)
+        figures += heatmaps(eps, list(cfg.report.heatmap_bins), row, out / f"heatmaps_{row}",
+                            tuple(cfg.scene.target_area))
+    if trials_csv is not None:
+        rw = real_world_table(read_trials_csv(trials_csv), cfg.report.launch_speed, cfg.scene.target_area[0])
+    else:
+        eps = pd.concat([load_episodes(r) for r in runs], ignore_index=True)
+        rw = real_world_table(eps, cfg.report.launch_speed, cfg.scene.target_area[0])
+    rw.to_csv(out / "real_world_format.csv")
+    rw_cols = {"n_total": r"$n_\text{total}$", "n_valid": r"$n_\text{valid}$", "success_05": r"0.5m suc. (\%)",
+               "success_10": r"1.0m suc. (\%)", "shot_error": "Shot err. (m)", "speed": r"$v_\text{ball}$ (m/s)",
+               "contact": r"Contact (\%)", "alive": r"Alive (\%)"}
+    rw_tex = rw.rename(columns=rw_cols).style.format(precision=1, na_rep="--").to_latex(
+        hrules=True, caption="Real-world table format (from simulated episodes or a trials CSV).", label="tab:hardware")
+    related = related_work_table(dict(cfg.report.related_work))
+    comp_tex = comp.style.format(precision=3).hide(axis="index").to_latex(
+        hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
+    doc = PREAMBLE + tex_table + "\n" + comp_tex.replace("_", r"\_") + "\n" + rw_tex.replace("±", r"$\pm$") + "\n" \
+        + related + "\n\\end{document}\n"
+    (out / "report.tex").write_text(doc)
+    compiled = compile_pdf(out / "report.tex")
+    result = {"runs": len(runs), "rows_with_results": list(agg.index), "rows_missing": missing,
+              "figures": [str(p) for p in figures], "latex": compiled}
+    (out / "report.json").write_text(json.dumps(result, indent=2))
+    return result

@@ -1,0 +1,95 @@
+"""Paper metrics on scripted ball trajectories with known answers (section "Setup and metrics")."""
+
+import numpy as np
+import pytest
+import torch
+
+from robonaldo.evaluation import episode_table, summarize
+from robonaldo.soccer_state import SoccerState
+
+
+def play(ball_path, contact_at, target, fell=False, cfg=None):
+    """Run SoccerState over a scripted ball trajectory [T, 3] (velocity by differences at 50 Hz)."""
+    from robonaldo.tasks import compose_config
+
+    cfg = cfg or compose_config([])
+    s = SoccerState.zeros(1, "cpu")
+    p = torch.tensor(ball_path, dtype=torch.float32)
+    v = torch.zeros_like(p)
+    v[1:] = (p[1:] - p[:-1]) / 0.02
+    tgt = torch.tensor([target], dtype=torch.float32)
+    for t in range(len(p)):
+        s.update(step=torch.tensor([t + 1]), ball_pos=p[t:t + 1], ball_vel=v[t:t + 1], target=tgt,
+                 kick_contact_found=torch.tensor([t + 1 == contact_at]), kick_force=torch.zeros(1),
+                 goal_plane_x=cfg.scene.goal_plane_x, shot_threshold=0.5, burst_steps=10, direction_delay=5)
+    rec = {"contacted": s.contacted.numpy(), "min_dist_post": s.min_dist_post.numpy(),
+           "min_dist_all": s.min_dist_all.numpy(), "peak_speed": s.peak_speed_any.numpy(),
+           "peak_speed_post": s.peak_speed.numpy(), "fell": np.array([fell]), "crossed": s.crossed.numpy(),
+           "cross_point": s.cross_point.numpy(), "target": tgt.numpy(), "direction_cos": s.direction_cos.numpy(),
+           "length": np.array([len(p)])}
+    return episode_table(rec, cfg).iloc[0]
+
+
+def straight_shot(end, steps=40, start=(1.0, -0.2, 0.115), rest=10):
+    start, end = np.array(start), np.array(end)
+    path = [start] * rest + [start + (end - start) * k / steps for k in range(1, steps + 1)]
+    return np.array(path)
+
+
+def test_on_target_shot_succeeds_with_known_error_and_speed():
+    target = (5.0, 0.0, 1.0)
+    path = straight_shot((5.0, 0.3, 1.0))  # ends 0.3 m beside the target
+    ep = play(path, contact_at=11, target=target)
+    assert ep.contact and ep.alive and ep.success_05 and ep.success_10
+    nearest = np.linalg.norm(path[10:] - np.array(target), axis=1).min()  # post-contact steps only
+    assert ep.shot_error == pytest.approx(nearest, rel=1e-5) and nearest < 0.3 + 1e-9
+    expected_speed = np.linalg.norm(np.array((5.0, 0.3, 1.0)) - (1.0, -0.2, 0.115)) / 40 / 0.02
+    assert ep.peak_speed == pytest.approx(expected_speed, rel=1e-3)
+    assert ep.crossed and ep.cross_y == pytest.approx(0.3, abs=1e-3)
+    aim = (np.array(target) - path[10])[:2]  # from the ball at contact
+    vel = (path[-1] - path[0])[:2]
+    assert ep.direction_cos == pytest.approx(aim @ vel / np.linalg.norm(aim) / np.linalg.norm(vel), rel=1e-4)
+    assert ep.failure == "ok"
+
+
+def test_miss_between_thresholds():
+    path = straight_shot((5.0, 0.8, 1.0))
+    ep = play(path, contact_at=11, target=(5.0, 0.0, 1.0))
+    nearest = np.linalg.norm(path[10:] - np.array((5.0, 0.0, 1.0)), axis=1).min()
+    assert 0.5 < nearest < 1.0
+    assert ep.success_10 and not ep.success_05 and ep.shot_error == pytest.approx(nearest, rel=1e-5)
+
+
+def test_no_contact_counts_the_resting_ball_distance():
+    """Without contact the ball does not move: shot error = distance of the resting ball to the target,
+    as the paper's PPO row (4.72 m at 0% contact); a ball that passes the target before any contact
+    does not count as a success."""
+    target = (5.0, 0.0, 1.0)
+    rest = np.array([[1.0, -0.2, 0.115]] * 30)
+    ep = play(rest, contact_at=-1, target=target)
+    assert not ep.contact and not ep.success_10 and ep.failure == "no_contact"
+    assert ep.shot_error == pytest.approx(np.linalg.norm(np.array(target) - rest[0]), rel=1e-5)
+    flyby = straight_shot((5.0, 0.0, 1.0))
+    ep = play(flyby, contact_at=-1, target=target)
+    assert not ep.success_05 and ep.shot_error == pytest.approx(0.0, abs=1e-5)
+
+
+def test_fall_and_weak_shot_labels():
+    target = (5.0, 0.0, 1.0)
+    ep = play(straight_shot((5.0, 0.1, 1.0)), contact_at=11, target=target, fell=True)
+    assert not ep.alive and ep.failure == "fell" and ep.success_05  # success is about the ball; alive separate
+    slow = straight_shot((1.5, -0.2, 0.115), steps=40)  # 0.5 m in 0.8 s: 0.6 m/s
+    ep = play(slow, contact_at=11, target=target)
+    assert ep.failure == "weak_shot" and ep.peak_speed < 1.0
+
+
+def test_summary_is_in_percent_and_means():
+    import pandas as pd
+
+    df = pd.DataFrame({"success_05": [True, False], "success_10": [True, True], "shot_error": [0.3, 0.9],
+                       "peak_speed": [10.0, 12.0], "contact": [True, True], "alive": [True, False],
+                       "direction_cos": [0.9, np.nan], "failure": ["ok", "fell"]})
+    s = summarize(df)
+    assert s["success_05"] == 50.0 and s["success_10"] == 100.0 and s["alive"] == 50.0
+    assert s["shot_error"] == pytest.approx(0.6) and s["peak_speed"] == 11.0
+    assert s["direction_cos"] == pytest.approx(0.9) and s["failures"] == {"ok": 1, "fell": 1}
