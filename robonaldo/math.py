@@ -52,38 +52,6 @@ def yaw_quat(q: Tensor) -> Tensor:
 
 
 def quat_apply_inverse(q: Tensor, v: Tensor) -> Tensor:
-    return quat_apply(quat_conj(q), v)
-
-
-def quat_from_euler_xyz(roll: Tensor, pitch: Tensor, yaw: Tensor) -> Tensor:
-    """q = q_z(yaw) q_y(pitch) q_x(roll)."""
-    cr, sr = torch.cos(roll / 2), torch.sin(roll / 2)
-    cp, sp = torch.cos(pitch / 2), torch.sin(pitch / 2)
-    cy, sy = torch.cos(yaw / 2), torch.sin(yaw / 2)
-    return torch.stack([cy * cr * cp + sy * sr * sp, cy * sr * cp - sy * cr * sp,
-                        cy * cr * sp + sy * sr * cp, sy * cr * cp - cy * sr * sp], dim=-1)
-
-
-def quat_error_angle(a: Tensor, b: Tensor) -> Tensor:
-    """Rotation angle of a * b^-1, in [0, pi]."""
-    d = quat_mul(a, quat_conj(b))
-    return 2.0 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())
-
-
-def matrix_from_quat(q: Tensor) -> Tensor:
-    w, x, y, z = q.unbind(-1)
-    return torch.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], dim=-1).reshape(q.shape[:-1] + (3, 3))
-
-
-def rot6d(q: Tensor) -> Tensor:
-    """First two columns of R(q), flattened row-major [R00, R01, R10, R11, R20, R21] (BeyondMimic)."""
-    return matrix_from_quat(q)[..., :, :2].reshape(q.shape[:-1] + (6,))
-
-
-def quat_apply_inverse(q: Tensor, v: Tensor) -> Tensor:
     """Rotate vectors v by q^-1 (world -> frame of q)."""
     return quat_apply(quat_conj(q), v)
 
@@ -95,6 +63,12 @@ def quat_from_euler_xyz(roll: Tensor, pitch: Tensor, yaw: Tensor) -> Tensor:
     cy, sy = torch.cos(yaw / 2), torch.sin(yaw / 2)
     return torch.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
                         cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], dim=-1)
+
+
+def quat_error_angle(a: Tensor, b: Tensor) -> Tensor:
+    """Angle in [0, pi] of the rotation between a and b: 2 atan2(|vec(a^-1 b)|, |w(a^-1 b)|)."""
+    d = quat_mul(quat_conj(a), b)
+    return 2.0 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())
 
 
 def matrix_from_quat(q: Tensor) -> Tensor:
@@ -110,9 +84,3 @@ def rot6d(q: Tensor) -> Tensor:
     """First two columns of R(q), flattened row-major [R00, R01, R10, R11, R20, R21] (beyondmimic-in-mjlab
     section 4, motion_anchor_ori_b)."""
     return matrix_from_quat(q)[..., :2].flatten(-2)
-
-
-def quat_error_angle(a: Tensor, b: Tensor) -> Tensor:
-    """Angle in [0, pi] of the rotation between a and b: 2 atan2(|vec(a^-1 b)|, |w(a^-1 b)|)."""
-    d = quat_mul(quat_conj(a), b)
-    return 2.0 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())

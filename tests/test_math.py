@@ -1,0 +1,33 @@
+import numpy as np
+import torch
+from scipy.spatial.transform import Rotation
+
+from robonaldo import math as rm
+
+
+def _wxyz(r: Rotation) -> torch.Tensor:
+    x, y, z, w = r.as_quat().T
+    return torch.tensor(np.stack([w, x, y, z], -1), dtype=torch.float64)
+
+
+def test_quaternion_helpers_against_scipy():
+    rng = np.random.default_rng(0)
+    a, b = Rotation.random(16, random_state=1), Rotation.random(16, random_state=2)
+    qa, qb = _wxyz(a), _wxyz(b)
+    v = torch.tensor(rng.normal(size=(16, 3)))
+    assert torch.allclose(rm.quat_apply(qa, v), torch.tensor(a.apply(v.numpy())), atol=1e-12)
+    assert torch.allclose(rm.quat_apply_inverse(qa, v), torch.tensor(a.inv().apply(v.numpy())), atol=1e-12)
+    prod = rm.quat_mul(qa, qb)
+    assert torch.allclose(rm.quat_apply(prod, v), torch.tensor((a * b).apply(v.numpy())), atol=1e-12)
+    assert torch.allclose(rm.matrix_from_quat(qa), torch.tensor(a.as_matrix()), atol=1e-12)
+    assert torch.allclose(rm.quat_error_angle(qa, qb), torch.tensor((a * b.inv()).magnitude()), atol=1e-9)
+    rpy = rng.uniform(-1, 1, size=(16, 3))
+    e = rm.quat_from_euler_xyz(*torch.tensor(rpy).T)
+    ref = Rotation.from_euler("ZYX", rpy[:, ::-1])  # q_z(yaw) q_y(pitch) q_x(roll)
+    assert torch.allclose(rm.quat_apply(e, v), torch.tensor(ref.apply(v.numpy())), atol=1e-12)
+    yaw = rm.yaw_quat(qa)
+    assert torch.allclose(yaw[:, 1:3], torch.zeros(16, 2, dtype=torch.float64), atol=1e-12)
+    heading = lambda q: np.arctan2(*rm.quat_apply(q, torch.tensor([[1.0, 0, 0]] * 16, dtype=torch.float64))[:, [1, 0]].T)  # noqa: E731
+    assert np.allclose(heading(yaw), heading(qa), atol=1e-9)
+    r6 = rm.rot6d(qa)
+    assert torch.allclose(r6, torch.tensor(a.as_matrix()[:, :, :2].reshape(16, 6)), atol=1e-12)
