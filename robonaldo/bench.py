@@ -84,13 +84,20 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
     if env_seconds is not None:
         rows["env_step"] = {"seconds": env_seconds, "phys_steps_per_s": phys / env_seconds,
                             "env_steps_per_s": n * steps / env_seconds}
+    ppo_seconds = _ppo_iteration_seconds(cfg, n)
+    if ppo_seconds is not None:
+        steps_ppo = cfg.method.ppo.num_steps_per_env
+        rows["ppo_iteration"] = {"seconds": ppo_seconds, "phys_steps_per_s": n * steps_ppo * k / ppo_seconds,
+                                 "env_steps_per_s": n * steps_ppo / ppo_seconds}
     for r in rows.values():
-        r["ratio_to_raw"] = rows["raw_rollout"]["seconds"] / r["seconds"]
+        r["ratio_to_raw"] = r["phys_steps_per_s"] / rows["raw_rollout"]["phys_steps_per_s"]
     result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": nthread, "repeats": cfg.bench.repeats,
               "timestep": cfg.sim.timestep, "solver": cfg.sim.solver, "mujoco": mujoco.__version__,
               "torch": torch.__version__, "rows": rows,
               "note": "backend_step includes resets of all worlds once per repeat; env_step is SoccerEnv.step "
-                      "with zero actions (observations, rewards, terminations, resets included)"}
+                      "with zero actions (observations, rewards, terminations, resets included); ppo_iteration is one rsl-rl "
+                      "iteration (num_steps_per_env steps with policy inference, then the PPO update); ratios are "
+                      "throughputs relative to raw rollout"}
     _print_table(result)
     if run_dir is not None:
         (Path(run_dir) / "bench.json").write_text(json.dumps(result, indent=2))
@@ -115,6 +122,29 @@ def _env_seconds(cfg: Config, n: int, steps: int) -> float | None:
 
     run()
     seconds = _median_seconds(run, cfg.bench.repeats)
+    env.close()
+    return seconds
+
+
+def _ppo_iteration_seconds(cfg: Config, n: int) -> float | None:
+    """Median wall time of one PPO iteration (rollout of num_steps_per_env steps + update)."""
+    import contextlib
+    import io
+
+    from rsl_rl.runners import OnPolicyRunner
+
+    from robonaldo.env import SoccerEnv
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.train import train_cfg_dict
+
+    try:
+        env = SoccerEnv(cfg, num_envs=n)
+    except MotionFormatError:
+        return None
+    with contextlib.redirect_stdout(io.StringIO()):
+        runner = OnPolicyRunner(env, train_cfg_dict(cfg, Path(".")), log_dir=None, device=cfg.device)
+        runner.learn(1)
+        seconds = _median_seconds(lambda: runner.learn(1), cfg.bench.repeats)
     env.close()
     return seconds
 

@@ -45,7 +45,7 @@ def test_bench_writes_json_in_run_dir(tmp_path):
     files = list((tmp_path / "outputs" / "bench").glob("*/*/bench.json"))
     assert len(files) == 1
     result = json.loads(files[0].read_text())
-    assert set(result["rows"]) >= {"raw_rollout", "backend_step"}
+    assert set(result["rows"]) == {"raw_rollout", "backend_step", "env_step", "ppo_iteration"}
     assert all(row["phys_steps_per_s"] > 0 for row in result["rows"].values())
     assert (files[0].parent / ".hydra" / "config.yaml").exists()
 
