@@ -179,8 +179,10 @@ def _concise_logging(runner, env, cfg: Config) -> None:
                "tracking_reward": tracking, "contact_rate": mean("/Metrics/contact_rate"),
                "action_std": float(kw["action_std"].detach().mean())}
         history.append(row)
-        print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} env steps/s | ep len {ep_len:.1f} | "
-              f"tracking {tracking:.3f} | contact {row['contact_rate']:.2f} | left {left / 60:.1f} min", flush=True)
+        fmt = lambda x, spec: "-" if x != x else format(x, spec)  # noqa: E731  (nan: no episode ended yet)
+        print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} env steps/s | ep len {fmt(ep_len, '.1f')} | "
+              f"tracking {fmt(tracking, '.3f')} | contact {fmt(row['contact_rate'], '.2f')} | "
+              f"left {left / 60:.1f} min", flush=True)
         if logger.log_dir:
             with open(Path(logger.log_dir) / "progress.jsonl", "a") as f:
                 f.write(json.dumps(row) + "\n")
