@@ -82,6 +82,8 @@ class InteractionCfg:
     sigma_g: float = 2.0
     v_min: float = 2.0
     f_thresh: float = 2.0
+    distance_sigma: float = 0.5       # m, ankle-ball / torso-ball distance terms
+    torso_ball_offset: float = 0.3    # m, torso-ball distance below which the term saturates
 
 
 @dataclass

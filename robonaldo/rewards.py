@@ -118,16 +118,18 @@ def contact_orientation(env: "SoccerEnv") -> torch.Tensor:
 
 
 def ankle_ball_distance(env: "SoccerEnv") -> torch.Tensor:
-    """1 / (1 + (d / 0.5)^2) with d the kick-ankle to ball-surface distance, before contact (official form)."""
+    """1 / (1 + (d / sigma)^2) with d the kick-ankle to ball-surface distance, before contact (official form)."""
+    c = env.cfg.reward.interaction
     d = ((env.kick_foot_pos - env.ball_pos).norm(dim=-1) - env.cfg.scene.ball_radius).clamp(min=0.0)
-    r = 1.0 / (1.0 + (d / 0.5).square())
+    r = 1.0 / (1.0 + (d / c.distance_sigma).square())
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 
 def torso_ball_distance(env: "SoccerEnv") -> torch.Tensor:
-    """1 / (1 + (max(d_xy - 0.3, 0) / 0.5)^2), torso-ball horizontal distance, before contact (official form)."""
+    """1 / (1 + (max(d_xy - offset, 0) / sigma)^2), torso-ball horizontal distance, before contact (official form)."""
+    c = env.cfg.reward.interaction
     d = (env.robot.anchor_pos_w[:, :2] - env.ball_pos[:, :2]).norm(dim=-1)
-    r = 1.0 / (1.0 + ((d - 0.3).clamp(min=0.0) / 0.5).square())
+    r = 1.0 / (1.0 + ((d - c.torso_ball_offset).clamp(min=0.0) / c.distance_sigma).square())
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 

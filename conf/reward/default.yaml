@@ -41,3 +41,5 @@ interaction:
   sigma_g: 2.0          # m, R_goal scale
   v_min: 2.0            # m/s, R_vel offset
   f_thresh: 2.0         # N, R_force saturation
+  distance_sigma: 0.5   # m, ankle-ball and torso-ball distance terms (official code)
+  torso_ball_offset: 0.3  # m, torso-ball distance term offset (official code)
