@@ -56,7 +56,7 @@ hydra:
   job:
     chdir: false
   run:
-    dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}  # microseconds: two runs in one second never share a dir
   sweep:
-    dir: multirun/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: multirun/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
     subdir: ${hydra.job.num}

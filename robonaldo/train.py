@@ -96,8 +96,6 @@ def train(cfg: Config, run_dir: Path) -> Path:
     env = SoccerEnv(cfg, device=cfg.device)
     (run_dir / "reward_weights.txt").write_text(weights_table(env.terms, cfg.reward.scale_by_dt, env.step_dt) + "\n")
     train_root = run_dir.parent.parent
-    (run_dir / "run.json").write_text(json.dumps({"stage": cfg.stage.id, "experiment": cfg.train.experiment,
-                                                  "seed": cfg.seed}))
     tcfg = train_cfg_dict(cfg, run_dir)
     log_dir = str(run_dir)  # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
     runner = OnPolicyRunner(env, tcfg, log_dir=log_dir, device=cfg.device)
@@ -124,6 +122,9 @@ def train(cfg: Config, run_dir: Path) -> Path:
         runner.load(str(ckpt), load_cfg={"actor": True, "critic": True, "optimizer": False, "iteration": False},
                     strict=True)
         print(f"initialised from {ckpt}")
+    # written only now, so this run's own dir never passes for the checkpoint it starts from
+    (run_dir / "run.json").write_text(json.dumps({"stage": cfg.stage.id, "experiment": cfg.train.experiment,
+                                                  "seed": cfg.seed}))
     (run_dir / "init.json").write_text(json.dumps({"resume": cfg.resume, "init_from": str(cfg.init_from)}))
 
     _concise_logging(runner, env, cfg)
