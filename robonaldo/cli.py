@@ -106,6 +106,8 @@ def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dir
         raise typer.Exit(code=1)
     typer.echo(f"{result['runs']} runs -> rows {result['rows_with_results']}")
     typer.echo(f"rows without results (--): {', '.join(result['rows_missing'])}")
+    if result["not_in_table1"]:
+        typer.echo(f"results that are not a Table 1 row (heatmaps and CSV only): {', '.join(result['not_in_table1'])}")
     typer.echo(result["latex"])
     typer.echo(f"wrote {out}/table1.tex, report.tex, paper_comparison.csv, {len(result['figures'])} heatmap files")
 

@@ -83,7 +83,8 @@ def find_runs(patterns: list[str]) -> list[Run]:
         config = yaml.safe_load(cfg_file.read_text()) if cfg_file.exists() else {}
         row = summary.get("experiment") or "none"
         if row == "none":
-            row = IMPLICIT_ROWS.get((summary.get("stage"), summary.get("regime")), "none")
+            key = (summary.get("stage"), summary.get("regime"))
+            row = IMPLICIT_ROWS.get(key, f"stage{key[0]}_{key[1]}")  # not a Table 1 row: heatmaps only
         runs.append(Run(d, summary, config, row))
     if not runs:
         raise ReportError(f"no results: no summary.json under {patterns}; run `robonaldo eval checkpoint=...` "
@@ -328,7 +329,9 @@ def make_report(patterns: list[str], out: Path, trials_csv: Path | None = None, 
         + related + "\n\\end{document}\n"
     (out / "report.tex").write_text(doc)
     compiled = compile_pdf(out / "report.tex")
-    result = {"runs": len(runs), "rows_with_results": list(agg.index), "rows_missing": missing,
+    table_rows = {r["row"] for r in registry()}
+    result = {"runs": len(runs), "rows_with_results": [r for r in agg.index if r in table_rows],
+              "not_in_table1": [r for r in agg.index if r not in table_rows], "rows_missing": missing,
               "figures": [str(p) for p in figures], "latex": compiled}
     (out / "report.json").write_text(json.dumps(result, indent=2))
     return result
