@@ -137,7 +137,7 @@ def train(cfg: Config, run_dir: Path) -> Path:
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        runner.learn(max(remaining, 0), init_at_random_ep_len=True)
+        runner.learn(max(remaining, 0), init_at_random_ep_len=not cfg.resume)  # a resumed run keeps its pace
     except Interrupted as e:
         path = run_dir / f"model_{runner.current_learning_iteration}.pt"
         original_save(str(path), infos)
