@@ -21,6 +21,7 @@ from typing import Optional
 
 import numpy as np
 
+from robonaldo.motion.checks import peak_kick_foot_speed
 from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, validate_arrays
 from robonaldo.motion.kinematics import motion_from_trajectory, quat_conj, quat_mul
 from robonaldo.scene.g1 import body_names, g1_table, joint_names
@@ -186,13 +187,6 @@ def conf_defaults() -> tuple[int, str]:
     return cfg.stage.planner.tau_kick, cfg.robot.kick_foot
 
 
-def kick_foot_peak(motion: Motion) -> tuple[int, float]:
-    """Strike frame = the frame of peak kick-foot speed, and that speed (m/s)."""
-    speed = np.linalg.norm(motion.body_lin_vel_w[:, motion.body_names.index(motion.kick_foot)], axis=-1)
-    frame = int(np.argmax(speed))
-    return frame, float(speed[frame])
-
-
 @dataclass
 class ImportReport:
     motion: Motion
@@ -219,7 +213,7 @@ def motion_from_root_and_joints(root_pos: np.ndarray, root_quat: np.ndarray, joi
     motion = motion_from_trajectory(reorient_positions(root_pos, yaw, origin), reorient_quats(root_quat, yaw),
                                     joint_pos, fps=FPS, source=source, kick_foot=kick_foot,
                                     tau_kick=tau if 0 <= tau < joint_pos.shape[0] else -1)
-    motion.strike_frame, peak = kick_foot_peak(motion)
+    peak, motion.strike_frame = peak_kick_foot_speed(motion)
     return motion.validate(source), yaw, origin, peak
 
 
