@@ -87,9 +87,10 @@ _experiment_command("bench", "bench_task",
                     "Overrides: bench.num_envs=256 bench.steps=100 sim.nthread=2")
 
 
-def not_implemented(what: str, issue: int) -> None:
-    typer.secho(f"robonaldo {what}: not implemented yet (tracked in issue {issue}).", err=True, fg="red")
-    raise typer.Exit(code=2)
+def fail(command: str, message: object, code: int = 1) -> None:
+    """Print ``robonaldo <command>: <message>`` in red on stderr and exit (no traceback)."""
+    typer.secho(f"robonaldo {command}: {message}", err=True, fg="red")
+    raise typer.Exit(code=code)
 
 
 @app.command()
@@ -102,8 +103,7 @@ def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dir
     try:
         result = make_report(results, out, trials)
     except ReportError as e:
-        typer.secho(f"robonaldo report: {e}", err=True, fg="red")
-        raise typer.Exit(code=1)
+        fail("report", e)
     typer.echo(f"{result['runs']} runs -> rows {result['rows_with_results']}")
     typer.echo(f"rows without results (--): {', '.join(result['rows_missing'])}")
     if result["not_in_table1"]:
@@ -144,8 +144,7 @@ def motion_import(
         report = import_motion(file, order, fps, tau_kick=tau_kick)
         path = write_motion(report.motion, out or cached_motion_path(name or file.stem))
     except MotionFormatError as e:
-        typer.secho(f"robonaldo motion import: {e}", err=True, fg="red")
-        raise typer.Exit(code=1)
+        fail("motion import", e)
     for line in report.summary():
         typer.echo(line)
     typer.echo(f"wrote {path}")
@@ -163,8 +162,7 @@ def motion_fetch(
     try:
         path, report = fetch.fetch_official_motion(url or fetch.OFFICIAL_URL, sha256 or fetch.OFFICIAL_SHA256)
     except (MotionFormatError, fetch.MotionFetchError) as e:
-        typer.secho(f"robonaldo motion fetch: {e}", err=True, fg="red")
-        raise typer.Exit(code=1)
+        fail("motion fetch", e)
     for line in report.summary():
         typer.echo(line)
     typer.echo(f"wrote {path}")
@@ -203,13 +201,11 @@ def motion_inspect(
         if ball_pos is not None and len(ball_pos) != 3:
             raise ValueError
     except ValueError:
-        typer.secho(f"robonaldo motion inspect: --ball wants x,y,z, got {ball!r}", err=True, fg="red")
-        raise typer.Exit(code=2)
+        fail("motion inspect", f"--ball wants x,y,z, got {ball!r}", code=2)
     try:
         summary, report = inspect_file(file, out, ball_pos, render)
     except MotionFormatError as e:
-        typer.secho(f"robonaldo motion inspect: {e}", err=True, fg="red")
-        raise typer.Exit(code=1)
+        fail("motion inspect", e)
     for line in summary.lines():
         typer.echo(line)
     typer.echo(f"wrote {report['png']} and {Path(report['png']).with_suffix('.json')}")

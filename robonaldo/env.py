@@ -148,13 +148,9 @@ class SoccerEnv:
         self.kick_foot_vel = self.robot.body_lin_vel_w[:, self.kick_idx]
         self.obs_frame_pos = self.robot.body_pos_w[:, self.obs_frame_idx]
         self.obs_frame_quat = self.robot.body_quat_w[:, self.obs_frame_idx]
-        found = lambda name: self._block(name, s)[:, 0] > 0  # noqa: E731
-        contact = torch.stack([found("contact_left_foot_floor"), found("contact_right_foot_floor")], -1)
-        liftoff = self.feet_contact & ~contact
-        self.short_contact_liftoff = liftoff & (self.contact_time < self.cfg.reward.feet_min_contact_s)
-        self.contact_time = torch.where(contact, self.contact_time + self.step_dt, torch.zeros_like(self.contact_time))
-        self.feet_contact = contact
         count = lambda name: self._block(name, s)[:, 0]  # noqa: E731
+        self.feet_contact_now = torch.stack([count("contact_left_foot_floor") > 0,
+                                             count("contact_right_foot_floor") > 0], -1)
         other = count("contact_robot_floor") - count("contact_left_foot_floor") - count("contact_right_foot_floor") \
             - count("contact_left_hand_floor") - count("contact_right_hand_floor")
         self.undesired_contact = other > 0
@@ -162,6 +158,14 @@ class SoccerEnv:
         kick = self._block("contact_kick_foot_ball", sub)  # [N, k, 4]
         self.kick_contact_found = (kick[..., 0] > 0).any(-1)
         self.kick_contact_force = kick[..., 1:].norm(dim=-1).amax(-1)
+
+    def _update_feet_contact(self) -> None:
+        """Once per step: foot contact, its duration, and lift-offs after a too-short contact."""
+        contact = self.feet_contact_now
+        liftoff = self.feet_contact & ~contact
+        self.short_contact_liftoff = liftoff & (self.contact_time < self.cfg.reward.feet_min_contact_s)
+        self.contact_time = torch.where(contact, self.contact_time + self.step_dt, torch.zeros_like(self.contact_time))
+        self.feet_contact = contact
 
     def _update_reference(self) -> None:
         lib, f = self.motion, self.frame
@@ -190,6 +194,7 @@ class SoccerEnv:
         self.backend.step(self.ctrl)
         self.stalled = (self.backend.time - t_before) < 0.5 * self.step_dt
         self._read_state()
+        self._update_feet_contact()
 
         self.episode_length_buf += 1
         self.frame = (self.frame + 1).clamp(max=self.motion.num_frames - 1)
@@ -268,8 +273,9 @@ class SoccerEnv:
         self.contact_time[ids] = 0.0
         for v in self.episode_sums.values():
             v[ids] = 0.0
-        self._read_state()
+        self._read_state()  # pure reads: the other worlds' contact timers are not advanced again
         self.feet_contact[ids] = False
+        self.short_contact_liftoff[ids] = False
         self._update_reference()
         self.ctrl = self.target_hist[0].clone()
 

@@ -184,7 +184,8 @@ def comparison(agg: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path, area=(8.0, 2.0)) -> list[Path]:
+def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path,
+             area: tuple[float, float]) -> list[Path]:
     """Target-conditioned heatmaps over the goal plane: shot error, peak speed, 1.0 m and 0.5 m success."""
     import matplotlib
 
@@ -225,7 +226,7 @@ def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path
     return paths
 
 
-def real_world_table(trials: pd.DataFrame, launch_speed: float, width: float = 8.0) -> pd.DataFrame:
+def real_world_table(trials: pd.DataFrame, launch_speed: float, width: float) -> pd.DataFrame:
     """Table "Real-world shooting results" format: n_total, n_valid, success over valid launches, shot error and
     speed mean +- std over valid, contact and alive over all attempts; left / center / right by target y."""
     side = np.where(trials.target_y > width / 6, "Left", np.where(trials.target_y < -width / 6, "Right", "Center"))

@@ -55,11 +55,6 @@ def bench_task(cfg: DictConfig) -> None:
     run_bench(_typed(cfg), _run_dir())
 
 
-def _not_yet(what: str, issue: int) -> None:
-    print(f"robonaldo {what}: not implemented yet (tracked in issue {issue}).", file=sys.stderr)
-    raise SystemExit(2)
-
-
 def train_task(cfg: DictConfig) -> None:
     from robonaldo.train import CheckpointMismatch, train
 

@@ -17,9 +17,6 @@ import yaml
 
 from robonaldo.config import Config
 
-CHECKPOINT_KEYS = ("robot", "motion", "env")  # what must match for a checkpoint to load into a config
-
-
 class CheckpointMismatch(RuntimeError):
     pass
 

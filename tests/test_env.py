@@ -164,7 +164,6 @@ def test_instability_resets_the_world_and_is_counted(motion):
     env = make_env(motion, ["dr=none"], n=3)
     try:
         env.step(torch.zeros(3, 29))
-        q = env.backend.qpos.clone()
         qd = env.backend.qvel.clone()
         qd[1, 0] = float("nan")
         env.backend.set_qvel(torch.tensor([1]), qd[1:2])
@@ -172,7 +171,6 @@ def test_instability_resets_the_world_and_is_counted(motion):
         assert done[1] and env.instabilities >= 1
         assert torch.isfinite(obs["actor"]).all() and torch.isfinite(rew).all()
         assert torch.isfinite(env.backend.qvel).all()
-        del q
     finally:
         env.close()
 
@@ -185,5 +183,21 @@ def test_end_effector_termination_uses_stage_threshold(motion):
         env.robot.body_pos_w[0, env.ee_idx[0], 2] += 0.3
         assert terminations.end_effector_height(env, 0.25).tolist()[0] is True
         assert terminations.end_effector_height(env, 0.5).tolist()[0] is False
+    finally:
+        env.close()
+
+
+def test_resetting_one_world_leaves_the_others_contact_timers(motion):
+    """Contact durations advance once per step; a reset of world 1 must not advance world 0's again."""
+    env = make_env(motion, ["dr=none"], n=2)
+    try:
+        for _ in range(3):
+            env.step(torch.zeros(2, 29))
+        before = env.contact_time.clone()
+        contact = env.feet_contact.clone()
+        env._reset(torch.tensor([1]))
+        assert torch.equal(env.contact_time[0], before[0])
+        assert torch.equal(env.feet_contact[0], contact[0])
+        assert not env.feet_contact[1].any() and (env.contact_time[1] == 0).all()
     finally:
         env.close()

@@ -97,7 +97,7 @@ def test_real_world_table_counts_valid_launches():
     trials = pd.DataFrame({"target_y": [3.0, 0.0, 0.0, -3.0], "contact": [True, True, False, True],
                            "alive": [True, True, True, False], "shot_error": [0.4, 0.9, 4.0, 1.5],
                            "peak_speed_post": [8.0, 6.0, 0.0, 0.5]})
-    t = real_world_table(trials, launch_speed=1.0)
+    t = real_world_table(trials, launch_speed=1.0, width=8.0)
     assert t.loc["Overall", "n_total"] == 4 and t.loc["Overall", "n_valid"] == 2
     assert t.loc["Overall", "success_05"] == 50.0 and t.loc["Overall", "success_10"] == 100.0
     assert t.loc["Overall", "contact"] == 75.0 and t.loc["Overall", "alive"] == 75.0
