@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from robonaldo.math import quat_apply_inverse, quat_from_euler_xyz, quat_mul
+from robonaldo.rotations import quat_apply_inverse, quat_from_euler_xyz, quat_mul
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv

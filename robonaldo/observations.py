@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from robonaldo.math import quat_apply_inverse, quat_conj, quat_mul, rot6d
+from robonaldo.rotations import quat_apply_inverse, quat_conj, quat_mul, rot6d
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Callable
 
 import torch
 
-from robonaldo.math import quat_error_angle
+from robonaldo.rotations import quat_error_angle
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from robonaldo.math import quat_apply_inverse
+from robonaldo.rotations import quat_apply_inverse
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from robonaldo.config import MotionCfg
-from robonaldo.math import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
+from robonaldo.rotations import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
                             quat_from_axis_angle, quat_from_euler_xyz, quat_mul, rot6d, yaw_from_quat, yaw_quat)
 from robonaldo.motion.format import MotionFormatError
 from robonaldo.motion.kinematics import motion_from_trajectory

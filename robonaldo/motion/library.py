@@ -16,7 +16,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from robonaldo.config import MotionCfg
-from robonaldo.math import quat_apply, quat_conj, quat_mul, yaw_quat
+from robonaldo.rotations import quat_apply, quat_conj, quat_mul, yaw_quat
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
 
 SAMPLING_MODES = ("adaptive", "uniform", "start")
