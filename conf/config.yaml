@@ -3,6 +3,9 @@ defaults:
   - base_config
   - stage: "1"
   - reward: default
+  - observation: default
+  - termination: default
+  - events: default
   - dr: default
   - ablation: none
   - method: robonaldo
@@ -18,17 +21,7 @@ seed: 0
 env:
   num_envs: 64                # CPU default; the paper trains 4096 on a GPU
   episode_length_s: 10.0      # paper appendix "Simulation": 10 s (500 steps)
-  history: 5                  # Table "Policy observation vector": x5 history
-  # The paper expresses ball and target "in the robot frame" and deploys them in the pelvis frame
-  # (appendix "Perception"); the official training code uses the torso frame for the ball.
-  ball_frame: pelvis
-  # Observation noise: the paper gives none; values of the official code (its section 3).
-  noise: {anchor_pos: 0.05, anchor_ori: 0.05, base_ang_vel: 0.2, joint_pos: 0.01, joint_vel: 0.5,
-          ball_pos: 0.03, target_pos: 0.1}
-  # Reference-state initialisation (BeyondMimic, which the paper follows for Stage 1).
-  rsi: {pos_xy: 0.05, pos_z: 0.01, roll_pitch: 0.1, yaw: 0.2, lin_vel: [0.5, 0.5, 0.2],
-        ang_vel: [0.52, 0.52, 0.78], joint_pos: 0.1}
-  termination: {anchor_ori: 0.8, max_qvel: 1000.0}
+  max_qvel: 1000.0            # rad/s or m/s: above it (or non-finite) the world is unstable and reset
 train:
   max_iterations: 100000      # appendix "PPO": up to 1e5 iterations per stage
   save_interval: 1000         # checkpoints every 1e3

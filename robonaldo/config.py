@@ -23,12 +23,36 @@ class LoggerKind(str, Enum):
 
 
 @dataclass
+class TermCfg:
+    """One row of a term table (mjlab-style): the function of the concept's module named by ``fn``
+    (default: the row's key) with keyword ``params``."""
+
+    fn: Optional[str] = None
+    params: Dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class RewardTermCfg(TermCfg):
+    """A reward term: effective weight = weight x stage group weight x stage.reward_scales[name] (x dt)."""
+
+    weight: float = MISSING
+    sigma: Optional[float] = None      # kernel std sigma_0; divided by stage.sigma_alpha
+    always_active: bool = False        # ignores the group weight (w_reg) of the stage
+
+
+@dataclass
+class ObservationTermCfg(TermCfg):
+    history: bool = False              # kept over observation.history steps (oldest first)
+    noise: Optional[float] = None      # uniform actor noise bound, drawn once per sample; the critic is clean
+
+
+@dataclass
 class ProximityRelaxationCfg:
     """Paper Eq. prox_relax and Table "Proximity-based tracking relaxation scales"."""
 
-    enabled: bool = False
-    d_near: float = 0.35
-    d_far: float = 1.0
+    enabled: bool = MISSING
+    d_near: float = MISSING
+    d_far: float = MISSING
     mu: Dict[str, float] = field(default_factory=dict)
 
 
@@ -36,13 +60,13 @@ class ProximityRelaxationCfg:
 class PlannerCfg:
     """Paper appendix "Heuristic planner"."""
 
-    enabled: bool = False
-    horizon_s: float = 0.4
-    r_thr: float = 0.25
-    h_max: float = 0.75
-    tau_kick: int = 240
-    window: int = 10
-    p_offset: List[float] = field(default_factory=lambda: [0.15, -0.1])
+    enabled: bool = MISSING
+    horizon_s: float = MISSING
+    r_thr: float = MISSING
+    h_max: float = MISSING
+    tau_kick: int = MISSING
+    window: int = MISSING
+    p_offset: List[float] = MISSING
 
 
 @dataclass
@@ -55,212 +79,173 @@ class StageCfg:
     w_task: float = MISSING
     w_reg: float = MISSING
     w_motion_loco: Optional[float] = None
-    sigma_alpha: float = 1.0
-    ball_spawn_xy: float = 0.0
-    ball_speed_xy: float = 0.0
+    sigma_alpha: float = MISSING
+    reward_scales: Dict[str, float] = field(default_factory=dict)   # per-term "(1.0/x)" scales of this stage
+    ball_spawn_xy: float = MISSING
+    ball_speed_xy: float = MISSING
     eef_dz_termination: float = MISSING
     anchor_dz_termination: float = MISSING
-    shot_threshold: float = 0.5
+    shot_threshold: float = MISSING
     init_from_stage: Optional[int] = None
-    proximity_relaxation: ProximityRelaxationCfg = field(default_factory=ProximityRelaxationCfg)
-    planner: PlannerCfg = field(default_factory=PlannerCfg)
-
-
-@dataclass
-class RewardTermCfg:
-    weight: float = MISSING
-    sigma: Optional[float] = None
-    stage3_scale: float = 1.0
-    always_active: bool = False
-
-
-@dataclass
-class InteractionCfg:
-    """Constants of the Instant Interaction Reward factors (paper Eq. factors)."""
-
-    sigma_f: float = 1.0
-    sigma_g: float = 2.0
-    v_min: float = 2.0
-    f_thresh: float = 2.0
-    distance_sigma: float = 0.5       # m, ankle-ball / torso-ball distance terms
-    torso_ball_offset: float = 0.3    # m, torso-ball distance below which the term saturates
+    proximity_relaxation: Optional[ProximityRelaxationCfg] = None
+    planner: Optional[PlannerCfg] = None
 
 
 @dataclass
 class RewardCfg:
-    """Paper appendix Table "Reward terms"."""
+    """Paper appendix Table "Reward terms": three term tables, each term a function of rewards.py."""
 
-    scale_by_dt: bool = True
+    scale_by_dt: bool = MISSING
     motion: Dict[str, RewardTermCfg] = field(default_factory=dict)
     task: Dict[str, RewardTermCfg] = field(default_factory=dict)
     reg: Dict[str, RewardTermCfg] = field(default_factory=dict)
-    goal_burst_steps: int = 10
-    goal_burst_delay_steps: int = 100
-    feet_min_contact_s: float = 0.25
-    interaction: InteractionCfg = field(default_factory=InteractionCfg)
+    goal_burst_steps: int = MISSING
+    goal_reset_delay_steps: int = MISSING
+    feet_min_contact_s: float = MISSING
+
+
+@dataclass
+class ObservationCfg:
+    """Paper appendix Table "Policy observation vector": the actor's terms in order, the critic's extras."""
+
+    history: int = MISSING
+    actor_dim: int = MISSING           # the paper's total, checked when the environment is built
+    critic_dim: int = MISSING
+    actor: Dict[str, ObservationTermCfg] = field(default_factory=dict)
+    critic_extra: Dict[str, ObservationTermCfg] = field(default_factory=dict)
+
+
+@dataclass
+class EventsCfg:
+    """Reset samplers of training episodes (functions of events.py): start frame, robot state, ball, target."""
+
+    start_frame: TermCfg = MISSING
+    robot_state: TermCfg = MISSING
+    ball: TermCfg = MISSING
+    target: TermCfg = MISSING
 
 
 @dataclass
 class DrCfg:
-    """Paper appendix "Domain randomization"."""
+    """Paper appendix "Domain randomization" as event tables of events.py: ``reset`` terms are drawn per
+    episode, ``interval`` terms on their own timers."""
 
-    enabled: bool = True
-    static_friction: List[float] = field(default_factory=lambda: [1.0, 1.0])
-    dynamic_friction: List[float] = field(default_factory=lambda: [1.0, 1.0])
-    restitution: List[float] = field(default_factory=lambda: [0.0, 0.0])
-    joint_default_offset: float = 0.0
-    torso_com_offset: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    actuator_delay_steps: List[int] = field(default_factory=lambda: [0, 0])
-    push_interval_s: List[float] = field(default_factory=lambda: [1.0, 3.0])
-    push_lin_vel: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    push_ang_vel: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    reset: Dict[str, TermCfg] = field(default_factory=dict)
+    interval: Dict[str, TermCfg] = field(default_factory=dict)
 
 
 @dataclass
 class AblationCfg:
-    name: str = "none"
+    name: str = MISSING
 
 
 @dataclass
 class PpoCfg:
     """Paper appendix "PPO (RSL-RL)"."""
 
-    clip_param: float = 0.2
-    entropy_coef: float = 0.001
-    value_loss_coef: float = 1.0
-    use_clipped_value_loss: bool = True
-    num_learning_epochs: int = 5
-    num_mini_batches: int = 4
-    num_steps_per_env: int = 24
-    learning_rate: float = 2.0e-5
-    schedule: str = "adaptive"
-    desired_kl: float = 0.01
-    gamma: float = 0.99
-    lam: float = 0.95
-    max_grad_norm: float = 1.0
-    actor_hidden_dims: List[int] = field(default_factory=lambda: [512, 256, 128])
-    critic_hidden_dims: List[int] = field(default_factory=lambda: [512, 256, 128])
-    activation: str = "elu"
-    obs_normalization: bool = True
-    init_noise_std: float = 1.0
+    clip_param: float = MISSING
+    entropy_coef: float = MISSING
+    value_loss_coef: float = MISSING
+    use_clipped_value_loss: bool = MISSING
+    num_learning_epochs: int = MISSING
+    num_mini_batches: int = MISSING
+    num_steps_per_env: int = MISSING
+    learning_rate: float = MISSING
+    schedule: str = MISSING
+    desired_kl: float = MISSING
+    gamma: float = MISSING
+    lam: float = MISSING
+    max_grad_norm: float = MISSING
+    actor_hidden_dims: List[int] = MISSING
+    critic_hidden_dims: List[int] = MISSING
+    activation: str = MISSING
+    obs_normalization: bool = MISSING
+    init_noise_std: float = MISSING
 
 
 @dataclass
 class MethodCfg:
-    name: str = "robonaldo"
-    use_reference: bool = True
+    name: str = MISSING
+    use_reference: bool = MISSING
     ppo: PpoCfg = field(default_factory=PpoCfg)
 
 
 @dataclass
 class RegimeCfg:
-    """Paper section "Setup and metrics"."""
+    """Paper section "Setup and metrics": the evaluation episodes' samplers replace ``events``' of training."""
 
     name: str = MISSING
-    ball_square: float = 1.0
-    ball_speed: List[float] = field(default_factory=lambda: [0.0, 0.0])
-    incoming_half_angle_deg: float = 60.0
-    arrival_jitter_s: float = 0.25
-    start_before_strike_s: Optional[float] = None   # None: episodes start at eval.start_frame
+    events: Dict[str, TermCfg] = field(default_factory=dict)
 
 
 @dataclass
 class SimCfg:
-    backend: str = "cpu"
-    timestep: float = 0.005
-    decimation: int = 4
-    nthread: int = 0
-    integrator: str = "implicitfast"
-    cone: str = "pyramidal"
-    solver: str = "newton"
-    iterations: int = 10
-    ls_iterations: int = 20
-    tolerance: float = 1e-8
-    ls_tolerance: float = 0.01
+    backend: str = MISSING
+    timestep: float = MISSING
+    decimation: int = MISSING
+    nthread: int = MISSING
+    torch_threads: int = MISSING
+    integrator: str = MISSING
+    cone: str = MISSING
+    solver: str = MISSING
+    iterations: int = MISSING
+    ls_iterations: int = MISSING
+    tolerance: float = MISSING
+    ls_tolerance: float = MISSING
 
 
 @dataclass
 class MotionCfg:
     name: str = MISSING
     file: Optional[str] = None
-    sampling: str = "adaptive"
-    adaptive_kernel_size: int = 1
-    adaptive_lambda: float = 0.8
-    adaptive_uniform_ratio: float = 0.1
-    adaptive_alpha: float = 0.001
+    sampling: str = MISSING
+    after_last_frame: str = MISSING
+    adaptive_kernel_size: int = MISSING
+    adaptive_lambda: float = MISSING
+    adaptive_uniform_ratio: float = MISSING
+    adaptive_alpha: float = MISSING
 
 
 @dataclass
 class RobotCfg:
-    name: str = "g1"
-    natural_frequency_hz: float = 10.0
-    damping_ratio: float = 2.0
-    action_scale_factor: float = 0.25
-    soft_joint_limit_factor: float = 0.9
-    init_height: float = 0.76
+    name: str = MISSING
+    natural_frequency_hz: float = MISSING
+    damping_ratio: float = MISSING
+    action_scale_factor: float = MISSING
+    soft_joint_limit_factor: float = MISSING
+    init_height: float = MISSING
     default_joint_pos: Dict[str, float] = field(default_factory=dict)
-    anchor_body: str = "torso_link"
+    root_body: str = MISSING
+    anchor_body: str = MISSING
     tracked_bodies: List[str] = field(default_factory=list)
     ee_bodies: List[str] = field(default_factory=list)
     feet_bodies: List[str] = field(default_factory=list)
-    kick_foot: str = "right_ankle_roll_link"
+    hand_bodies: List[str] = field(default_factory=list)
+    feet_sites: List[str] = field(default_factory=list)
+    imu_site: str = MISSING
+    kick_foot: str = MISSING
+    support_foot: str = MISSING
 
 
 @dataclass
 class SceneCfg:
-    ball_radius: float = 0.115
-    ball_mass: float = 0.41
-    ball_solref: List[float] = field(default_factory=lambda: [-20000.0, -1.5])
-    ball_solimp: List[float] = field(default_factory=lambda: [0.9, 0.95, 0.001, 0.5, 2.0])
-    ball_priority: int = 2
-    ball_friction: List[float] = field(default_factory=lambda: [0.5, 0.005, 0.0001])
-    ball_nominal: List[float] = field(default_factory=lambda: [1.0, -0.2, 0.115])
-    floor_friction: float = 1.0
-    goal_plane_x: float = 5.0
-    target_area: List[float] = field(default_factory=lambda: [8.0, 2.0])
-
-
-@dataclass
-class ObsNoiseCfg:
-    """Uniform additive noise bounds of the actor observation (the critic is noise-free)."""
-
-    anchor_pos: float = 0.05
-    anchor_ori: float = 0.05
-    base_ang_vel: float = 0.2
-    joint_pos: float = 0.01
-    joint_vel: float = 0.5
-    ball_pos: float = 0.03
-    target_pos: float = 0.1
-
-
-@dataclass
-class RsiCfg:
-    """Reference-state initialisation noise (BeyondMimic; beyondmimic-in-mjlab section 3.5)."""
-
-    pos_xy: float = 0.05
-    pos_z: float = 0.01
-    roll_pitch: float = 0.1
-    yaw: float = 0.2
-    lin_vel: List[float] = field(default_factory=lambda: [0.5, 0.5, 0.2])
-    ang_vel: List[float] = field(default_factory=lambda: [0.52, 0.52, 0.78])
-    joint_pos: float = 0.1
-
-
-@dataclass
-class TerminationCfg:
-    anchor_ori: float = 0.8          # |g_z^ref - g_z^rob| of gravity projected in the anchor frame
-    max_qvel: float = 1000.0         # a simulation instability: |qvel| above this (or non-finite) resets the world
+    ball_radius: float = MISSING
+    ball_mass: float = MISSING
+    ball_solref: List[float] = MISSING
+    ball_solimp: List[float] = MISSING
+    ball_priority: int = MISSING
+    ball_friction: List[float] = MISSING
+    ball_nominal: List[float] = MISSING
+    floor_friction: float = MISSING
+    goal_plane_x: float = MISSING
+    target_area: List[float] = MISSING
 
 
 @dataclass
 class EnvCfg:
-    num_envs: int = 64
-    episode_length_s: float = 10.0
-    history: int = 5
-    ball_frame: str = "pelvis"
-    noise: ObsNoiseCfg = field(default_factory=ObsNoiseCfg)
-    rsi: RsiCfg = field(default_factory=RsiCfg)
-    termination: TerminationCfg = field(default_factory=TerminationCfg)
+    num_envs: int = MISSING
+    episode_length_s: float = MISSING
+    max_qvel: float = MISSING          # a simulation instability: |qvel| above this (or non-finite) resets the world
 
 
 @dataclass
@@ -323,6 +308,9 @@ class Config:
     init_from: Optional[str] = None
     logger: LoggerKind = LoggerKind.wandb
     env: EnvCfg = field(default_factory=EnvCfg)
+    observation: ObservationCfg = field(default_factory=ObservationCfg)
+    termination: Dict[str, TermCfg] = field(default_factory=dict)
+    events: EventsCfg = field(default_factory=EventsCfg)
     train: TrainCfg = field(default_factory=TrainCfg)
     eval: EvalCfg = field(default_factory=EvalCfg)
     bench: BenchCfg = field(default_factory=BenchCfg)
@@ -355,6 +343,8 @@ def check_known_keys(cfg: DictConfig, schema: type = Config, path: str = "") -> 
     """Reject keys that are not fields of the schema (``+new_key=...`` additions)."""
     if not dataclasses.is_dataclass(schema):
         return
+    if cfg._is_none():
+        return
     fields = {f.name: f for f in dataclasses.fields(schema)}
     unknown = sorted(k for k in cfg.keys() if k not in fields and k != "hydra")
     if unknown:
@@ -367,7 +357,7 @@ def check_known_keys(cfg: DictConfig, schema: type = Config, path: str = "") -> 
         if name not in cfg:
             continue
         sub = cfg._get_node(name)
-        t = hints.get(name)
+        t = _unwrap_optional(hints.get(name))
         if isinstance(sub, DictConfig) and dataclasses.is_dataclass(t):
             check_known_keys(sub, t, f"{path}.{name}" if path else name)
         elif isinstance(sub, DictConfig) and _dict_value_type(t) is not None:
@@ -384,6 +374,15 @@ def _resolved_hints(schema: type) -> Dict[str, Any]:
     return typing.get_type_hints(schema)
 
 
+def _unwrap_optional(t: Any) -> Any:
+    import typing
+
+    if typing.get_origin(t) is typing.Union:
+        args = [a for a in typing.get_args(t) if a is not type(None)]
+        return args[0] if len(args) == 1 else t
+    return t
+
+
 def _dict_value_type(t: Any) -> Optional[type]:
     import typing
 
@@ -398,3 +397,19 @@ def to_object(cfg: DictConfig) -> Config:
     check_known_keys(cfg)
     plain = OmegaConf.masked_copy(cfg, [k for k in cfg.keys() if k != "hydra"]) if "hydra" in cfg else cfg
     return OmegaConf.to_object(plain)  # type: ignore[return-value]
+
+
+def packaged_group(group: str, option: str, schema: type):
+    """One packaged group file (conf/<group>/<option>.yaml) validated against its schema, without composing the
+    whole config: for library code that needs, say, the robot, and takes no overrides."""
+    from importlib import resources
+
+    text = resources.files("robonaldo.conf").joinpath(group, f"{option}.yaml").read_text()
+    node = OmegaConf.merge(OmegaConf.structured(schema), OmegaConf.create(text))
+    check_known_keys(node, schema, group)
+    return OmegaConf.to_object(node)
+
+
+def default_robot() -> "RobotCfg":
+    """The packaged robot (conf/robot/g1.yaml)."""
+    return packaged_group("robot", "g1", RobotCfg)

@@ -1,4 +1,13 @@
-"""Resets and domain randomization (paper appendix "Domain randomization"; BeyondMimic RSI)."""
+"""Resets and domain randomization (paper appendix "Domain randomization"; BeyondMimic RSI).
+
+Three kinds of term, each selected by a table in conf/ and called with its ``params``:
+- samplers (conf/events, replaced per evaluation regime by conf/regime): ``start_frame(env, n)``,
+  ``robot_state(env, frames)``, ``ball(env, n, frames)``, ``target(env, n)``; they return new state and
+  change nothing;
+- reset randomizations (conf/dr ``reset``): ``fn(env, ids, **params)``, drawn per episode;
+- interval randomizations (conf/dr ``interval``): ``fn(env, due, **params)`` with ``due`` a bool mask [N].
+Every random draw uses ``env.gen`` on ``env.device``.
+"""
 
 from __future__ import annotations
 
@@ -13,30 +22,51 @@ if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
 
 
-def uniform(gen: torch.Generator, shape, low, high, device="cpu") -> torch.Tensor:
-    low = torch.as_tensor(low, dtype=torch.float32, device=device)
-    high = torch.as_tensor(high, dtype=torch.float32, device=device)
-    return low + (high - low) * torch.rand(shape, generator=gen, device=device)
+def uniform(env: "SoccerEnv", shape, low, high) -> torch.Tensor:
+    low = torch.as_tensor(low, dtype=torch.float32, device=env.device)
+    high = torch.as_tensor(high, dtype=torch.float32, device=env.device)
+    return low + (high - low) * torch.rand(shape, generator=env.gen, device=env.device)
 
 
-def sym(gen, shape, bound, device="cpu") -> torch.Tensor:
-    b = torch.as_tensor(bound, dtype=torch.float32, device=device)
-    return uniform(gen, shape, -b, b, device)
+def sym(env: "SoccerEnv", shape, bound) -> torch.Tensor:
+    b = torch.as_tensor(bound, dtype=torch.float32, device=env.device)
+    return uniform(env, shape, -b, b)
 
 
-def reference_state(env: "SoccerEnv", ids: torch.Tensor, frames: torch.Tensor):
-    """RSI: the reference pelvis pose and joints at ``frames`` plus BeyondMimic's noise."""
-    lib, rsi, gen, dev = env.motion, env.cfg.env.rsi, env.gen, env.device
-    n = ids.numel()
-    pos = lib.body_pos_w(frames)[:, 0].clone()
-    quat = lib.body_quat_w(frames)[:, 0]
-    pos[:, :2] += sym(gen, (n, 2), rsi.pos_xy, dev)
-    pos[:, 2] += sym(gen, (n,), rsi.pos_z, dev)
-    rpy = sym(gen, (n, 3), [rsi.roll_pitch, rsi.roll_pitch, rsi.yaw], dev)
+# -- samplers: start frame -------------------------------------------------------------------------------------
+
+def sampled_start_frame(env: "SoccerEnv", n: int) -> torch.Tensor:
+    """BeyondMimic's start-frame sampling (motion.sampling: adaptive, uniform or start)."""
+    return env.motion.sample_start(n, env.gen)
+
+
+def fixed_start_frame(env: "SoccerEnv", n: int, frame: int) -> torch.Tensor:
+    return torch.full((n,), frame, dtype=torch.long, device=env.device)
+
+
+def frames_before_strike(env: "SoccerEnv", n: int, lead_s: float) -> torch.Tensor:
+    """Start ``lead_s`` before the reference's strike frame (frame 0 for a motion without one)."""
+    strike = env.motion_strike_frame
+    frame = max(strike - int(round(lead_s / env.step_dt)), 0) if strike >= 0 else 0
+    return fixed_start_frame(env, n, frame)
+
+
+# -- samplers: robot -----------------------------------------------------------------------------------------------
+
+def reference_state_init(env: "SoccerEnv", frames: torch.Tensor, pos_xy: float, pos_z: float, roll_pitch: float,
+                         yaw: float, lin_vel, ang_vel, joint_pos: float):
+    """RSI: the reference root pose and joints at ``frames`` plus BeyondMimic's uniform noise. Returns the
+    robot's (qpos [n, 7 + nj], qvel [n, 6 + nj]), float32 on the env device."""
+    lib, n, root = env.motion, frames.numel(), env.root_idx
+    pos = lib.body_pos_w(frames)[:, root].clone()
+    quat = lib.body_quat_w(frames)[:, root]
+    pos[:, :2] += sym(env, (n, 2), pos_xy)
+    pos[:, 2] += sym(env, (n,), pos_z)
+    rpy = sym(env, (n, 3), [roll_pitch, roll_pitch, yaw])
     quat = quat_mul(quat_from_euler_xyz(rpy[:, 0], rpy[:, 1], rpy[:, 2]), quat)
-    lin = lib.body_lin_vel_w(frames)[:, 0] + sym(gen, (n, 3), rsi.lin_vel, dev)
-    ang_w = lib.body_ang_vel_w(frames)[:, 0] + sym(gen, (n, 3), rsi.ang_vel, dev)
-    jp = lib.joint_pos(frames) + sym(gen, (n, env.num_actions), rsi.joint_pos, dev)
+    lin = lib.body_lin_vel_w(frames)[:, root] + sym(env, (n, 3), lin_vel)
+    ang_w = lib.body_ang_vel_w(frames)[:, root] + sym(env, (n, 3), ang_vel)
+    jp = lib.joint_pos(frames) + sym(env, (n, env.num_actions), joint_pos)
     jp = torch.maximum(torch.minimum(jp, env.soft_limits[:, 1]), env.soft_limits[:, 0])
     jv = lib.joint_vel(frames)
     qpos = torch.cat([pos, quat, jp], dim=-1)
@@ -44,37 +74,44 @@ def reference_state(env: "SoccerEnv", ids: torch.Tensor, frames: torch.Tensor):
     return qpos, qvel
 
 
-def ball_and_target(env: "SoccerEnv", n: int):
-    """Ball around the nominal position with the stage's range and speed (Table "Three-stage curriculum");
-    target uniform on the goal plane's 8 m x 2 m area."""
-    sc, st, gen, dev = env.cfg.scene, env.cfg.stage, env.gen, env.device
-    ball = torch.tensor(sc.ball_nominal, dtype=torch.float32, device=dev).repeat(n, 1)
-    ball[:, :2] += sym(gen, (n, 2), st.ball_spawn_xy, dev)
-    speed = uniform(gen, (n,), 0.0, st.ball_speed_xy, dev)
-    heading = uniform(gen, (n,), -math.pi, math.pi, dev)
+# -- samplers: ball and target -------------------------------------------------------------------------------------
+
+def stage_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, spawn_xy: float, speed_xy: float):
+    """Ball around the nominal ball within +-spawn_xy, rolling at U(0, speed_xy) in a uniform heading
+    (Table "Three-stage curriculum")."""
+    ball = env.ball_nominal.repeat(n, 1)
+    ball[:, :2] += sym(env, (n, 2), spawn_xy)
+    speed = uniform(env, (n,), 0.0, speed_xy)
+    heading = uniform(env, (n,), -math.pi, math.pi)
     vel = torch.stack([speed * torch.cos(heading), speed * torch.sin(heading), torch.zeros_like(speed)], -1)
-    width, height = sc.target_area
-    target = torch.stack([torch.full((n,), sc.goal_plane_x, device=dev), sym(gen, (n,), width / 2, dev),
-                          uniform(gen, (n,), 0.0, height, dev)], dim=-1)
-    return ball, vel, target
+    return ball, vel
 
 
-def regime_ball(env: "SoccerEnv", n: int, start_frames: torch.Tensor):
-    """Evaluation ball (paper "Setup and metrics"): free-kick, a stationary ball in a ``ball_square`` square
-    around the nominal ball; moving, a ground ball launched at U(ball_speed) toward a random point of that
-    square, arriving at the reference's strike time (+- jitter) from within +-incoming_half_angle of -x."""
-    sc, rg, gen, dev = env.cfg.scene, env.cfg.regime, env.gen, env.device
-    aim = torch.tensor(sc.ball_nominal, dtype=torch.float32, device=dev).repeat(n, 1)
-    aim[:, :2] += sym(gen, (n, 2), rg.ball_square / 2, dev)
-    speed = uniform(gen, (n,), rg.ball_speed[0], rg.ball_speed[1], dev)
-    heading = math.pi + sym(gen, (n,), math.radians(rg.incoming_half_angle_deg), dev)
+def regime_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, square: float, speed, incoming_half_angle_deg: float,
+                arrival_jitter_s: float):
+    """Evaluation ball (paper "Setup and metrics"): aimed at a random point of a ``square`` around the nominal
+    ball, launched at U(speed) from within +-incoming_half_angle of -x, arriving at the reference's strike time
+    (+- jitter). A zero speed gives the free kick's stationary ball at the aim point."""
+    aim = env.ball_nominal.repeat(n, 1)
+    aim[:, :2] += sym(env, (n, 2), square / 2)
+    v = uniform(env, (n,), speed[0], speed[1])
+    heading = math.pi + sym(env, (n,), math.radians(incoming_half_angle_deg))
     direction = torch.stack([torch.cos(heading), torch.sin(heading), torch.zeros_like(heading)], -1)
-    strike = env.motion_strike_frame if env.motion_strike_frame >= 0 else 0
-    t_arrive = ((strike - start_frames).clamp(min=0).float() * env.step_dt + sym(gen, (n,), rg.arrival_jitter_s, dev))
-    ball = aim - direction * (speed * t_arrive.clamp(min=0.0))[:, None]
-    ball[:, 2] = sc.ball_radius
-    return ball, direction * speed[:, None]
+    strike = max(env.motion_strike_frame, 0)
+    t_arrive = (strike - frames).clamp(min=0).float() * env.step_dt + sym(env, (n,), arrival_jitter_s)
+    ball = aim - direction * (v * t_arrive.clamp(min=0.0))[:, None]
+    ball[:, 2] = env.ball_radius
+    return ball, direction * v[:, None]
 
+
+def goal_area_target(env: "SoccerEnv", n: int) -> torch.Tensor:
+    """Uniform on the goal plane's target area (scene.target_area: width along y centred on 0, height from 0)."""
+    width, height = env.target_area
+    return torch.stack([torch.full((n,), env.goal_plane_x, device=env.device), sym(env, (n,), width / 2),
+                        uniform(env, (n,), 0.0, height)], dim=-1)
+
+
+# -- reset randomizations (per episode) ------------------------------------------------------------------------------
 
 def restitution_to_dampratio(e: torch.Tensor) -> torch.Tensor:
     """MuJoCo has no restitution: a spring-damper contact with damping ratio z bounces with
@@ -83,45 +120,50 @@ def restitution_to_dampratio(e: torch.Tensor) -> torch.Tensor:
     return (-ln / torch.sqrt(math.pi**2 + ln**2)).clamp(max=1.0)
 
 
-def startup_randomization(env: "SoccerEnv") -> None:
-    """Per-world model variations, made once: robot friction and restitution, torso CoM offset.
-    (The paper samples per episode; rebuilding models at every reset would cost more than the step.)"""
-    dr, m, gen, n = env.cfg.dr, env.scene.model, env.gen, env.num_envs
-    ids = torch.arange(n)
-    robot_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and m.body_rootid[m.geom_bodyid[g]] ==
-                   m.body("pelvis").id]
-    fr = m.geom_friction[robot_geoms].copy()
-    fric = uniform(gen, (n, 1), *dr.dynamic_friction)
-    vals = torch.as_tensor(fr, dtype=torch.float32).repeat(n, 1, 1)
-    vals[:, :, 0] = fric
-    env.backend.set_model_field("geom_friction", ids, vals, index=robot_geoms)
-    solref = torch.as_tensor(m.geom_solref[robot_geoms], dtype=torch.float32).repeat(n, 1, 1)
-    solref[:, :, 1] = restitution_to_dampratio(uniform(gen, (n, 1), *dr.restitution))
-    env.backend.set_model_field("geom_solref", ids, solref, index=robot_geoms)
-    torso = m.body("torso_link").id
-    ipos = torch.as_tensor(m.body_ipos[torso], dtype=torch.float32) + sym(gen, (n, 3), dr.torso_com_offset)
-    env.backend.set_model_field("body_ipos", ids, ipos, index=torso)
+def randomize_robot_contact(env: "SoccerEnv", ids: torch.Tensor, static_friction, dynamic_friction,
+                            restitution) -> None:
+    """Robot geoms' friction and bounce. MuJoCo has one sliding coefficient: the dynamic draw, kept <= the
+    static one (PhysX's consistent materials); restitution becomes the contact's damping ratio."""
+    n, geoms, m = ids.numel(), env.scene.robot_geoms, env.scene.model
+    static = uniform(env, (n, 1), *static_friction)
+    mu = torch.minimum(uniform(env, (n, 1), *dynamic_friction), static)
+    friction = torch.as_tensor(m.geom_friction[geoms], dtype=torch.float32, device=env.device).repeat(n, 1, 1)
+    friction[:, :, 0] = mu
+    env.backend.set_model_field("geom_friction", ids, friction, index=geoms)
+    solref = torch.as_tensor(m.geom_solref[geoms], dtype=torch.float32, device=env.device).repeat(n, 1, 1)
+    solref[:, :, 1] = restitution_to_dampratio(uniform(env, (n, 1), *restitution))
+    env.backend.set_model_field("geom_solref", ids, solref, index=geoms)
 
 
-def episode_randomization(env: "SoccerEnv", ids: torch.Tensor) -> None:
-    """Per episode: joint default offsets (encoder bias) and the actuator command delay."""
-    dr, n = env.cfg.dr, ids.numel()
-    env.encoder_bias[ids] = sym(env.gen, (n, env.num_actions), dr.joint_default_offset, env.device)
-    lo, hi = dr.actuator_delay_steps
-    env.delay[ids] = torch.randint(lo, hi + 1, (n,), generator=env.gen, device=env.device)
-    env.push_timer[ids] = uniform(env.gen, (n,), *dr.push_interval_s, env.device)
+def randomize_torso_com(env: "SoccerEnv", ids: torch.Tensor, offset) -> None:
+    """Torso (anchor body) centre of mass moved by U(+-offset) in its body frame."""
+    torso = env.scene.body_id(env.layout.anchor_body)
+    ipos = torch.as_tensor(env.scene.model.body_ipos[torso], dtype=torch.float32, device=env.device)
+    env.backend.set_model_field("body_ipos", ids, ipos + sym(env, (ids.numel(), 3), offset), index=torso)
 
 
-def push_robots(env: "SoccerEnv") -> None:
-    """Random base pushes every 1-3 s: root velocity += U(ranges) (world linear, body angular)."""
-    dr = env.cfg.dr
-    env.push_timer -= env.step_dt
-    due = (env.push_timer <= 0).nonzero().flatten()
-    if due.numel() == 0:
-        return
-    n = due.numel()
-    qvel = env.backend.qvel[due].clone()
-    qvel[:, 0:3] += sym(env.gen, (n, 3), dr.push_lin_vel).double()
-    qvel[:, 3:6] += sym(env.gen, (n, 3), dr.push_ang_vel).double()
-    env.backend.set_qvel(due, qvel)
-    env.push_timer[due] = uniform(env.gen, (n,), *dr.push_interval_s, env.device)
+def randomize_joint_default_offset(env: "SoccerEnv", ids: torch.Tensor, bound: float) -> None:
+    """Joint default offsets (an encoder bias the policy must tolerate)."""
+    env.encoder_bias[ids] = sym(env, (ids.numel(), env.num_actions), bound)
+
+
+def randomize_actuator_delay(env: "SoccerEnv", ids: torch.Tensor, steps) -> None:
+    """The command reaches the actuators U{steps} control steps late."""
+    env.delay[ids] = torch.randint(steps[0], steps[1] + 1, (ids.numel(),), generator=env.gen, device=env.device)
+
+
+def max_delay_steps(dr_reset: dict) -> int:
+    """The longest command delay the reset table can draw (sizes the command history)."""
+    term = dr_reset.get("randomize_actuator_delay")
+    return int(term.params["steps"][1]) if term is not None else 0
+
+
+# -- interval randomizations -----------------------------------------------------------------------------------------
+
+def push_robot(env: "SoccerEnv", due: torch.Tensor, lin_vel, ang_vel) -> None:
+    """Random base pushes: root velocity += U(ranges) (world linear, body angular) where ``due``."""
+    n = env.num_envs
+    delta = torch.cat([sym(env, (n, 3), lin_vel), sym(env, (n, 3), ang_vel)], dim=-1) * due[:, None]
+    qvel = env.backend.qvel.clone()  # the backend's precision: worlds not due are written back unchanged
+    qvel[:, 0:6] += delta.to(qvel)
+    env.backend.set_qvel(env.all_ids, qvel)

@@ -21,6 +21,7 @@ class SoccerState:
     crossed: torch.Tensor            # [N] bool: the ball crossed the goal plane after contact
     cross_point: torch.Tensor        # [N, 3]
     success: torch.Tensor            # [N] bool: post-contact min distance within the stage threshold
+    success_step: torch.Tensor       # [N] long: step of the success (-1 none)
     burst_left: torch.Tensor         # [N] long: remaining goal-burst steps
     peak_speed: torch.Tensor         # [N] peak post-contact ball speed
     peak_speed_any: torch.Tensor     # [N] peak ball speed over the whole episode (incoming speed included)
@@ -28,13 +29,14 @@ class SoccerState:
     ball_at_contact: torch.Tensor    # [N, 3] ball position at the first contact
     direction_cos: torch.Tensor      # [N] PAiD's ball-direction cosine, ``direction_delay`` steps after contact
 
-    _fill = {"contact_step": -1, "min_dist_all": _INF, "min_dist_post": _INF, "direction_cos": float("nan")}
+    _fill = {"contact_step": -1, "success_step": -1, "min_dist_all": _INF, "min_dist_post": _INF, "direction_cos": float("nan")}
 
     @classmethod
     def zeros(cls, n: int, device) -> "SoccerState":
         shapes = {"cross_point": (n, 3), "ball_at_contact": (n, 3)}
         dtypes = {"contacted": torch.bool, "crossed": torch.bool, "success": torch.bool,
-                  "contact_step": torch.long, "burst_left": torch.long}
+                  "contact_step": torch.long, "success_step": torch.long,
+                  "burst_left": torch.long}
         return cls(**{f.name: torch.full(shapes.get(f.name, (n,)), cls._fill.get(f.name, 0),
                                          dtype=dtypes.get(f.name, torch.float32), device=device)
                       for f in fields(cls)})
@@ -45,8 +47,9 @@ class SoccerState:
 
     def update(self, *, step: torch.Tensor, ball_pos: torch.Tensor, ball_vel: torch.Tensor, target: torch.Tensor,
                kick_contact_found: torch.Tensor, kick_force: torch.Tensor, goal_plane_x: float,
-               shot_threshold: float, burst_steps: int, direction_delay: int = 5) -> None:
-        """Fold one control step into the state (per world, no Python loop)."""
+               shot_threshold: float, burst_steps: int, direction_delay: int = 5, round_reset_delay: int = 0) -> None:
+        """Fold one control step into the state (per world, no Python loop). ``round_reset_delay`` > 0: that
+        many steps after a success the shot round is cleared (paper "delay 100"), so a later shot can score."""
         self.kick_force = kick_force
         new_contact = kick_contact_found & ~self.contacted
         self.contact_step = torch.where(new_contact, step, self.contact_step)
@@ -64,6 +67,7 @@ class SoccerState:
         self.crossed = self.crossed | crossing
         newly = post & ~self.success & (self.min_dist_post <= shot_threshold)
         self.success = self.success | newly
+        self.success_step = torch.where(newly, step, self.success_step)
         self.burst_left = torch.where(newly, torch.full_like(self.burst_left, burst_steps),
                                       (self.burst_left - 1).clamp(min=0))
         at_delay = post & (step == self.contact_step + direction_delay)
@@ -71,3 +75,15 @@ class SoccerState:
         v = ball_vel[:, :2]
         cos = (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
         self.direction_cos = torch.where(at_delay, cos, self.direction_cos)
+        if round_reset_delay > 0:
+            self.reset_round(self.success & (step >= self.success_step + round_reset_delay))
+
+    ROUND = ("contacted", "contact_step", "min_dist_all", "min_dist_post", "crossed", "cross_point", "success",
+             "success_step", "peak_speed", "ball_at_contact", "direction_cos")
+
+    def reset_round(self, mask: torch.Tensor) -> None:
+        """Clear the shot round (contact, minima, crossing, success) where ``mask``; the burst runs out."""
+        for name in self.ROUND:
+            x = getattr(self, name)
+            fill = torch.full_like(x, self._fill.get(name, 0))
+            setattr(self, name, torch.where(mask.view(-1, *([1] * (x.dim() - 1))), fill, x))

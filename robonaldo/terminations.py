@@ -1,5 +1,6 @@
-"""Terminations (BeyondMimic's, with the paper's per-stage end-effector threshold, Table "Three-stage
-curriculum") and the simulation-instability check."""
+"""Terminations (BeyondMimic's, with the paper's per-stage thresholds, Table "Three-stage curriculum") and the
+simulation-instability check. Each term is pure and returns a bool tensor [num_envs]; conf/termination selects
+them and gives their thresholds."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ def anchor_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:
 
 def anchor_orientation(env: "SoccerEnv", threshold: float) -> torch.Tensor:
     """|g_z^ref - g_z^rob|: gravity projected into the reference and the robot anchor frames."""
-    down = torch.tensor([0.0, 0.0, -1.0], device=env.device).expand(env.num_envs, 3)
+    down = env.gravity_dir.expand(env.num_envs, 3)
     g_ref = quat_apply_inverse(env.ref.anchor_quat_w, down)[:, 2]
     g_rob = quat_apply_inverse(env.robot.anchor_quat_w, down)[:, 2]
     return (g_ref - g_rob).abs() > threshold
@@ -34,6 +35,6 @@ def end_effector_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:
 
 def instability(env: "SoccerEnv", max_qvel: float) -> torch.Tensor:
     """NaN/inf state, a huge velocity, or a rollout that stopped advancing time (MuJoCo warning)."""
-    qpos, qvel = env.backend.qpos, env.backend.qvel
+    qpos, qvel = env.qpos_full, env.qvel_full
     bad = ~torch.isfinite(qpos).all(-1) | ~torch.isfinite(qvel).all(-1) | (qvel.abs() > max_qvel).any(-1)
     return bad | env.stalled

@@ -85,13 +85,13 @@ def train(cfg: Config, run_dir: Path) -> Path:
     from rsl_rl.runners import OnPolicyRunner
 
     from robonaldo.env import SoccerEnv
-    from robonaldo.rewards import weights_table
 
     os.environ.setdefault("WANDB_MODE", "offline")
     os.environ.setdefault("WANDB_DIR", str(run_dir))
     torch.manual_seed(cfg.seed)
     env = SoccerEnv(cfg, device=cfg.device)
-    (run_dir / "reward_weights.txt").write_text(weights_table(env.terms, cfg.reward.scale_by_dt, env.step_dt) + "\n")
+    (run_dir / "reward_weights.txt").write_text(env.rewards.table() + "\n")
+    (run_dir / "active_terms.json").write_text(json.dumps(env.active_terms(), indent=1))
     train_root = run_dir.parent.parent
     tcfg = train_cfg_dict(cfg, run_dir)
     log_dir = str(run_dir)  # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
@@ -170,7 +170,7 @@ def _concise_logging(runner, env, cfg: Config) -> None:
         dt = kw["collect_time"] + kw["learn_time"]
         mean = lambda key: float(torch.stack([torch.as_tensor(e[key], dtype=torch.float) for e in ep if key in e]).mean()) \
             if any(key in e for e in ep) else float("nan")  # noqa: E731
-        tracking = sum(mean(f"/Episode_Reward/{t.name}") for t in env.terms if t.group == "motion")
+        tracking = sum(mean(f"/Episode_Reward/{t.name}") for t in env.rewards.terms if t.group == "motion")
         ep_len = float(torch.tensor(list(logger.lenbuffer)).mean()) if logger.lenbuffer else float("nan")
         left = (time.time() - start) / max(it - kw["start_it"] + 1, 1) * (total - it - 1)
         row = {"iteration": it, "env_steps_per_s": steps_per_it / dt, "mean_episode_length": ep_len,

@@ -4,15 +4,14 @@ import pytest
 import torch
 
 from robonaldo import rewards
-from robonaldo.observations import actor_terms, critic_extra_terms, layout
-from tests.conftest import REFERENCE, require
 
 
 @pytest.fixture(scope="module")
-def motion():
-    from robonaldo.motion.importer import import_npz
+def motion(cfg):
+    """The shipped synth_kick: these tests need nothing beside the checkout."""
+    from robonaldo.motion.paths import load_motion
 
-    return import_npz(require(REFERENCE / "motions" / "right_kick.npz"), "isaaclab").motion
+    return load_motion(cfg.motion)
 
 
 def make_env(motion, overrides=(), n=4):
@@ -22,16 +21,18 @@ def make_env(motion, overrides=(), n=4):
     return SoccerEnv(compose_config(list(overrides)), num_envs=n, motion=motion)
 
 
-def test_actor_observation_layout_is_the_papers_547():
-    lay = layout(actor_terms(), 5)
-    dims = {k: s.stop - s.start for k, s in lay.items()}
-    assert dims == {"ref_joint_pos": 29, "ref_joint_vel": 29, "anchor_pos_b": 3, "anchor_ori_b": 6,
-                    "base_ang_vel": 15, "joint_pos": 145, "joint_vel": 145, "actions": 145, "ball_pos_b": 15,
-                    "target_pos_b": 15}
-    assert list(lay) == [t.name for t in actor_terms()]
-    assert max(s.stop for s in lay.values()) == 547
-    critic = layout(actor_terms() + critic_extra_terms(), 5)
-    assert max(s.stop for s in critic.values()) == 547 + 42 + 84 + 42 + 42 + 3
+def test_actor_observation_layout_is_the_papers_547(motion):
+    env = make_env(motion, ["stage=2"])
+    try:
+        lay = env.actor_layout
+        dims = {k: s.stop - s.start for k, s in lay.items()}
+        assert dims == {"ref_joint_pos": 29, "ref_joint_vel": 29, "anchor_pos_b": 3, "anchor_ori_b": 6,
+                        "base_ang_vel": 15, "joint_pos_rel": 145, "joint_vel": 145, "last_action": 145,
+                        "ball_pos_b": 15, "target_pos_b": 15}
+        assert max(s.stop for s in lay.values()) == 547
+        assert max(s.stop for s in env.critic_layout.values()) == 547 + 42 + 84 + 42 + 42 + 3
+    finally:
+        env.close()
 
 
 def test_env_steps_and_observations_match_layout(motion):
@@ -57,16 +58,17 @@ def test_env_steps_and_observations_match_layout(motion):
 
 
 def test_effective_weights_apply_stage_weights_and_dt(motion):
+    from robonaldo.managers import effective_reward_terms
     from robonaldo.tasks import compose_config
 
     for stage, w_task, w_reg, alpha in (("1", 0.0, 0.0, 1.0), ("2", 0.8, 0.2, 2.0), ("3", 1.0, 0.25, 2.0)):
         cfg = compose_config([f"stage={stage}"])
-        terms = {t.name: t for t in rewards.effective_weights(cfg, 0.02)}
+        terms = {t.name: t for t in effective_reward_terms(cfg, 0.02)}
         assert terms["motion_body_pos"].weight == pytest.approx(1.0 * 0.02)
-        assert terms["motion_body_pos"].sigma == pytest.approx(0.3 / alpha)
+        assert terms["motion_body_pos"].params["sigma"] == pytest.approx(0.3 / alpha)
         if w_task:
             assert terms["predicted_error_ball_to_target"].weight == pytest.approx(10 * w_task * 0.02)
-            assert terms["predicted_error_ball_to_target"].sigma == pytest.approx(1.0 / alpha)
+            assert terms["predicted_error_ball_to_target"].params["sigma"] == pytest.approx(1.0 / alpha)
         else:
             assert "robot_ball_contact" not in terms
         # joint limit is always active; other regularisers scale with w_reg (and the Stage-3 scale)
@@ -90,6 +92,7 @@ class Stub:
         self.target_pos = torch.tensor([[5.0, 1.0, 1.0]]).repeat(n, 1)
         self.kick_foot_pos = torch.zeros(n, 3)
         self.kick_foot_vel = torch.zeros(n, 3)
+        self.ball_radius = self.cfg.scene.ball_radius
 
 
 def test_densified_reward_matches_analytic_ballistic_crossing():
@@ -118,7 +121,7 @@ def test_densified_reward_matches_analytic_ballistic_crossing():
 
 def test_interaction_reward_factors_at_contact_and_far_away():
     env = Stub(2)
-    c = env.cfg.reward.interaction
+    c = type("Params", (), env.cfg.reward.task["robot_ball_contact"].params)
     r_b = env.cfg.scene.ball_radius
     # world 0: far away, ball at rest, never near the target: R_contact small, R_vel = R_force = 0
     env.kick_foot_pos[0] = torch.tensor([-2.0, 0.0, 0.0])
@@ -129,7 +132,7 @@ def test_interaction_reward_factors_at_contact_and_far_away():
     env.ball_vel[1] = torch.tensor([12.0, 0.0, 0.0])
     env.soccer.kick_force[1] = 50.0
     env.soccer.min_dist_all[1] = 0.5
-    r = rewards.robot_ball_contact(env)
+    r = rewards.robot_ball_contact(env, **env.cfg.reward.task["robot_ball_contact"].params)
     assert r[0] == 0.0  # (R_c + R_g) * (0 + 0) / 4
     r_vel = 1 - math.exp(-((12.0 - c.v_min) ** 2) / 10)
     assert r[1] == pytest.approx((1 + 1) * (r_vel + 1) / 4, rel=1e-5)
@@ -137,7 +140,7 @@ def test_interaction_reward_factors_at_contact_and_far_away():
     d = 2.0 - r_b
     r_c = math.exp(-d / c.sigma_f)
     r_g = math.exp(-((4.0 - c.sigma_g / 2) ** 2) / (2 * c.sigma_g) ** 2)
-    assert rewards.robot_ball_contact(env)[0] == pytest.approx((r_c + r_g) * (1 - math.exp(-0.1)) / 4, rel=1e-4)
+    assert rewards.robot_ball_contact(env, **env.cfg.reward.task["robot_ball_contact"].params)[0] == pytest.approx((r_c + r_g) * (1 - math.exp(-0.1)) / 4, rel=1e-4)
 
 
 def test_shot_state_tracks_post_contact_minimum_and_success():

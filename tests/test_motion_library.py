@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 import torch
 
-from robonaldo.config import MotionCfg
+import dataclasses
+
+from robonaldo.config import MotionCfg, packaged_group
+
+
+def motion_cfg(name: str, **kw) -> MotionCfg:
+    return dataclasses.replace(packaged_group("motion", "synth_kick", MotionCfg), name=name, **kw)
 from robonaldo.rotations import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
                             quat_from_axis_angle, quat_from_euler_xyz, quat_mul, rot6d, yaw_from_quat, yaw_quat)
 from robonaldo.motion.format import MotionFormatError
@@ -38,7 +44,7 @@ def motion():
 
 
 def library(motion, **cfg):
-    return MotionLibrary(motion, MotionCfg(name="test", **cfg), TRACKED, "torso_link")
+    return MotionLibrary(motion, motion_cfg("test", **cfg), TRACKED, "torso_link")
 
 
 def test_tracked_bodies_are_the_robot_config(cfg):
@@ -60,9 +66,9 @@ def test_lookup_is_batched_float32_and_indexes_the_tracked_bodies(motion):
 
 def test_bad_construction(motion):
     with pytest.raises(MotionFormatError, match=r"bodies \['nose'\] are not in the motion"):
-        MotionLibrary(motion, MotionCfg(name="x"), ["pelvis", "nose"], "torso_link")
+        MotionLibrary(motion, motion_cfg("x"), ["pelvis", "nose"], "torso_link")
     with pytest.raises(MotionFormatError, match="50 Hz but one frame is consumed per control step of 0.01 s"):
-        MotionLibrary(motion, MotionCfg(name="x"), TRACKED, "torso_link", dt=0.01)
+        MotionLibrary(motion, motion_cfg("x"), TRACKED, "torso_link", dt=0.01)
     with pytest.raises(ValueError, match="motion.sampling='random'"):
         library(motion, sampling="random")
 

@@ -1,2 +1,3 @@
 # Domain randomization off.
-enabled: false
+reset: {}
+interval: {}

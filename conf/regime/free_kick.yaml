@@ -1,5 +1,6 @@
 # Free-kick evaluation regime (paper "Setup and metrics"): a stationary ball sampled in a
-# 1 m x 1 m frontal square around the nominal ball.
+# 1 m x 1 m frontal square around the nominal ball. Episodes start at the reference's first frame.
 name: free_kick
-ball_square: 1.0          # m, side of the square the ball is sampled in
-ball_speed: [0.0, 0.0]    # m/s
+events:
+  start_frame: {fn: fixed_start_frame, params: {frame: 0}}
+  ball: {fn: regime_ball, params: {square: 1.0, speed: [0.0, 0.0], incoming_half_angle_deg: 0.0, arrival_jitter_s: 0.0}}

@@ -18,6 +18,7 @@ default_joint_pos:            # knees-bent keyframe; other joints 0
   right_shoulder_pitch_joint: 0.2
   left_shoulder_roll_joint: 0.2
   right_shoulder_roll_joint: -0.2
+root_body: pelvis             # the floating base
 anchor_body: torso_link
 # The 14 tracked bodies (paper appendix "Reward terms"), in observation/reward order.
 tracked_bodies: [pelvis, left_hip_roll_link, left_knee_link, left_ankle_roll_link,
@@ -27,3 +28,7 @@ tracked_bodies: [pelvis, left_hip_roll_link, left_knee_link, left_ankle_roll_lin
 ee_bodies: [left_ankle_roll_link, right_ankle_roll_link, left_wrist_yaw_link, right_wrist_yaw_link]
 feet_bodies: [left_ankle_roll_link, right_ankle_roll_link]
 kick_foot: right_ankle_roll_link
+support_foot: left_ankle_roll_link
+hand_bodies: [left_wrist_roll_link, right_wrist_roll_link]   # hand-floor contacts are not "undesired"
+feet_sites: [left_foot, right_foot]
+imu_site: imu_in_pelvis

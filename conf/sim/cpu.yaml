@@ -4,7 +4,8 @@
 backend: cpu
 timestep: 0.005
 decimation: 4
-nthread: 0                # 0: one thread per core
+nthread: 0                # rollout threads; 0: one per core
+torch_threads: 1          # torch intra-op threads on the CPU path (robonaldo bench measures the choice)
 integrator: implicitfast
 cone: pyramidal
 solver: newton

@@ -7,6 +7,8 @@ w_motion_loco: 0.1        # locomotion mode
 w_task: 1.0
 w_reg: 0.25
 sigma_alpha: 2.0
+# Table "Reward terms": the Stage-3 "(1.0/x)" scale of each regulariser.
+reward_scales: {action_rate: 1.5, action_smoothness: 2.0, no_fly: 1.25, joint_limit: 1.5, feet_contact_time: 1.2}
 ball_spawn_xy: 1.0
 ball_speed_xy: 5.0
 eef_dz_termination: 0.5

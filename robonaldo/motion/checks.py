@@ -211,10 +211,10 @@ def joint_range_excess(motion: Motion, model: mujoco.MjModel | None = None) -> n
 
 def joint_speed_ratio(motion: Motion) -> np.ndarray:
     """|joint velocity| / motor velocity limit [T, 29] (> 1: over the limit)."""
-    from robonaldo.config import RobotCfg
+    from robonaldo.config import default_robot
     from robonaldo.scene.g1 import actuator_params, joint_names
 
-    limit = dict(zip(joint_names(), actuator_params(RobotCfg()).velocity_limit))
+    limit = dict(zip(joint_names(), actuator_params(default_robot()).velocity_limit))
     return np.abs(motion.joint_vel) / np.array([limit[n] for n in motion.joint_names])
 
 

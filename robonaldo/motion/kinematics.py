@@ -15,11 +15,11 @@ from robonaldo.scene.g1 import body_names, build_g1, joint_names
 @lru_cache(maxsize=1)
 def g1_model() -> mujoco.MjModel:
     """The G1 alone (no scene): the kinematic model motions are defined on."""
-    from robonaldo.config import RobotCfg
+    from robonaldo.config import default_robot
 
     spec = mujoco.MjSpec()
     spec.compiler.degree = False  # g1.yaml ranges are in rad (MjSpec defaults to degrees)
-    build_g1(spec, RobotCfg())
+    build_g1(spec, default_robot())
     return spec.compile()
 
 

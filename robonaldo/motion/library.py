@@ -113,11 +113,14 @@ class MotionLibrary:
         p = F.conv1d(p, self._kernel).view(-1)
         return p / p.sum()
 
-    def record_failures(self, frames_at_failure: Tensor) -> None:
-        """Count terminated worlds (not time-outs) by the bin of their frame at failure. BeyondMimic assigns
-        once per step; this accumulates until ``update`` so several calls per step are safe."""
-        bins = torch.clamp(frames_at_failure * self.num_bins // self.num_frames, 0, self.num_bins - 1)
-        self._current_bin_failed += torch.bincount(bins, minlength=self.num_bins).to(self._current_bin_failed)
+    def record_failures(self, frames: Tensor, failed: Optional[Tensor] = None) -> None:
+        """Count terminated worlds (not time-outs) by the bin of their frame at failure (``failed``: a bool mask
+        over ``frames``; None counts them all). BeyondMimic assigns once per step; this accumulates until
+        ``update`` so several calls per step are safe. No host sync."""
+        bins = torch.clamp(frames * self.num_bins // self.num_frames, 0, self.num_bins - 1)
+        weights = None if failed is None else failed.to(self._current_bin_failed.dtype)
+        self._current_bin_failed += torch.bincount(bins, weights=weights, minlength=self.num_bins).to(
+            self._current_bin_failed)
 
     def update(self) -> None:
         """Once per env step: failed = alpha * current + (1 - alpha) * failed, then current = 0."""

@@ -371,7 +371,7 @@ def solve_ik(targets: Targets, stand: StandPose, ik: dict, fps: float = FPS) -> 
     """Track ``targets`` frame by frame with mink (daqp); returns qpos [T, 36]."""
     import mink
 
-    from robonaldo.config import RobotCfg
+    from robonaldo.config import default_robot
     from robonaldo.motion.kinematics import g1_model
     from robonaldo.scene.g1 import actuator_params, joint_names
 
@@ -385,7 +385,7 @@ def solve_ik(targets: Targets, stand: StandPose, ik: dict, fps: float = FPS) -> 
     com = mink.ComTask(cost=[ik["com_cost"], ik["com_cost"], 0.0])
     posture = mink.PostureTask(model, cost=posture_costs(ik["posture_cost"]))
     tasks = [*feet, pelvis, torso, com, posture]
-    vmax = ik["velocity_limit_scale"] * actuator_params(RobotCfg()).velocity_limit
+    vmax = ik["velocity_limit_scale"] * actuator_params(default_robot()).velocity_limit
     limits = [mink.ConfigurationLimit(model, min_distance_from_limits=ik["limit_margin"]),
               mink.VelocityLimit(model, dict(zip(joint_names(), vmax)))]
     upright = mink.SO3.identity()

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+import torch
 
 from robonaldo.config import RobotCfg, SceneCfg, SimCfg
 from robonaldo.scene.g1 import build_g1, joint_names
@@ -38,11 +39,73 @@ class SensorBlock:
 
 
 @dataclass
+class SceneReading:
+    """One batched read of the scene's sensors, decoded (float32 on the reader's device)."""
+
+    body_pos_w: torch.Tensor         # [N, B, 3] tracked bodies, in robot.tracked_bodies order
+    body_quat_w: torch.Tensor        # [N, B, 4] wxyz
+    body_lin_vel_w: torch.Tensor     # [N, B, 3]
+    body_ang_vel_w: torch.Tensor     # [N, B, 3]
+    imu_ang_vel: torch.Tensor        # [N, 3] gyro, IMU frame
+    imu_lin_vel: torch.Tensor        # [N, 3] velocimeter, IMU frame
+    ball_pos: torch.Tensor           # [N, 3]
+    ball_vel: torch.Tensor           # [N, 3]
+    feet_floor_contact: torch.Tensor  # [N, 2] bool, robot.feet_bodies order
+    undesired_contact: torch.Tensor  # [N] bool: a robot-floor contact other than feet and hands
+    kick_contact_found: torch.Tensor  # [N] bool: kick foot touched the ball in any substep of the last step
+    kick_contact_force: torch.Tensor  # [N] largest kick-foot/ball net force over those substeps
+
+
+@dataclass
+class SceneLayout:
+    """Where everything is: the sensor blocks of sensordata and the name-to-index maps of the robot's bodies.
+    The only place that decodes sensors or turns a body name into an index."""
+
+    blocks: dict[str, SensorBlock]
+    tracked_bodies: list[str]
+    feet_bodies: list[str]
+    ee_bodies: list[str]
+    kick_foot: str
+    root_body: str
+    anchor_body: str
+
+    def tracked_index(self, body: str) -> int:
+        if body not in self.tracked_bodies:
+            raise KeyError(f"body {body!r} is not tracked; tracked bodies (robot.tracked_bodies): {self.tracked_bodies}")
+        return self.tracked_bodies.index(body)
+
+    def tracked_indices(self, bodies: list[str]) -> list[int]:
+        return [self.tracked_index(b) for b in bodies]
+
+    def block(self, name: str, sens: torch.Tensor) -> torch.Tensor:
+        b = self.blocks[name]
+        x = sens[..., b.start:b.stop]
+        return x.reshape(*x.shape[:-1], b.count, b.dim) if b.count > 1 else x
+
+    def read(self, sens: torch.Tensor, substeps: torch.Tensor) -> SceneReading:
+        """Decode ``sens`` [N, nsensordata] (last substep) and ``substeps`` [N, k, nsensordata]."""
+        count = lambda name: self.block(name, sens)[:, 0]  # noqa: E731  (contact sensors: found count first)
+        feet = torch.stack([count(f"contact_{i}_foot_floor") > 0 for i in ("left", "right")], -1)
+        other = count("contact_robot_floor") - count("contact_left_foot_floor") - count("contact_right_foot_floor") \
+            - count("contact_left_hand_floor") - count("contact_right_hand_floor")
+        kick = self.block("contact_kick_foot_ball", substeps)  # [N, k, 4]: found, force xyz
+        return SceneReading(self.block("body_pos", sens), self.block("body_quat", sens),
+                            self.block("body_lin_vel", sens), self.block("body_ang_vel", sens),
+                            self.block("imu_ang_vel", sens), self.block("imu_lin_vel", sens),
+                            self.block("ball_pos", sens), self.block("ball_lin_vel", sens), feet, other > 0,
+                            (kick[..., 0] > 0).any(-1), kick[..., 1:].norm(dim=-1).amax(-1))
+
+
+@dataclass
 class SoccerScene:
     spec: mujoco.MjSpec
     model: mujoco.MjModel
-    blocks: dict[str, SensorBlock] = field(default_factory=dict)
-    tracked_bodies: list[str] = field(default_factory=list)
+    layout: SceneLayout
+    robot_geoms: list[int] = field(default_factory=list)   # geoms of the robot's kinematic tree
+
+    @property
+    def blocks(self) -> dict[str, SensorBlock]:
+        return self.layout.blocks
 
     @property
     def joint_names(self) -> list[str]:
@@ -62,9 +125,12 @@ class SoccerScene:
         adr = self.model.jnt_dofadr[self.model.joint("ball_joint").id]
         return slice(adr, adr + 6)
 
+    def body_id(self, name: str) -> int:
+        return self.model.body(name).id
+
     def summary(self) -> dict:
         m = self.model
-        robot_mass = float(m.body_subtreemass[m.body("pelvis").id])
+        robot_mass = float(m.body_subtreemass[m.body(self.layout.root_body).id])
         return {
             "bodies": m.nbody, "joints": m.njnt, "dofs": m.nv, "actuators": m.nu, "geoms": m.ngeom,
             "sensors": m.nsensor, "sensordata": m.nsensordata, "robot_mass_kg": round(robot_mass, 3),
@@ -132,8 +198,8 @@ def _add_sensors(spec: mujoco.MjSpec, robot: RobotCfg) -> dict[str, SensorBlock]
                              ("body_lin_vel", S.mjSENS_FRAMELINVEL, 3), ("body_ang_vel", S.mjSENS_FRAMEANGVEL, 3)):
         items, _ = frame(kind, O.mjOBJ_XBODY, bodies, dim)
         plan.append((block, items, dim))
-    plan.append(("foot_site_pos", frame(S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, ["left_foot", "right_foot"], 3)[0], 3))
-    imu = "imu_in_pelvis"
+    plan.append(("foot_site_pos", frame(S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, list(robot.feet_sites), 3)[0], 3))
+    imu = robot.imu_site
     plan.append(("imu_ang_vel", [("gyro", dict(type=S.mjSENS_GYRO, objtype=O.mjOBJ_SITE, objname=imu))], 3))
     plan.append(("imu_lin_vel", [("velocimeter", dict(type=S.mjSENS_VELOCIMETER, objtype=O.mjOBJ_SITE, objname=imu))], 3))
     plan.append(("imu_lin_acc", [("accelerometer", dict(type=S.mjSENS_ACCELEROMETER, objtype=O.mjOBJ_SITE, objname=imu))], 3))
@@ -142,19 +208,18 @@ def _add_sensors(spec: mujoco.MjSpec, robot: RobotCfg) -> dict[str, SensorBlock]
     for block, kind, dim in (("ball_pos", S.mjSENS_FRAMEPOS, 3), ("ball_quat", S.mjSENS_FRAMEQUAT, 4),
                              ("ball_lin_vel", S.mjSENS_FRAMELINVEL, 3), ("ball_ang_vel", S.mjSENS_FRAMEANGVEL, 3)):
         plan.append((block, frame(kind, O.mjOBJ_XBODY, [BALL], dim)[0], dim))
-    support = "left_ankle_roll_link" if robot.kick_foot.startswith("right") else "right_ankle_roll_link"
+    (left_foot, right_foot), (left_hand, right_hand) = robot.feet_bodies, robot.hand_bodies
+    support, root = robot.support_foot, robot.root_body
     contacts = [
         ("kick_foot_ball", dict(objtype=O.mjOBJ_BODY, objname=robot.kick_foot, reftype=O.mjOBJ_BODY, refname=BALL)),
         ("support_foot_ball", dict(objtype=O.mjOBJ_BODY, objname=support, reftype=O.mjOBJ_BODY, refname=BALL)),
-        ("robot_ball", dict(objtype=O.mjOBJ_XBODY, objname="pelvis", reftype=O.mjOBJ_BODY, refname=BALL)),
-        ("left_foot_floor", dict(objtype=O.mjOBJ_BODY, objname="left_ankle_roll_link", reftype=O.mjOBJ_GEOM, refname=FLOOR)),
-        ("right_foot_floor", dict(objtype=O.mjOBJ_BODY, objname="right_ankle_roll_link", reftype=O.mjOBJ_GEOM, refname=FLOOR)),
+        ("robot_ball", dict(objtype=O.mjOBJ_XBODY, objname=root, reftype=O.mjOBJ_BODY, refname=BALL)),
+        ("left_foot_floor", dict(objtype=O.mjOBJ_BODY, objname=left_foot, reftype=O.mjOBJ_GEOM, refname=FLOOR)),
+        ("right_foot_floor", dict(objtype=O.mjOBJ_BODY, objname=right_foot, reftype=O.mjOBJ_GEOM, refname=FLOOR)),
         ("ball_floor", dict(objtype=O.mjOBJ_BODY, objname=BALL, reftype=O.mjOBJ_GEOM, refname=FLOOR)),
-        ("robot_floor", dict(objtype=O.mjOBJ_XBODY, objname="pelvis", reftype=O.mjOBJ_GEOM, refname=FLOOR)),
-        ("left_hand_floor", dict(objtype=O.mjOBJ_XBODY, objname="left_wrist_roll_link", reftype=O.mjOBJ_GEOM,
-                                 refname=FLOOR)),
-        ("right_hand_floor", dict(objtype=O.mjOBJ_XBODY, objname="right_wrist_roll_link", reftype=O.mjOBJ_GEOM,
-                                  refname=FLOOR)),
+        ("robot_floor", dict(objtype=O.mjOBJ_XBODY, objname=root, reftype=O.mjOBJ_GEOM, refname=FLOOR)),
+        ("left_hand_floor", dict(objtype=O.mjOBJ_XBODY, objname=left_hand, reftype=O.mjOBJ_GEOM, refname=FLOOR)),
+        ("right_hand_floor", dict(objtype=O.mjOBJ_XBODY, objname=right_hand, reftype=O.mjOBJ_GEOM, refname=FLOOR)),
     ]
     for name, kw in contacts:
         plan.append((f"contact_{name}", [(f"contact_{name}", dict(type=S.mjSENS_CONTACT, intprm=_CONTACT_FOUND_FORCE_NET, **kw))], 4))
@@ -181,7 +246,12 @@ def build_scene(robot: RobotCfg, scene: SceneCfg, sim: SimCfg) -> SoccerScene:
     model = spec.compile()
     if model.nsensordata != max(b.stop for b in blocks.values()):
         raise RuntimeError("sensor layout does not match the compiled model")
-    return SoccerScene(spec=spec, model=model, blocks=blocks, tracked_bodies=list(robot.tracked_bodies))
+    layout = SceneLayout(blocks, list(robot.tracked_bodies), list(robot.feet_bodies), list(robot.ee_bodies),
+                         robot.kick_foot, robot.root_body, robot.anchor_body)
+    root = model.body(robot.root_body).id
+    robot_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0
+                   and model.body_rootid[model.geom_bodyid[g]] == root]
+    return SoccerScene(spec=spec, model=model, layout=layout, robot_geoms=robot_geoms)
 
 
 def reset_qpos(scene: SoccerScene, robot: RobotCfg, scene_cfg: SceneCfg) -> np.ndarray:

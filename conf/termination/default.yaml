@@ -1,0 +1,7 @@
+# Terminations (BeyondMimic's, with the paper's per-stage thresholds of Table "Three-stage curriculum"); each key
+# is a function of robonaldo/terminations.py. The time-out (env.episode_length_s) and the simulation-instability
+# check (env.max_qvel) always apply.
+anchor_height: {params: {threshold: "${stage.anchor_dz_termination}"}}
+# The paper is silent on the anchor orientation; BeyondMimic's 0.8 is kept. The official code removes this term.
+anchor_orientation: {params: {threshold: 0.8}}
+end_effector_height: {params: {threshold: "${stage.eef_dz_termination}"}}

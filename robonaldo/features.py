@@ -1,0 +1,47 @@
+"""What is built. A feature that a config enables but that has no implementation yet is refused by name when
+the environment or a run is built, never run as a look-alike (the paper's Stage 3 and baselines arrive with
+their issues)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from robonaldo.config import Config
+
+IMPLEMENTED = {
+    "stage": {1, 2},
+    "method": {"robonaldo"},
+    "ablation": {"none"},
+    "sim.backend": {"cpu"},
+    "motion.after_last_frame": {"hold"},
+}
+
+
+class NotImplementedFeature(NotImplementedError):
+    pass
+
+
+def missing_features(cfg: "Config") -> list[str]:
+    """Names of the features ``cfg`` configures that are not implemented, with what would be needed."""
+    values = {"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name,
+              "sim.backend": cfg.sim.backend, "motion.after_last_frame": cfg.motion.after_last_frame}
+    missing = [f"{k}={v} (implemented: {sorted(IMPLEMENTED[k])})" for k, v in values.items() if v not in IMPLEMENTED[k]]
+    st = cfg.stage
+    if st.planner is not None and st.planner.enabled:
+        missing.append("stage.planner (the Stage-3 heuristic planner)")
+    if st.proximity_relaxation is not None and st.proximity_relaxation.enabled:
+        missing.append("stage.proximity_relaxation (Eq. prox_relax)")
+    if st.w_motion_loco is not None:
+        missing.append("stage.w_motion_loco (Stage-3 locomotion mode)")
+    if not cfg.method.use_reference:
+        missing.append("method.use_reference=false (observations without the reference cue)")
+    return missing
+
+
+def require_implemented(cfg: "Config") -> None:
+    missing = missing_features(cfg)
+    if missing:
+        raise NotImplementedFeature("configured but not implemented yet: " + "; ".join(missing)
+                                    + ". Nothing was run; choose an implemented config (stage=1|2, method=robonaldo, "
+                                      "ablation=none)")

@@ -1,0 +1,254 @@
+"""Term tables: turn the tables of conf/ (observation, reward, termination, events, dr) into bound term
+functions, and evaluate them in a fixed order (in the spirit of mjlab's managers).
+
+A table row names a function of the concept's module (``robonaldo.rewards``, ``observations``,
+``terminations``, ``events``) by its key or ``fn``, with keyword ``params``. Unknown functions and parameters
+that the function does not take fail when the environment is built, naming what is valid.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, Callable
+
+import torch
+
+from robonaldo import events, observations, rewards, terminations
+
+if TYPE_CHECKING:
+    from robonaldo.config import Config, ObservationCfg
+    from robonaldo.env import SoccerEnv
+
+
+class TermTableError(ValueError):
+    pass
+
+
+def term_functions(module: ModuleType) -> dict[str, Callable]:
+    """The public functions a module defines: the terms a table may name."""
+    return {n: f for n, f in vars(module).items()
+            if inspect.isfunction(f) and f.__module__ == module.__name__ and not n.startswith("_")}
+
+
+def bind(module: ModuleType, table: str, key: str, fn_name: str | None, params: dict, leading: int,
+         consumed: tuple[str, ...] = ()) -> Callable:
+    """The function ``fn_name`` (default ``key``) of ``module`` with ``params`` bound; ``leading`` positional
+    arguments (env, ...) stay free. Fails naming the valid functions or parameters."""
+    name = fn_name or key
+    fns = term_functions(module)
+    if name not in fns:
+        raise TermTableError(f"{table}.{key}: {module.__name__} has no term {name!r}; valid terms: {sorted(fns)}")
+    fn = fns[name]
+    sig = list(inspect.signature(fn).parameters.values())[leading:]
+    expected = {p.name for p in sig}
+    required = {p.name for p in sig if p.default is inspect.Parameter.empty}
+    given = {k for k in params if k not in consumed}
+    if given - expected or required - given:
+        raise TermTableError(f"{table}.{key} ({module.__name__}.{name}): params {sorted(given)} do not fit; "
+                             f"it takes {sorted(expected)} (required {sorted(required)})")
+    kwargs = {k: v for k, v in params.items() if k not in consumed}
+    if not kwargs:
+        return fn
+
+    def bound(*args):
+        return fn(*args, **kwargs)
+
+    bound.__name__ = name
+    return bound
+
+
+# -- rewards -----------------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class RewardTerm:
+    name: str
+    group: str
+    fn: Callable
+    weight: float                       # effective: group weight, stage scale and dt applied
+    params: dict = field(default_factory=dict)
+
+
+def effective_reward_terms(cfg: "Config", dt: float) -> list[RewardTerm]:
+    """The active reward terms with their effective weights (Table "Three-stage curriculum"):
+    weight x stage.w_<group> (except ``always_active`` terms) x stage.reward_scales[name] (x dt); kernel sigmas
+    divided by stage.sigma_alpha (Table "Reward terms": sigma = sigma_0 / alpha). Zero-weight terms drop out."""
+    stage, rcfg = cfg.stage, cfg.reward
+    scale = dt if rcfg.scale_by_dt else 1.0
+    group_w = {"motion": stage.w_motion, "task": stage.w_task, "reg": stage.w_reg}
+    known = {n for g in group_w for n in getattr(rcfg, g)}
+    unknown = sorted(set(stage.reward_scales) - known)
+    if unknown:
+        raise TermTableError(f"stage.reward_scales names {unknown}, which are not reward terms; valid: {sorted(known)}")
+    terms = []
+    for group, gw in group_w.items():
+        for name, t in getattr(rcfg, group).items():
+            w = t.weight * (1.0 if t.always_active else gw) * stage.reward_scales.get(name, 1.0)
+            params = dict(t.params)
+            if t.sigma is not None:
+                params["sigma"] = t.sigma / stage.sigma_alpha
+            fn = bind(rewards, f"reward.{group}", name, t.fn, params, leading=1)
+            if w != 0.0:
+                terms.append(RewardTerm(name, group, fn, w * scale, params))
+    return terms
+
+
+class RewardManager:
+    def __init__(self, cfg: "Config", dt: float, num_envs: int, device: torch.device):
+        self.terms = effective_reward_terms(cfg, dt)
+        self.scale_by_dt, self.dt = cfg.reward.scale_by_dt, dt
+        self.episode_sums = {t.name: torch.zeros(num_envs, device=device) for t in self.terms}
+
+    def compute(self, env: "SoccerEnv") -> torch.Tensor:
+        reward = torch.zeros(env.num_envs, device=env.device)
+        for t in self.terms:
+            value = torch.nan_to_num(t.fn(env), nan=0.0, posinf=0.0, neginf=0.0) * t.weight
+            self.episode_sums[t.name] += value
+            reward += value
+        return reward
+
+    def reset(self, ids: torch.Tensor) -> None:
+        for v in self.episode_sums.values():
+            v[ids] = 0.0
+
+    def table(self) -> str:
+        dt = f" (x dt={self.dt:.3g})" if self.scale_by_dt else ""
+        lines = [f"{'term':<32}{'group':<8}{'weight' + dt:>22}  params"]
+        for t in self.terms:
+            lines.append(f"{t.name:<32}{t.group:<8}{t.weight:>22.6g}  {json.dumps(t.params)}")
+        return "\n".join(lines)
+
+
+# -- observations ------------------------------------------------------------------------------------------------------
+
+@dataclass
+class ObservationTerm:
+    name: str
+    fn: Callable
+    history: bool
+    noise: float | None
+    dim: int = 0
+
+
+def layout(terms: list[ObservationTerm], history: int) -> dict[str, slice]:
+    """Name -> slice of the concatenated vector."""
+    out, i = {}, 0
+    for t in terms:
+        n = t.dim * (history if t.history else 1)
+        out[t.name] = slice(i, i + n)
+        i += n
+    return out
+
+
+class ObservationManager:
+    """The actor (noisy) and critic (clean) vectors of conf/observation. History terms keep ``history``
+    samples, oldest first; after a reset a world's history is filled with its first sample. Actor noise is
+    drawn once per sample, so a history keeps the noisy samples the policy saw."""
+
+    def __init__(self, env: "SoccerEnv", cfg: "ObservationCfg"):
+        self.env, self.h = env, cfg.history
+        make = lambda table, rows: [ObservationTerm(k, bind(observations, table, k, t.fn, t.params, leading=1),  # noqa: E731
+                                                    t.history, t.noise) for k, t in rows.items()]
+        self.actor = make("observation.actor", cfg.actor)
+        self.critic_extra = make("observation.critic_extra", cfg.critic_extra)
+        for t in self.actor + self.critic_extra:
+            t.dim = int(t.fn(env).shape[-1])
+        self.actor_layout = layout(self.actor, self.h)
+        self.critic_layout = layout(self.actor + self.critic_extra, self.h)
+        dims = (max(s.stop for s in self.actor_layout.values()), max(s.stop for s in self.critic_layout.values()))
+        if dims != (cfg.actor_dim, cfg.critic_dim):
+            raise TermTableError(f"observation tables give actor/critic sizes {dims}, but observation.actor_dim/"
+                                 f"critic_dim say {(cfg.actor_dim, cfg.critic_dim)}; fix the table or the sizes")
+        n, dev = env.num_envs, env.device
+        self.hist = [t for t in self.actor if t.history]
+        self.clean = {t.name: torch.zeros(n, self.h, t.dim, device=dev) for t in self.hist}
+        self.noisy = {t.name: torch.zeros(n, self.h, t.dim, device=dev) for t in self.hist}
+
+    def _noisy(self, t: ObservationTerm, x: torch.Tensor) -> torch.Tensor:
+        if t.noise is None:
+            return x
+        return x + (torch.rand(x.shape, generator=self.env.gen, device=x.device) * 2 - 1) * t.noise
+
+    def push(self, reset: torch.Tensor | None = None) -> None:
+        """Append the current sample; worlds where ``reset`` [N] bool is true are filled with it."""
+        for t in self.hist:
+            x = t.fn(self.env)
+            xn = self._noisy(t, x)
+            for buf, v in ((self.clean[t.name], x), (self.noisy[t.name], xn)):
+                buf[:, :-1] = buf[:, 1:].clone()
+                buf[:, -1] = v
+                if reset is not None:
+                    buf.copy_(torch.where(reset[:, None, None], v[:, None].expand_as(buf), buf))
+
+    def compute(self) -> tuple[torch.Tensor, torch.Tensor]:
+        actor, critic = [], []
+        for t in self.actor:
+            if t.history:
+                critic.append(self.clean[t.name].flatten(1))
+                actor.append(self.noisy[t.name].flatten(1))
+            else:
+                x = t.fn(self.env)
+                critic.append(x)
+                actor.append(self._noisy(t, x))
+        critic += [t.fn(self.env) for t in self.critic_extra]
+        return torch.cat(actor, dim=-1), torch.cat(critic, dim=-1)
+
+
+# -- terminations ------------------------------------------------------------------------------------------------------
+
+class TerminationManager:
+    def __init__(self, table: dict, num_envs: int, device: torch.device):
+        self.terms = {k: bind(terminations, "termination", k, t.fn, t.params, leading=1) for k, t in table.items()}
+        self.fired = {k: torch.zeros(num_envs, dtype=torch.bool, device=device) for k in self.terms}
+
+    def compute(self, env: "SoccerEnv") -> torch.Tensor:
+        out = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+        for k, fn in self.terms.items():
+            self.fired[k] = fn(env)
+            out |= self.fired[k]
+        return out
+
+
+# -- events ------------------------------------------------------------------------------------------------------------
+
+SAMPLER_ARGS = {"start_frame": 2, "robot_state": 2, "ball": 3, "target": 2}   # leading positional arguments
+
+
+class EventManager:
+    """The reset samplers (conf/events, with an evaluation regime's replacing them), the per-episode
+    randomizations and the interval randomizations with their timers (conf/dr)."""
+
+    def __init__(self, env: "SoccerEnv", cfg: "Config", evaluation: bool):
+        rows: dict[str, Any] = {k: getattr(cfg.events, k) for k in SAMPLER_ARGS}
+        if evaluation:
+            unknown = sorted(set(cfg.regime.events) - set(SAMPLER_ARGS))
+            if unknown:
+                raise TermTableError(f"regime.events names {unknown}; valid samplers: {sorted(SAMPLER_ARGS)}")
+            rows.update(cfg.regime.events)
+        table = "regime.events" if evaluation else "events"
+        self.sampler = {k: bind(events, table, k, t.fn, t.params, leading=SAMPLER_ARGS[k]) for k, t in rows.items()}
+        self.reset_terms = [bind(events, "dr.reset", k, t.fn, t.params, leading=2) for k, t in cfg.dr.reset.items()]
+        self.interval_terms, self.intervals = [], []
+        for k, t in cfg.dr.interval.items():
+            if "interval_s" not in t.params:
+                raise TermTableError(f"dr.interval.{k}: an interval term needs params.interval_s [min, max] (s)")
+            self.interval_terms.append(bind(events, "dr.interval", k, t.fn, t.params, leading=2,
+                                            consumed=("interval_s",)))
+            self.intervals.append(tuple(t.params["interval_s"]))
+        self.timers = torch.full((len(self.intervals), env.num_envs), float("inf"), device=env.device)
+
+    def randomize(self, env: "SoccerEnv", ids: torch.Tensor) -> None:
+        for fn in self.reset_terms:
+            fn(env, ids)
+        for i, (lo, hi) in enumerate(self.intervals):
+            self.timers[i, ids] = events.uniform(env, (ids.numel(),), lo, hi)
+
+    def interval(self, env: "SoccerEnv") -> None:
+        for i, fn in enumerate(self.interval_terms):
+            self.timers[i] -= env.step_dt
+            due = self.timers[i] <= 0
+            fn(env, due)
+            lo, hi = self.intervals[i]
+            self.timers[i] = torch.where(due, events.uniform(env, (env.num_envs,), lo, hi), self.timers[i])
