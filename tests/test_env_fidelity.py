@@ -1,0 +1,138 @@
+"""The environment audit's fixes (issue 9): what the policy sees is what it is scored on, episodes last the
+paper's 10 s, randomization is per episode, observation noise belongs to its sample, the goal round resets."""
+
+import dataclasses
+
+import pytest
+import torch
+
+from robonaldo.config import TermCfg
+
+
+@pytest.fixture(scope="module")
+def motion(cfg):
+    from robonaldo.motion.paths import load_motion
+
+    return load_motion(cfg.motion)
+
+
+def make_env(cfg, motion, n=2, evaluation=False, **replace):
+    from robonaldo.env import SoccerEnv
+
+    return SoccerEnv(dataclasses.replace(cfg, **replace), num_envs=n, motion=motion, evaluation=evaluation)
+
+
+def start_at(cfg, frame):
+    return dataclasses.replace(cfg.events, start_frame=TermCfg(fn="fixed_start_frame", params={"frame": frame}))
+
+
+def test_reward_scores_the_reference_frame_the_policy_observed(cfg, motion):
+    from robonaldo.tasks import compose_config
+
+    c = compose_config(["dr=none"])
+    env = make_env(c, motion, events=start_at(c, 100))
+    try:
+        lay = env.actor_layout["ref_joint_pos"]
+        seen = env.get_observations()["critic"][:, lay]
+        torch.testing.assert_close(seen, env.motion.joint_pos(torch.tensor([100, 100])))
+        frames_at_reward = []
+        compute = env.rewards.compute
+        env.rewards.compute = lambda e: (frames_at_reward.append(e.frame.clone()), compute(e))[1]
+        obs, *_ = env.step(torch.zeros(2, 29))
+        assert frames_at_reward[0].tolist() == [100, 100]
+        torch.testing.assert_close(obs["critic"][:, lay], env.motion.joint_pos(torch.tensor([101, 101])))
+    finally:
+        env.close()
+
+
+def test_episode_lasts_the_papers_10_s_past_the_clips_end(cfg, motion):
+    """Started 5 frames before the clip's end, the episode runs to its 500-step time-out; the reference holds
+    the last frame."""
+    from robonaldo.tasks import compose_config
+
+    c = compose_config(["dr=none"])
+    last = motion.num_frames - 1
+    env = make_env(c, motion, events=start_at(c, last - 5), termination={})
+    try:
+        assert env.max_episode_length == 500
+        for i in range(env.max_episode_length - 1):
+            _, _, done, extras = env.step(torch.zeros(2, 29))
+            assert not done.any(), f"episode ended at step {i + 1}"
+        assert env.frame.tolist() == [last, last]
+        _, _, done, extras = env.step(torch.zeros(2, 29))
+        assert done.all() and extras["time_outs"].all()
+    finally:
+        env.close()
+
+
+def test_contact_randomization_is_drawn_per_episode_and_reads_static_friction(cfg, motion):
+    from robonaldo.tasks import compose_config
+
+    c = compose_config([])
+    reset = dict(c.dr.reset)
+    reset["randomize_robot_contact"] = TermCfg(params={"static_friction": [0.4, 0.4], "dynamic_friction": [0.5, 1.2],
+                                                       "restitution": [0.0, 0.5]})
+    env = make_env(c, motion, dr=dataclasses.replace(c.dr, reset=reset))
+    try:
+        geom = env.scene.robot_geoms[0]
+        friction = lambda: float(env.backend.model_of(0).geom_friction[geom, 0])  # noqa: E731
+        damping = lambda: float(env.backend.model_of(0).geom_solref[geom, 1])  # noqa: E731
+        assert friction() == pytest.approx(0.4)  # the dynamic draw is kept <= the static one
+        before = damping()
+        env._reset(torch.tensor([0]))
+        assert damping() != before, "restitution was not redrawn at the episode's reset"
+    finally:
+        env.close()
+
+
+def test_torso_com_is_redrawn_per_episode(cfg, motion):
+    env = make_env(cfg, motion)
+    try:
+        torso = env.scene.body_id(env.layout.anchor_body)
+        before = env.backend.model_of(1).body_ipos[torso].copy()
+        env._reset(torch.tensor([1]))
+        assert (env.backend.model_of(1).body_ipos[torso] != before).any()
+    finally:
+        env.close()
+
+
+def test_actor_history_keeps_the_noisy_samples_it_showed(cfg, motion):
+    """A history term's sample k at step t+1 is its sample k+1 at step t, noise included (today's noise is not
+    redrawn over the whole history)."""
+    from robonaldo.tasks import compose_config
+
+    env = make_env(compose_config(["dr=none"]), motion)
+    try:
+        sl, h = env.actor_layout["joint_vel"], 5
+        for _ in range(2):
+            env.step(torch.zeros(2, 29))
+        before = env.get_observations()["actor"][:, sl].reshape(2, h, -1)
+        after = env.step(torch.zeros(2, 29))[0]["actor"][:, sl].reshape(2, h, -1)
+        alive = ~env.extras["time_outs"] & ~env.terminated
+        torch.testing.assert_close(after[alive, :-1], before[alive, 1:])
+        assert not torch.equal(after[alive, -1], before[alive, -1])
+    finally:
+        env.close()
+
+
+def test_goal_round_resets_after_its_delay_in_training_only():
+    from robonaldo.soccer_state import SoccerState
+
+    tgt = torch.tensor([[5.0, 0.0, 1.0]])
+    kw = dict(target=tgt, kick_force=torch.zeros(1), goal_plane_x=5.0, shot_threshold=0.5, burst_steps=2)
+
+    def run(delay):
+        s = SoccerState.zeros(1, "cpu")
+        s.update(step=torch.tensor([1]), ball_pos=torch.tensor([[1.0, 0, 0.1]]), ball_vel=torch.zeros(1, 3),
+                 kick_contact_found=torch.tensor([True]), round_reset_delay=delay, **kw)
+        hist = []
+        for step in range(2, 8):
+            s.update(step=torch.tensor([step]), ball_pos=tgt.clone(), ball_vel=torch.zeros(1, 3),
+                     kick_contact_found=torch.tensor([False]), round_reset_delay=delay, **kw)
+            hist.append((bool(s.success), bool(s.contacted), int(s.burst_left)))
+        return hist
+
+    # success at step 2; with a delay of 3 the round is cleared at step 5 and nothing scores without a new contact
+    assert run(3) == [(True, True, 2), (True, True, 1), (True, True, 0), (False, False, 0), (False, False, 0),
+                      (False, False, 0)]
+    assert run(0)[-1] == (True, True, 0)
