@@ -1,10 +1,21 @@
-"""``robonaldo bench``: physics throughput of each layer, measured side by side on the same worlds,
-model, solver settings, initial states and controls; medians over ``bench.repeats``."""
+"""``robonaldo bench``: throughput of each layer, measured side by side in one run on the same worlds, model,
+solver settings, initial states and controls; medians (with min and max) over ``bench.repeats``.
+
+Rows: raw ``mujoco.rollout`` (one call for all steps), the backend (one call per control step), the full
+environment step, and one PPO iteration split into environment steps, policy inference, storage and the
+update. Optionally the same with another process busy on a core (``bench.busy``), a scaling table over worlds,
+rollout threads and torch threads (``bench.scaling``), and resident memory per world (``bench.memory``).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import io
 import json
 import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Callable
@@ -19,101 +30,71 @@ from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
 
 
-def _median_seconds(fn: Callable[[], None], repeats: int) -> float:
-    times = []
+def _times(fn: Callable[[], None], repeats: int) -> list[float]:
+    out = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        out.append(time.perf_counter() - t0)
+    return out
 
 
-def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
-    n, steps, k = cfg.bench.num_envs, cfg.bench.steps, cfg.sim.decimation
+def _row(times: list[float], env_steps: int, decimation: int) -> dict:
+    med = statistics.median(times)
+    return {"seconds": med, "seconds_min": min(times), "seconds_max": max(times),
+            "env_steps_per_s": env_steps / med, "phys_steps_per_s": env_steps * decimation / med,
+            "env_steps_per_s_min": env_steps / max(times), "env_steps_per_s_max": env_steps / min(times)}
+
+
+def _raw_and_backend(cfg: Config, n: int, steps: int) -> tuple[list[float], list[float]]:
+    k = cfg.sim.decimation
     scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
     model = scene.model
     backend = make_backend(scene, cfg.sim, n)
-    nthread = backend.nthread
     rng = np.random.default_rng(cfg.seed)
     q0 = np.tile(reset_qpos(scene, cfg.robot, cfg.scene), (n, 1))
     ctrl = q0[:, 7:7 + model.nu] + 0.05 * rng.standard_normal((n, model.nu))
-
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     data = mujoco.MjData(model)
-    mujoco.mj_setState(model, data, np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)),
-                       mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    data.qpos[:] = q0[0]
-    mujoco.mj_forward(model, data)
-    init = np.zeros((n, mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    init = np.zeros((n, mujoco.mj_stateSize(model, full)))
     for i in range(n):
         data.qpos[:] = q0[i]
-        mujoco.mj_getState(model, data, init[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_forward(model, data)
+        mujoco.mj_getState(model, data, init[i], full)
     raw_ctrl = np.repeat(ctrl[:, None, :], steps * k, axis=1)
     raw_state = np.zeros((n, steps * k, init.shape[1]))
     raw_sens = np.zeros((n, steps * k, model.nsensordata))
-    datas = [mujoco.MjData(model) for _ in range(nthread)]
-    models = [model] * n
-
-    with rollout.Rollout(nthread=nthread) as pool:
+    datas = [mujoco.MjData(model) for _ in range(backend.nthread)]
+    with rollout.Rollout(nthread=backend.nthread) as pool:
         def raw():
-            pool.rollout(models, datas, init, raw_ctrl, skip_checks=True, nstep=steps * k,
-                         state=raw_state, sensordata=raw_sens)
+            pool.rollout([model] * n, datas, init, raw_ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL,
+                         skip_checks=True, nstep=steps * k, state=raw_state, sensordata=raw_sens)
 
-        raw()  # warm-up
-        t_raw = _median_seconds(raw, cfg.bench.repeats)
-
+        raw()
+        t_raw = _times(raw, cfg.bench.repeats)
     q0_t, qd0_t, ctrl_t = torch.from_numpy(q0), torch.zeros(n, model.nv, dtype=torch.float64), torch.from_numpy(ctrl)
-    all_ids = torch.arange(n)
+    ids = torch.arange(n)
 
     def backend_steps():
-        backend.reset(all_ids, q0_t, qd0_t)
+        backend.reset(ids, q0_t, qd0_t)
         for _ in range(steps):
             backend.step(ctrl_t)
 
     backend_steps()
-    t_backend = _median_seconds(backend_steps, cfg.bench.repeats)
+    t_backend = _times(backend_steps, cfg.bench.repeats)
     backend.close()
-
-    env_seconds = _env_seconds(cfg, n, steps)
-
-    phys = n * steps * k
-    rows = {
-        "raw_rollout": {"seconds": t_raw, "phys_steps_per_s": phys / t_raw, "env_steps_per_s": n * steps / t_raw},
-        "backend_step": {"seconds": t_backend, "phys_steps_per_s": phys / t_backend,
-                         "env_steps_per_s": n * steps / t_backend},
-    }
-    if env_seconds is not None:
-        rows["env_step"] = {"seconds": env_seconds, "phys_steps_per_s": phys / env_seconds,
-                            "env_steps_per_s": n * steps / env_seconds}
-    ppo_seconds = _ppo_iteration_seconds(cfg, n)
-    if ppo_seconds is not None:
-        steps_ppo = cfg.method.ppo.num_steps_per_env
-        rows["ppo_iteration"] = {"seconds": ppo_seconds, "phys_steps_per_s": n * steps_ppo * k / ppo_seconds,
-                                 "env_steps_per_s": n * steps_ppo / ppo_seconds}
-    for r in rows.values():
-        r["ratio_to_raw"] = r["phys_steps_per_s"] / rows["raw_rollout"]["phys_steps_per_s"]
-    result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": nthread, "repeats": cfg.bench.repeats,
-              "timestep": cfg.sim.timestep, "solver": cfg.sim.solver, "mujoco": mujoco.__version__,
-              "torch": torch.__version__, "rows": rows,
-              "note": "backend_step includes resets of all worlds once per repeat; env_step is SoccerEnv.step "
-                      "with zero actions (observations, rewards, terminations, resets included); ppo_iteration is one rsl-rl "
-                      "iteration (num_steps_per_env steps with policy inference, then the PPO update); ratios are "
-                      "throughputs relative to raw rollout"}
-    _print_table(result)
-    if run_dir is not None:
-        (Path(run_dir) / "bench.json").write_text(json.dumps(result, indent=2))
-    return result
+    return t_raw, t_backend
 
 
-def _env_seconds(cfg: Config, n: int, steps: int) -> float | None:
-    """Median time of ``steps`` full environment steps, or None when no motion is available."""
+def _make_env(cfg: Config, n: int):
     from robonaldo.env import SoccerEnv
-    from robonaldo.motion.format import MotionFormatError
 
-    try:
-        env = SoccerEnv(cfg, num_envs=n)
-    except MotionFormatError as e:
-        print(f"env_step skipped: {e}")
-        return None
+    return SoccerEnv(cfg, num_envs=n)
+
+
+def _env_times(cfg: Config, n: int, steps: int) -> list[float]:
+    """``steps`` full environment steps with zero actions (observations, rewards, terminations, resets)."""
+    env = _make_env(cfg, n)
     actions = torch.zeros(n, env.num_actions)
 
     def run():
@@ -121,43 +102,180 @@ def _env_seconds(cfg: Config, n: int, steps: int) -> float | None:
             env.step(actions)
 
     run()
-    seconds = _median_seconds(run, cfg.bench.repeats)
+    times = _times(run, cfg.bench.repeats)
     env.close()
-    return seconds
+    return times
 
 
-def _ppo_iteration_seconds(cfg: Config, n: int) -> float | None:
-    """Median wall time of one PPO iteration (rollout of num_steps_per_env steps + update)."""
-    import contextlib
-    import io
-
+def _ppo_times(cfg: Config, n: int) -> dict[str, list[float]]:
+    """One rsl-rl iteration per repeat, split into env steps, policy inference, storage and the update."""
     from rsl_rl.runners import OnPolicyRunner
 
-    from robonaldo.env import SoccerEnv
-    from robonaldo.motion.format import MotionFormatError
     from robonaldo.train import train_cfg_dict
 
-    try:
-        env = SoccerEnv(cfg, num_envs=n)
-    except MotionFormatError:
-        return None
+    env = _make_env(cfg, n)
     with contextlib.redirect_stdout(io.StringIO()):
         runner = OnPolicyRunner(env, train_cfg_dict(cfg, Path(".")), log_dir=None, device=cfg.device)
+    parts = {"env_step": 0.0, "inference": 0.0, "storage": 0.0, "update": 0.0}
+
+    def timed(name, fn):
+        def wrapper(*a, **kw):
+            t0 = time.perf_counter()
+            out = fn(*a, **kw)
+            parts[name] += time.perf_counter() - t0
+            return out
+        return wrapper
+
+    env.step = timed("env_step", env.step)
+    runner.alg.act = timed("inference", runner.alg.act)
+    runner.alg.process_env_step = timed("storage", runner.alg.process_env_step)
+    runner.alg.update = timed("update", runner.alg.update)
+    out: dict[str, list[float]] = {k: [] for k in ("iteration", *parts)}
+    with contextlib.redirect_stdout(io.StringIO()):
         runner.learn(1)
-        seconds = _median_seconds(lambda: runner.learn(1), cfg.bench.repeats)
+        for _ in range(cfg.bench.repeats):
+            for k in parts:
+                parts[k] = 0.0
+            t0 = time.perf_counter()
+            runner.learn(1)
+            out["iteration"].append(time.perf_counter() - t0)
+            for k, v in parts.items():
+                out[k].append(v)
     env.close()
-    return seconds
+    return out
 
 
-def _print_table(result: dict) -> None:
+@contextlib.contextmanager
+def _busy_core():
+    """Another process spinning on one core for the duration."""
+    p = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.2)
+        yield
+    finally:
+        p.kill()
+        p.wait()
+
+
+def _rss_per_world(cfg: Config, sizes=(64, 512)) -> dict:
+    """Peak resident memory of a fresh process that builds the environment and steps it, at two world counts;
+    the slope is the memory per world."""
+    code = ("import resource, sys, torch; from robonaldo.tasks import compose_config; from robonaldo.env import SoccerEnv; "
+            "cfg = compose_config(sys.argv[2:]); env = SoccerEnv(cfg, num_envs=int(sys.argv[1])); "
+            "[env.step(torch.zeros(env.num_envs, env.num_actions)) for _ in range(5)]; "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    overrides = [f"seed={cfg.seed}", f"motion={cfg.motion.name}"]
+    rss = {}
+    for n in sizes:
+        r = subprocess.run([sys.executable, "-c", code, str(n), *overrides], capture_output=True, text=True, timeout=600)
+        if r.returncode != 0:
+            return {"error": r.stderr[-500:]}
+        rss[n] = int(r.stdout.strip().splitlines()[-1]) / 1024.0  # MiB (Linux ru_maxrss is in KiB)
+    lo, hi = sizes
+    return {"rss_mib": rss, "mib_per_world": (rss[hi] - rss[lo]) / (hi - lo)}
+
+
+def _scaling(cfg: Config) -> list[dict]:
+    b, out = cfg.bench, []
+    for n in b.scaling_worlds:
+        for nthread in b.scaling_threads:
+            for tthreads in b.scaling_threads:
+                c = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, nthread=nthread, torch_threads=tthreads))
+                steps = max(5, b.steps * 256 // (4 * n))
+                times = _env_times(c, n, steps)
+                out.append({"num_envs": n, "rollout_threads": nthread, "torch_threads": tthreads,
+                            **_row(times, n * steps, cfg.sim.decimation)})
+    torch.set_num_threads(cfg.sim.torch_threads)
+    return out
+
+
+def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
+    n, steps, k = cfg.bench.num_envs, cfg.bench.steps, cfg.sim.decimation
+    rows: dict[str, dict] = {}
+
+    def layers(suffix: str = "") -> None:
+        t_raw, t_backend = _raw_and_backend(cfg, n, steps)
+        rows["raw_rollout" + suffix] = _row(t_raw, n * steps, k)
+        rows["backend_step" + suffix] = _row(t_backend, n * steps, k)
+        rows["env_step" + suffix] = _row(_env_times(cfg, n, steps), n * steps, k)
+
+    layers()
+    ppo = _ppo_times(cfg, n)
+    it_steps = n * cfg.method.ppo.num_steps_per_env
+    rows["ppo_iteration"] = _row(ppo["iteration"], it_steps, k)
+    med_it = statistics.median(ppo["iteration"])
+    breakdown = {part: {"seconds": statistics.median(v), "share_of_iteration": statistics.median(v) / med_it}
+                 for part, v in ppo.items() if part != "iteration"}
+    if cfg.bench.busy:
+        with _busy_core():
+            layers(" (busy core)")
+    raw = rows["raw_rollout"]["env_steps_per_s"]
+    for name, r in rows.items():
+        base = rows["raw_rollout" + (" (busy core)" if name.endswith("(busy core)") else "")]["env_steps_per_s"]
+        r["ratio_to_raw"] = r["env_steps_per_s"] / base
+    ratios = {"backend_step / raw_rollout": rows["backend_step"]["env_steps_per_s"] / raw,
+              "env_step / backend_step": rows["env_step"]["env_steps_per_s"] / rows["backend_step"]["env_steps_per_s"],
+              "inference / ppo_iteration": breakdown["inference"]["share_of_iteration"]}
+    if cfg.bench.busy:
+        ratios["env_step / backend_step (busy core)"] = (rows["env_step (busy core)"]["env_steps_per_s"]
+                                                        / rows["backend_step (busy core)"]["env_steps_per_s"])
+    result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": make_backend_threads(cfg),
+              "torch_threads": torch.get_num_threads(), "repeats": cfg.bench.repeats, "timestep": cfg.sim.timestep,
+              "solver": cfg.sim.solver, "mujoco": mujoco.__version__, "torch": torch.__version__, "rows": rows,
+              "ppo_breakdown": breakdown, "ratios": ratios,
+              "note": "medians over repeats (min/max beside); backend_step includes one reset of all worlds per "
+                      "repeat; env_step is SoccerEnv.step with zero actions; ppo_iteration is one rsl-rl iteration "
+                      "(num_steps_per_env steps with inference, then the update); ratio_to_raw is throughput "
+                      "relative to raw rollout measured in the same run"}
+    if cfg.bench.scaling:
+        result["scaling"] = _scaling(cfg)
+    if cfg.bench.memory:
+        result["memory"] = _rss_per_world(cfg)
+    _print(result)
+    if run_dir is not None:
+        path = Path(run_dir) / "bench.json"
+        path.write_text(json.dumps(result, indent=2))  # MERGE: NaN-free writer
+        print(f"wrote {path}")
+    return result
+
+
+def make_backend_threads(cfg: Config) -> int:
+    import os
+
+    return cfg.sim.nthread if cfg.sim.nthread > 0 else (os.cpu_count() or 1)
+
+
+def _print(result: dict) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    t = Table(title=f"robonaldo bench: {result['num_envs']} worlds x {result['steps']} control steps "
-                    f"(decimation {result['decimation']}, {result['nthread']} threads, median of {result['repeats']})")
-    for col in ("layer", "seconds", "physics steps/s", "env steps/s", "ratio to raw"):
+    con = Console()
+    t = Table(title=f"robonaldo bench: {result['num_envs']} worlds x {result['steps']} control steps (decimation "
+                    f"{result['decimation']}, {result['nthread']} rollout threads, {result['torch_threads']} torch "
+                    f"threads, median of {result['repeats']})")
+    for col in ("layer", "seconds (min-max)", "env steps/s", "ratio to raw"):
         t.add_column(col, justify="right")
     for name, r in result["rows"].items():
-        t.add_row(name, f"{r['seconds']:.3f}", f"{r['phys_steps_per_s']:,.0f}", f"{r['env_steps_per_s']:,.0f}",
-                  f"{r['ratio_to_raw']:.3f}")
-    Console().print(t)
+        t.add_row(name, f"{r['seconds']:.3f} ({r['seconds_min']:.3f}-{r['seconds_max']:.3f})",
+                  f"{r['env_steps_per_s']:,.0f}", f"{r['ratio_to_raw']:.3f}")
+    con.print(t)
+    b = Table(title="one PPO iteration")
+    b.add_column("part")
+    b.add_column("seconds", justify="right")
+    b.add_column("share", justify="right")
+    for part, v in result["ppo_breakdown"].items():
+        b.add_row(part, f"{v['seconds']:.3f}", f"{100 * v['share_of_iteration']:.1f}%")
+    con.print(b)
+    for k, v in result["ratios"].items():
+        con.print(f"{k}: {v:.3f}")
+    if "scaling" in result:
+        s = Table(title="env_step scaling")
+        for col in ("worlds", "rollout threads", "torch threads", "env steps/s (min-max)"):
+            s.add_column(col, justify="right")
+        for r in result["scaling"]:
+            s.add_row(str(r["num_envs"]), str(r["rollout_threads"]), str(r["torch_threads"]),
+                      f"{r['env_steps_per_s']:,.0f} ({r['env_steps_per_s_min']:,.0f}-{r['env_steps_per_s_max']:,.0f})")
+        con.print(s)
+    if "memory" in result and "mib_per_world" in result["memory"]:
+        m = result["memory"]
+        con.print(f"resident memory: {m['rss_mib']} MiB -> {m['mib_per_world']:.3f} MiB per world")

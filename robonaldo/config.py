@@ -288,6 +288,11 @@ class BenchCfg:
     num_envs: int = 256
     steps: int = 100
     repeats: int = 3
+    busy: bool = False                 # repeat the layer rows with another process spinning on one core
+    scaling: bool = False              # env_step over scaling_worlds x rollout threads x torch threads
+    scaling_worlds: List[int] = field(default_factory=lambda: [64, 256, 1024])
+    scaling_threads: List[int] = field(default_factory=lambda: [1, 2])
+    memory: bool = False               # resident memory per world (two fresh processes)
 
 
 @dataclass

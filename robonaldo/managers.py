@@ -96,22 +96,25 @@ def effective_reward_terms(cfg: "Config", dt: float) -> list[RewardTerm]:
 
 
 class RewardManager:
+    """Evaluates the active terms as one [terms, N] batch: one NaN guard, one weighted sum."""
+
     def __init__(self, cfg: "Config", dt: float, num_envs: int, device: torch.device):
         self.terms = effective_reward_terms(cfg, dt)
         self.scale_by_dt, self.dt = cfg.reward.scale_by_dt, dt
-        self.episode_sums = {t.name: torch.zeros(num_envs, device=device) for t in self.terms}
+        self.weights = torch.tensor([t.weight for t in self.terms], dtype=torch.float32, device=device)
+        self.sums = torch.zeros(len(self.terms), num_envs, device=device)
+        self.episode_sums = {t.name: self.sums[i] for i, t in enumerate(self.terms)}   # views, per term
 
     def compute(self, env: "SoccerEnv") -> torch.Tensor:
-        reward = torch.zeros(env.num_envs, device=env.device)
-        for t in self.terms:
-            value = torch.nan_to_num(t.fn(env), nan=0.0, posinf=0.0, neginf=0.0) * t.weight
-            self.episode_sums[t.name] += value
-            reward += value
-        return reward
+        if not self.terms:
+            return torch.zeros(env.num_envs, device=env.device)
+        values = torch.stack([t.fn(env).float() for t in self.terms])
+        values = torch.nan_to_num(values, nan=0.0, posinf=0.0, neginf=0.0) * self.weights[:, None]
+        self.sums += values
+        return values.sum(0)
 
     def reset(self, ids: torch.Tensor) -> None:
-        for v in self.episode_sums.values():
-            v[ids] = 0.0
+        self.sums[:, ids] = 0.0
 
     def table(self) -> str:
         dt = f" (x dt={self.dt:.3g})" if self.scale_by_dt else ""
@@ -145,7 +148,8 @@ def layout(terms: list[ObservationTerm], history: int) -> dict[str, slice]:
 class ObservationManager:
     """The actor (noisy) and critic (clean) vectors of conf/observation. History terms keep ``history``
     samples, oldest first; after a reset a world's history is filled with its first sample. Actor noise is
-    drawn once per sample, so a history keeps the noisy samples the policy saw."""
+    drawn once per sample, so a history keeps the noisy samples the policy saw. All history terms share one
+    [N, history, D] buffer per view, shifted once per step."""
 
     def __init__(self, env: "SoccerEnv", cfg: "ObservationCfg"):
         self.env, self.h = env, cfg.history
@@ -163,35 +167,42 @@ class ObservationManager:
                                  f"critic_dim say {(cfg.actor_dim, cfg.critic_dim)}; fix the table or the sizes")
         n, dev = env.num_envs, env.device
         self.hist = [t for t in self.actor if t.history]
-        self.clean = {t.name: torch.zeros(n, self.h, t.dim, device=dev) for t in self.hist}
-        self.noisy = {t.name: torch.zeros(n, self.h, t.dim, device=dev) for t in self.hist}
+        self.hist_cols, col = {}, 0
+        for t in self.hist:
+            self.hist_cols[t.name] = slice(col, col + t.dim)
+            col += t.dim
+        self.hist_noise = torch.cat([torch.full((t.dim,), t.noise or 0.0, device=dev) for t in self.hist]) \
+            if self.hist else torch.zeros(0, device=dev)
+        self.clean = torch.zeros(n, self.h, col, device=dev)
+        self.noisy = torch.zeros(n, self.h, col, device=dev)
 
-    def _noisy(self, t: ObservationTerm, x: torch.Tensor) -> torch.Tensor:
-        if t.noise is None:
-            return x
-        return x + (torch.rand(x.shape, generator=self.env.gen, device=x.device) * 2 - 1) * t.noise
+    def _noise(self, shape, bound) -> torch.Tensor:
+        return (torch.rand(shape, generator=self.env.gen, device=self.env.device) * 2 - 1) * bound
 
     def push(self, reset: torch.Tensor | None = None) -> None:
         """Append the current sample; worlds where ``reset`` [N] bool is true are filled with it."""
-        for t in self.hist:
-            x = t.fn(self.env)
-            xn = self._noisy(t, x)
-            for buf, v in ((self.clean[t.name], x), (self.noisy[t.name], xn)):
-                buf[:, :-1] = buf[:, 1:].clone()
-                buf[:, -1] = v
-                if reset is not None:
-                    buf.copy_(torch.where(reset[:, None, None], v[:, None].expand_as(buf), buf))
+        if not self.hist:
+            return
+        x = torch.cat([t.fn(self.env) for t in self.hist], dim=-1)
+        xn = x + self._noise(x.shape, self.hist_noise)
+        for name, v in (("clean", x), ("noisy", xn)):
+            buf = torch.cat([getattr(self, name)[:, 1:], v[:, None]], dim=1)
+            if reset is not None:
+                buf = torch.where(reset[:, None, None], v[:, None].expand_as(buf), buf)
+            setattr(self, name, buf)
 
     def compute(self) -> tuple[torch.Tensor, torch.Tensor]:
         actor, critic = [], []
+        n = self.env.num_envs
         for t in self.actor:
             if t.history:
-                critic.append(self.clean[t.name].flatten(1))
-                actor.append(self.noisy[t.name].flatten(1))
+                cols = self.hist_cols[t.name]
+                critic.append(self.clean[:, :, cols].reshape(n, -1))
+                actor.append(self.noisy[:, :, cols].reshape(n, -1))
             else:
                 x = t.fn(self.env)
                 critic.append(x)
-                actor.append(self._noisy(t, x))
+                actor.append(x if t.noise is None else x + self._noise(x.shape, t.noise))
         critic += [t.fn(self.env) for t in self.critic_extra]
         return torch.cat(actor, dim=-1), torch.cat(critic, dim=-1)
 
