@@ -1,0 +1,155 @@
+"""Nothing silent: every option of every config group composes and builds an environment that takes a step, or
+is refused by name; and every key of the composed config is read by the code, unless an allowlist says which
+command reads it instead."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from importlib import resources
+
+import pytest
+import torch
+
+from robonaldo.features import NotImplementedFeature
+
+# key prefixes that the environment does not read, and who does
+READ_ELSEWHERE = {
+    "train.max_iterations": "the training loop (robonaldo train)",
+    "stage.init_from_stage": "stage chaining (robonaldo train)",
+    "checkpoint": "robonaldo eval / train resume",
+    "resume": "robonaldo train",
+    "init_from": "robonaldo train",
+    "eval.": "robonaldo eval (episodes, seeds, metric thresholds)",
+    "bench.": "robonaldo bench",
+    "report.": "robonaldo report",
+    "experiment.": "the Table 1 row registry (robonaldo eval / report)",
+    "stage.name": "a label for people (run tables)",
+    "regime.name": "the evaluation summary's label (robonaldo eval)",
+    "robot.name": "the checkpoint signature (robonaldo train)",
+}
+NOT_BUILT = {"3": ["stage=3", "stage.planner", "stage.proximity_relaxation", "stage.w_motion_loco"]}
+
+
+class Tracked:
+    """A read-recording view of a config dataclass."""
+
+    def __init__(self, obj, path: str, seen: set):
+        self.__dict__.update(_obj=obj, _path=path, _seen=seen)
+
+    def __getattr__(self, name):
+        return track(getattr(self._obj, name), f"{self._path}.{name}" if self._path else name, self._seen)
+
+
+class TrackedDict(Mapping):
+    def __init__(self, d: dict, path: str, seen: set):
+        self._d, self._path, self._seen = d, path, seen
+
+    def __getitem__(self, k):
+        return track(self._d[k], f"{self._path}.{k}", self._seen)
+
+    def __iter__(self):
+        return iter(self._d)
+
+    def __len__(self):
+        return len(self._d)
+
+
+def track(value, path: str, seen: set):
+    seen.add(path)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return Tracked(value, path, seen)
+    if isinstance(value, dict):
+        return TrackedDict(value, path, seen)
+    return value
+
+
+def leaves(value, path: str = ""):
+    if dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            yield from leaves(getattr(value, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(value, dict) and value:
+        for k, v in value.items():
+            yield from leaves(v, f"{path}.{k}")
+    else:
+        yield path
+
+
+def group_options() -> list[tuple[str, str]]:
+    root = resources.files("robonaldo.conf")
+    out = []
+    for group in sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_")):
+        if group == "experiment":
+            continue
+        for f in sorted(root.joinpath(group).iterdir()):
+            if f.name.endswith(".yaml"):
+                out.append((group, f.name[:-5]))
+    return out
+
+
+def motion_available(cfg) -> bool:
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.motion.paths import resolve_motion_path
+
+    try:
+        return resolve_motion_path(cfg.motion).exists()
+    except (MotionFormatError, FileNotFoundError):
+        return False
+
+
+def interpolated() -> set[str]:
+    """Keys that the packaged YAML reads through ${...} interpolations (e.g. a stage threshold in a term table)."""
+    import re
+
+    root, out = resources.files("robonaldo.conf"), set()
+    for group in root.iterdir():
+        files = [group] if group.name.endswith(".yaml") else (group.iterdir() if group.is_dir() else [])
+        for f in files:
+            if f.name.endswith(".yaml"):
+                out |= set(re.findall(r"\$\{([a-z_.0-9]+)\}", f.read_text()))
+    return out
+
+
+def build_and_step(cfg, seen: set) -> None:
+    from robonaldo.env import SoccerEnv
+    from robonaldo.train import train_cfg_dict
+
+    cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, num_envs=2))
+    for evaluation in (False, True):
+        env = SoccerEnv(track(cfg, "", seen), evaluation=evaluation)
+        try:
+            env.step(torch.zeros(2, env.num_actions))
+        finally:
+            env.close()
+    train_cfg_dict(track(cfg, "", seen), None)
+
+
+@pytest.mark.parametrize("group,option", group_options())
+def test_every_group_option_builds_and_every_key_is_read(group, option):
+    from robonaldo.tasks import compose_config
+
+    cfg = compose_config([f"{group}={option}"])
+    if group == "motion" and not motion_available(cfg):
+        pytest.skip(f"motion={option} needs `robonaldo motion fetch` (not in this cache)")
+    seen: set = interpolated()
+    if group == "stage" and option in NOT_BUILT:
+        with pytest.raises(NotImplementedFeature) as e:
+            build_and_step(cfg, seen)
+        for feature in NOT_BUILT[option]:
+            assert feature in str(e.value)
+        return
+    build_and_step(cfg, seen)
+    unread = [p for p in leaves(cfg) if p not in seen and not any(p.startswith(k) for k in READ_ELSEWHERE)]
+    assert not unread, f"{group}={option}: config keys that nothing reads: {unread}"
+
+
+def test_a_configured_but_unbuilt_feature_is_refused_by_name(cfg):
+    from robonaldo.env import SoccerEnv
+
+    planner = dataclasses.replace(cfg.stage, planner=None, proximity_relaxation=None)
+    off = dataclasses.replace(cfg, stage=dataclasses.replace(planner, id=3))
+    with pytest.raises(NotImplementedFeature, match=r"stage=3 \(implemented: \[1, 2\]\)"):
+        SoccerEnv(off, num_envs=1)
+    no_ref = dataclasses.replace(cfg, method=dataclasses.replace(cfg.method, use_reference=False))
+    with pytest.raises(NotImplementedFeature, match="method.use_reference=false"):
+        SoccerEnv(no_ref, num_envs=1)
