@@ -6,6 +6,7 @@ from typer.testing import CliRunner
 
 from robonaldo.cli import app
 from robonaldo.config import MotionCfg
+from robonaldo.motion import checks
 from robonaldo.motion.fetch import OFFICIAL_SHA256, MotionFetchError, fetch_official_motion
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
 from robonaldo.motion.importer import (conf_defaults, import_csv, import_motion, import_npz, mujoco_from, slerp,
@@ -93,7 +94,57 @@ def test_official_npz_metadata(official):
     # official-robonaldo-code.md section 8: right-ankle speed peak at frame 265, 6.72 m/s (Isaac Lab's
     # velocities; ours are finite differences of the same poses)
     assert m.strike_frame == 265 and official.peak_foot_speed == pytest.approx(6.72, abs=0.1)
-    assert m.tau_kick == conf_defaults()[0] == 240 and m.kick_foot == "right_ankle_roll_link"
+    assert m.tau_kick == conf_defaults().tau_kick == 240 and m.kick_foot == "right_ankle_roll_link"
+
+
+def test_official_npz_soft_limit_violations(official):
+    """The official kick leaves the soft ranges of the joint-limit reward (factor 0.9) in 13 frames: waist pitch
+    up to 0.504 rad against a soft limit of 0.468; inside the hard ranges."""
+    assert official.soft_limit_factor == conf_defaults().soft_joint_limit_factor == 0.9
+    assert official.soft_limit_frames == 13 and official.soft_limit_worst == "waist_pitch_joint"
+    assert official.soft_limit_excess == pytest.approx(0.0362, abs=5e-4)
+    assert "soft joint limits (x0.9): 13 frames outside, worst waist_pitch_joint +0.0362 rad" in official.summary()
+    assert (checks.joint_range_excess(official.motion) == 0).all()
+    wider = import_npz(require(NPZ), "isaaclab", soft_limit_factor=0.99)
+    assert wider.soft_limit_frames == 0 and "soft joint limits (x0.99): none outside" in wider.summary()
+
+
+def test_official_npz_ball_nominal_touches_the_kick_foot_at_the_strike(official, tmp_path):
+    """The imported kick carries its ball: on the floor, touching the right foot's sole at frame 265, ahead of
+    it along its travel (conf's (1.0, -0.2) is 0.29 m from the ankle there). Saved and loaded with the file."""
+    m = official.motion
+    r = conf_defaults().ball_radius
+    assert m.ball_radius == r and m.ball_nominal[2] == pytest.approx(r)
+    gap = checks.kick_foot_ball_distance(m, m.ball_nominal) - r
+    assert abs(gap[m.strike_frame]) < 0.01 and gap[:m.strike_frame].min() > 0.05
+    k = m.body_names.index(m.kick_foot)
+    ankle, v = m.body_pos_w[m.strike_frame, k], m.body_lin_vel_w[m.strike_frame, k]
+    assert (m.ball_nominal - ankle) @ v > 0 and 0.1 < np.linalg.norm(m.ball_nominal - ankle) < 0.3
+    assert any(line.startswith("ball nominal: (") for line in official.summary())
+    again = Motion.load(m.save(tmp_path / "k.npz"))
+    np.testing.assert_array_equal(again.ball_nominal, m.ball_nominal)
+    assert again.ball_radius == r and not again.ball_nominal_derived
+
+
+def test_a_file_without_ball_nominal_gets_it_on_load(official, tmp_path):
+    path = official.motion.save(tmp_path / "new.npz")
+    with np.load(path) as z:
+        old = {k: z[k] for k in z.files if k not in ("ball_nominal", "ball_radius")}
+    np.savez(tmp_path / "old.npz", **old)
+    m = Motion.load(tmp_path / "old.npz")
+    assert m.ball_nominal_derived and m.ball_radius == 0.115  # the scene schema's ball
+    np.testing.assert_allclose(m.ball_nominal, official.motion.ball_nominal, atol=1e-5)  # float32 poses
+
+
+def test_ball_nominal_must_be_complete_and_finite(official):
+    import dataclasses
+
+    with pytest.raises(MotionFormatError, match="ball_nominal and ball_radius go together"):
+        dataclasses.replace(official.motion, ball_radius=None).validate()
+    with pytest.raises(MotionFormatError, match="ball_nominal must be 3 finite numbers"):
+        dataclasses.replace(official.motion, ball_nominal=np.array([1.0, np.nan, 0.1])).validate()
+    with pytest.raises(MotionFormatError, match="ball_radius must be a positive length"):
+        dataclasses.replace(official.motion, ball_radius=0.0).validate()
 
 
 def test_wrong_order_fails_the_fk_check():
@@ -237,8 +288,11 @@ def test_cli_import_writes_a_loadable_motion(tmp_path, monkeypatch):
     r = runner.invoke(app, ["motion", "import", str(require(NPZ)), "--order", "isaaclab", "--name", "kick"])
     assert r.exit_code == 0, r.output
     assert "frames: 612" in r.output and "strike frame: 265" in r.output and "FK body position error" in r.output
+    assert "soft joint limits (x0.9): 13 frames outside, worst waist_pitch_joint" in r.output
+    assert "ball nominal: (" in r.output
     m = Motion.load(tmp_path / "cache" / "motions" / "kick.npz")
     assert m.source == "right_kick.npz" and m.strike_frame == 265 and m.tau_kick == 240
+    assert m.ball_nominal is not None and not m.ball_nominal_derived
     assert resolve_motion_path(MotionCfg(name="kick")) == tmp_path / "cache" / "motions" / "kick.npz"
 
 

@@ -1,6 +1,7 @@
 """MotionLibrary: lookup, start-frame sampling (beyondmimic-in-mjlab section 3.4), kick entry, the
 anchor-relative reference (section 3.3), motion path resolution and the torch quaternion helpers."""
 
+import dataclasses
 import math
 import tomllib
 from pathlib import Path
@@ -65,6 +66,26 @@ def test_bad_construction(motion):
         MotionLibrary(motion, MotionCfg(name="x"), TRACKED, "torso_link", dt=0.01)
     with pytest.raises(ValueError, match="motion.sampling='random'"):
         library(motion, sampling="random")
+
+
+def test_ball_nominal_and_strike_frame(motion):
+    """MotionLibrary.ball_nominal: the motion's ball (motion frame) as a float32 tensor [3] on the device,
+    its radius and the strike frame; a motion without one says how to get it."""
+    from robonaldo.motion.checks import kick_foot_ball_distance, set_ball_nominal
+
+    with pytest.raises(MotionFormatError, match="has no ball_nominal; derive it with .*set_ball_nominal"):
+        library(motion).ball_nominal
+    placed = set_ball_nominal(dataclasses.replace(motion, strike_frame=321), 0.115)
+    lib = library(placed)
+    assert lib.ball_nominal.shape == (3,) and lib.ball_nominal.dtype == torch.float32
+    np.testing.assert_allclose(lib.ball_nominal.numpy(), placed.ball_nominal, atol=1e-7)
+    assert lib.ball_radius == 0.115 and lib.strike_frame == 321 and lib.ball_nominal[2].item() == pytest.approx(0.115)
+    assert kick_foot_ball_distance(placed, placed.ball_nominal)[321] == pytest.approx(0.115, abs=1e-9)
+
+
+def test_shipped_motion_library_ball(cfg):
+    lib = MotionLibrary(load_motion(cfg.motion), cfg.motion, cfg.robot.tracked_bodies, cfg.robot.anchor_body)
+    assert lib.ball_nominal[2].item() == pytest.approx(cfg.scene.ball_radius) and lib.strike_frame == 265
 
 
 # --- start-frame sampling -----------------------------------------------------------------------------

@@ -4,13 +4,19 @@
 Arrays: ``joint_pos``, ``joint_vel`` [T, 29]; ``body_pos_w``, ``body_lin_vel_w``, ``body_ang_vel_w`` [T, 30, 3];
 ``body_quat_w`` [T, 30, 4] (wxyz), all world frame, robot starting to face +x.
 Metadata: ``fps``, ``joint_names``, ``body_names``, ``source``, ``strike_frame``, ``tau_kick`` (the
-locomotion-to-kick boundary frame), ``kick_foot``.
+locomotion-to-kick boundary frame), ``kick_foot``, and the ball the motion was made for:
+``ball_nominal`` [3] (m, the motion's own world frame, like ``body_pos_w``): the centre of a ball of radius
+``ball_radius`` resting on the floor and touching the kick foot's sole capsules at ``strike_frame``, ahead of
+the foot along its horizontal direction of travel (``checks.strike_ball_position``). Files written before
+these two fields get them derived on load, for the scene schema's ball radius (``SceneCfg.ball_radius``),
+and ``ball_nominal_derived`` says so.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -40,6 +46,9 @@ class Motion:
     strike_frame: int = -1
     tau_kick: int = -1
     kick_foot: str = "right_ankle_roll_link"
+    ball_nominal: Optional[np.ndarray] = None  # [3] m, motion frame; None: not derived yet
+    ball_radius: Optional[float] = None        # m, the ball ``ball_nominal`` was derived for
+    ball_nominal_derived: bool = False         # True: the file had no ball_nominal, it was derived on load
 
     @property
     def num_frames(self) -> int:
@@ -67,6 +76,15 @@ class Motion:
                 raise MotionFormatError(f"{where}: {key}={v} is outside the clip's frames [0, {t - 1}] (or -1: unknown)")
         if self.kick_foot not in self.body_names:
             raise MotionFormatError(f"{where}: kick_foot {self.kick_foot!r} is not a body; valid: {self.body_names}")
+        if (self.ball_nominal is None) != (self.ball_radius is None):
+            raise MotionFormatError(f"{where}: ball_nominal and ball_radius go together (got ball_nominal="
+                                    f"{self.ball_nominal}, ball_radius={self.ball_radius})")
+        if self.ball_nominal is not None:
+            ball = np.asarray(self.ball_nominal, dtype=float)
+            if ball.shape != (3,) or not np.isfinite(ball).all():
+                raise MotionFormatError(f"{where}: ball_nominal must be 3 finite numbers (x, y, z in m), got {ball}")
+            if not (np.isfinite(self.ball_radius) and self.ball_radius > 0):
+                raise MotionFormatError(f"{where}: ball_radius must be a positive length (m), got {self.ball_radius}")
         return self
 
     def save(self, path: str | Path) -> Path:
@@ -77,7 +95,10 @@ class Motion:
                  fps=np.array([self.fps], dtype=np.float32), joint_names=np.array(self.joint_names),
                  body_names=np.array(self.body_names), source=np.array(self.source),
                  strike_frame=np.array(self.strike_frame), tau_kick=np.array(self.tau_kick),
-                 kick_foot=np.array(self.kick_foot))
+                 kick_foot=np.array(self.kick_foot),
+                 **({} if self.ball_nominal is None else
+                    {"ball_nominal": np.asarray(self.ball_nominal, dtype=np.float64),
+                     "ball_radius": np.array(float(self.ball_radius))}))
         return path
 
     @classmethod
@@ -106,8 +127,19 @@ class Motion:
                 "tau_kick": int(z["tau_kick"]) if "tau_kick" in z.files else -1,
                 "kick_foot": str(z["kick_foot"]) if "kick_foot" in z.files else "right_ankle_roll_link",
             }
+            stored = "ball_nominal" in z.files and "ball_radius" in z.files
+            if stored:
+                meta["ball_nominal"] = np.asarray(z["ball_nominal"], dtype=np.float64).reshape(-1)
+                meta["ball_radius"] = float(z["ball_radius"])
         validate_arrays(arrays, str(path))
-        return cls(**arrays, **meta).validate(str(path))
+        motion = cls(**arrays, **meta).validate(str(path))
+        if not stored:  # a file from before the field: derive it for the scene schema's ball
+            from robonaldo.config import SceneCfg
+            from robonaldo.motion.checks import set_ball_nominal
+
+            set_ball_nominal(motion, SceneCfg().ball_radius)
+            motion.ball_nominal_derived = True
+        return motion
 
 
 def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:

@@ -17,11 +17,11 @@ from collections import deque
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Optional
+from typing import NamedTuple, Optional
 
 import numpy as np
 
-from robonaldo.motion.checks import peak_kick_foot_speed
+from robonaldo.motion.checks import joint_range_excess, peak_kick_foot_speed, set_ball_nominal
 from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, validate_arrays
 from robonaldo.motion.kinematics import motion_from_trajectory, quat_conj, quat_mul
 from robonaldo.scene.g1 import body_names, g1_table, joint_names
@@ -177,14 +177,23 @@ def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 # --- import -------------------------------------------------------------------------------------------
 
+class ConfDefaults(NamedTuple):
+    """What an import takes from conf where the caller gives nothing."""
+
+    tau_kick: int                   # stage 3 planner tau_kick (paper, for the official motion)
+    kick_foot: str                  # robot.kick_foot
+    soft_joint_limit_factor: float  # robot.soft_joint_limit_factor
+    ball_radius: float              # scene.ball_radius (m)
+
+
 @lru_cache(maxsize=1)
-def conf_defaults() -> tuple[int, str]:
-    """(tau_kick, kick_foot) from conf: stage 3 planner tau_kick (paper, for the official motion) and
-    robot.kick_foot."""
+def conf_defaults() -> ConfDefaults:
+    """The defaults of an import (``ConfDefaults``) from the composed conf; the CLI commands rely on them."""
     from robonaldo.tasks import compose_config
 
     cfg = compose_config(["stage=3"])
-    return cfg.stage.planner.tau_kick, cfg.robot.kick_foot
+    return ConfDefaults(cfg.stage.planner.tau_kick, cfg.robot.kick_foot, cfg.robot.soft_joint_limit_factor,
+                        cfg.scene.ball_radius)
 
 
 @dataclass
@@ -193,33 +202,59 @@ class ImportReport:
     source_heading_deg: float  # pelvis yaw at frame 0 in the file (removed)
     peak_foot_speed: float
     fk_error_m: Optional[float]  # max |FK - file| body position (npz only)
+    soft_limit_factor: float     # the soft joint ranges checked (robot.soft_joint_limit_factor)
+    soft_limit_frames: int       # frames with a joint outside its soft range
+    soft_limit_worst: str        # the joint furthest outside
+    soft_limit_excess: float     # rad, how far
 
     def summary(self) -> list[str]:
         m = self.motion
         fk = "n/a (CSV has no body positions)" if self.fk_error_m is None else f"{self.fk_error_m:.2e} m"
+        soft = "none outside"
+        if self.soft_limit_frames:
+            soft = (f"{self.soft_limit_frames} frames outside, worst {self.soft_limit_worst} "
+                    f"{self.soft_limit_excess:+.4f} rad")
+        ball = ", ".join(f"{v:.3f}" for v in m.ball_nominal)
         return [f"source: {m.source}", f"frames: {m.num_frames} at {m.fps:g} Hz ({m.duration_s:.2f} s)",
                 f"start heading: {self.source_heading_deg:+.1f} deg -> +x",
                 f"strike frame: {m.strike_frame} ({m.strike_frame / m.fps:.2f} s), peak {m.kick_foot} speed "
-                f"{self.peak_foot_speed:.2f} m/s", f"tau_kick: {m.tau_kick}", f"FK body position error: {fk}"]
+                f"{self.peak_foot_speed:.2f} m/s", f"tau_kick: {m.tau_kick}",
+                f"ball nominal: ({ball}) m, r {m.ball_radius:g} m: touches the foot at the strike",
+                f"soft joint limits (x{self.soft_limit_factor:g}): {soft}",
+                f"FK body position error: {fk}"]
 
 
 def motion_from_root_and_joints(root_pos: np.ndarray, root_quat: np.ndarray, joint_pos: np.ndarray, *, source: str,
-                                tau_kick: Optional[int]) -> tuple[Motion, float, np.ndarray, float]:
-    """Re-orient (start at x = y = 0 facing +x), FK, and label strike frame and tau_kick.
+                                tau_kick: Optional[int],
+                                ball_radius: Optional[float] = None) -> tuple[Motion, float, np.ndarray, float]:
+    """Re-orient (start at x = y = 0 facing +x), FK, label strike frame and tau_kick, and place the ball
+    (``checks.set_ball_nominal``, ``ball_radius`` default scene.ball_radius).
     Returns (motion, removed yaw, removed xy offset, peak kick-foot speed)."""
-    default_tau, kick_foot = conf_defaults()
-    tau = default_tau if tau_kick is None else tau_kick
+    conf = conf_defaults()
+    tau = conf.tau_kick if tau_kick is None else tau_kick
     yaw, origin = float(yaw_of(root_quat[0])), root_pos[0, :2].copy()
     motion = motion_from_trajectory(reorient_positions(root_pos, yaw, origin), reorient_quats(root_quat, yaw),
-                                    joint_pos, fps=FPS, source=source, kick_foot=kick_foot,
+                                    joint_pos, fps=FPS, source=source, kick_foot=conf.kick_foot,
                                     tau_kick=tau if 0 <= tau < joint_pos.shape[0] else -1)
     peak, motion.strike_frame = peak_kick_foot_speed(motion)
+    set_ball_nominal(motion, conf.ball_radius if ball_radius is None else ball_radius)
     return motion.validate(source), yaw, origin, peak
 
 
+def soft_limit_figures(motion: Motion, factor: Optional[float]) -> dict:
+    """The ``ImportReport`` soft-limit fields for ``factor`` (default robot.soft_joint_limit_factor)."""
+    factor = conf_defaults().soft_joint_limit_factor if factor is None else factor
+    excess = joint_range_excess(motion, factor=factor)
+    worst = int(excess.max(0).argmax())
+    return {"soft_limit_factor": float(factor), "soft_limit_frames": int((excess > 0).any(1).sum()),
+            "soft_limit_worst": motion.joint_names[worst], "soft_limit_excess": float(excess[:, worst].max())}
+
+
 def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[int] = None,
-               source: Optional[str] = None, tolerance_m: float = FK_TOLERANCE_M) -> ImportReport:
-    """An official npz: permute, re-orient, FK, and check FK against the file's re-oriented body positions."""
+               source: Optional[str] = None, tolerance_m: float = FK_TOLERANCE_M,
+               soft_limit_factor: Optional[float] = None, ball_radius: Optional[float] = None) -> ImportReport:
+    """An official npz: permute, re-orient, FK, and check FK against the file's re-oriented body positions.
+    ``soft_limit_factor``, ``ball_radius``: default robot.soft_joint_limit_factor, scene.ball_radius."""
     path = Path(path)
     jperm, bperm = mujoco_from(order)
     src = read_official_npz(path)
@@ -227,7 +262,7 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
     root = body_names().index(ROOT_BODY)
     motion, yaw, origin, peak = motion_from_root_and_joints(
         body_pos[:, root], body_quat[:, root], src["joint_pos"][:, jperm], source=source or path.name,
-        tau_kick=tau_kick)
+        tau_kick=tau_kick, ball_radius=ball_radius)
     err = np.linalg.norm(motion.body_pos_w - reorient_positions(body_pos, yaw, origin), axis=-1)
     worst = float(err.max())
     if worst > tolerance_m:
@@ -236,30 +271,34 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
         raise MotionFormatError(f"{path}: FK of the joint angles misses the file's body positions by {worst:.3f} m "
                                 f"(frame {t}, {body_names()[b]}; tolerance {tolerance_m} m): the file is not in "
                                 f"{order!r} order (try --order {other})")
-    return ImportReport(motion, float(np.degrees(yaw)), peak, worst)
+    return ImportReport(motion, float(np.degrees(yaw)), peak, worst, **soft_limit_figures(motion, soft_limit_factor))
 
 
 def import_csv(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
-               tau_kick: Optional[int] = None, source: Optional[str] = None) -> ImportReport:
+               tau_kick: Optional[int] = None, source: Optional[str] = None,
+               soft_limit_factor: Optional[float] = None, ball_radius: Optional[float] = None) -> ImportReport:
     """A retargeted CSV at ``fps`` (default ``CSV_FPS``): permute joints, resample to 50 Hz, re-orient, FK."""
     path = Path(path)
     jperm, _ = mujoco_from(order)
     root_pos, root_quat, joints = resample(*read_csv(path), fps_in=CSV_FPS if fps is None else fps)
     motion, yaw, _, peak = motion_from_root_and_joints(root_pos, root_quat, joints[:, jperm],
-                                                       source=source or path.name, tau_kick=tau_kick)
-    return ImportReport(motion, float(np.degrees(yaw)), peak, None)
+                                                       source=source or path.name, tau_kick=tau_kick,
+                                                       ball_radius=ball_radius)
+    return ImportReport(motion, float(np.degrees(yaw)), peak, None, **soft_limit_figures(motion, soft_limit_factor))
 
 
 def import_motion(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
-                  tau_kick: Optional[int] = None, source: Optional[str] = None) -> ImportReport:
+                  tau_kick: Optional[int] = None, source: Optional[str] = None,
+                  soft_limit_factor: Optional[float] = None, ball_radius: Optional[float] = None) -> ImportReport:
     """Dispatch on the suffix: ``.npz`` (official format) or ``.csv`` (``fps``: its frame rate)."""
     path = Path(path)
+    kw = dict(tau_kick=tau_kick, source=source, soft_limit_factor=soft_limit_factor, ball_radius=ball_radius)
     if path.suffix == ".npz":
         if fps is not None:
             raise MotionFormatError(f"{path}: an npz carries its own fps; --fps is the frame rate of a CSV")
-        return import_npz(path, order, tau_kick=tau_kick, source=source)
+        return import_npz(path, order, **kw)
     if path.suffix == ".csv":
-        return import_csv(path, order, fps, tau_kick=tau_kick, source=source)
+        return import_csv(path, order, fps, **kw)
     _require_file(path)
     raise MotionFormatError(f"{path}: unknown motion file type {path.suffix!r}; valid: .npz (official), .csv")
 

@@ -179,8 +179,8 @@ def plot_motion(motion: Motion, summary: checks.MotionChecks, images: Optional[l
     _events(ax, motion)
     ax.set_title(f"kick-foot speed (m/s), {motion.kick_foot}"), ax.set_xlabel("time (s)"), ax.grid(alpha=0.3)
 
-    feet = {f: motion.body_pos_w[:, motion.body_names.index(f)] for f in checks.FEET}
-    foot_colors = {"left_ankle_roll_link": "tab:blue", "right_ankle_roll_link": "tab:red"}
+    feet = {f: motion.body_pos_w[:, motion.body_names.index(f)] for f in summary.feet}
+    foot_colors = dict(zip(summary.feet, ("tab:blue", "tab:red", "tab:green", "tab:purple")))
     ax_x, ax_z, ax_top = (fig.add_subplot(grid[2, i]) for i in range(3))
     com = start_frame_xy(motion, checks.com_w(motion))
     for f, p in feet.items():
@@ -202,14 +202,14 @@ def plot_motion(motion: Motion, summary: checks.MotionChecks, images: Optional[l
     ax_top.set_title("top view (m), start frame"), ax_top.set_xlabel("forward"), ax_top.set_ylabel("left")
     ax_top.legend(fontsize=9), ax_top.grid(alpha=0.3)
 
-    contacts = checks.foot_contacts(motion)
-    margin = checks.support_margin(motion, contacts)
+    contacts = checks.foot_contacts(motion, summary.feet)
+    margin = checks.support_margin(motion, contacts, summary.feet)
     window = checks.strike_window(motion, motion.strike_frame if motion.strike_frame >= 0 else summary.peak_speed_frame)
     ax = fig.add_subplot(grid[3, 0])
     ax.plot(t, 100 * np.where(np.isfinite(margin), margin, np.nan), color="k")
     ax.axhline(0, color="crimson", lw=0.8)
     ax.axvspan(t[window][0], t[window][-1], color="crimson", alpha=0.12, label="strike window (exempt)")
-    for i, f in enumerate(checks.FEET):
+    for i, f in enumerate(summary.feet):
         ax.fill_between(t, -2 - 2 * i, -3 - 2 * i, where=contacts[:, i], color=foot_colors[f], step="mid",
                         label=f"{f.split('_')[0]} foot down")
     ax.set_title(f"CoM support margin (cm), min {100 * summary.com_margin:+.1f}"), ax.set_xlabel("time (s)")
@@ -232,18 +232,25 @@ def plot_motion(motion: Motion, summary: checks.MotionChecks, images: Optional[l
     return out
 
 
-def inspect_file(path: Path, out: Optional[Path] = None, ball=None,
-                 render: bool = True) -> tuple[checks.MotionChecks, dict]:
+def inspect_file(path: Path, out: Optional[Path] = None, ball=None, render: bool = True, *,
+                 soft_limit_factor: Optional[float] = None,
+                 feet: Optional[list[str]] = None) -> tuple[checks.MotionChecks, dict]:
     """Check, plot and summarize the motion file ``path``: (the checks, the JSON report also written beside
-    the PNG). ``ball``: the ball centre in the motion's world frame (default: conf's ``ball_nominal`` placed
-    in the motion's start frame)."""
+    the PNG). ``ball``: the ball centre in the motion's world frame (default: the motion's ``ball_nominal``,
+    the ball resting on the floor that the kick foot touches at the strike frame). ``soft_limit_factor`` and
+    ``feet``: the robot's (default: conf's robot.soft_joint_limit_factor and robot.feet_bodies, which the
+    ``motion inspect`` command relies on)."""
     from robonaldo.tasks import compose_config
 
     motion = Motion.load(path)
-    scene = compose_config([]).scene
-    if ball is None:
-        ball = checks.ball_in_start_frame(motion, scene.ball_nominal)
-    summary = checks.check_motion(motion, ball)
+    cfg = compose_config([])
+    soft_limit_factor = cfg.robot.soft_joint_limit_factor if soft_limit_factor is None else soft_limit_factor
+    feet = list(cfg.robot.feet_bodies) if feet is None else feet
+    if motion.ball_nominal_derived:
+        print(f"{path} has no ball_nominal (written before the field): derived on load for a "
+              f"{motion.ball_radius:g} m ball; re-import or re-synthesize the motion to store it")
+    summary = checks.check_motion(motion, ball, soft_limit_factor=soft_limit_factor, feet=feet)
+    ball = summary.ball_pos
     png = Path(out) if out is not None else Path(path).with_name(Path(path).stem + "_inspect.png")
     png.parent.mkdir(parents=True, exist_ok=True)
     frames = film_frames(motion)
@@ -255,8 +262,10 @@ def inspect_file(path: Path, out: Optional[Path] = None, ball=None,
             note = str(e)
             print(f"filmstrip not rendered: {e}; writing the plots only")
     plot_motion(motion, summary, images, frames, png, f"{Path(path).name}: {motion.source or 'motion'}",
-                scene.ball_radius)
+                cfg.scene.ball_radius)
     report = {"file": str(path), "source": motion.source, "kick_foot": motion.kick_foot, **summary.as_dict(),
+              "ball_nominal": [float(v) for v in motion.ball_nominal], "ball_radius": motion.ball_radius,
+              "ball_nominal_derived": motion.ball_nominal_derived,
               "png": str(png), "filmstrip_frames": frames, "filmstrip": note}
     png.with_suffix(".json").write_text(json.dumps(report, indent=2))
     return summary, report

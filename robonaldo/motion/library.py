@@ -43,6 +43,9 @@ class MotionLibrary:
         self._data.update({k: tensor(getattr(motion, k)[:, ids]) for k in ARRAYS if k.startswith("body_")})
         self._data["anchor_pos_w"] = tensor(motion.body_pos_w[:, anchor])
         self._data["anchor_quat_w"] = tensor(motion.body_quat_w[:, anchor])
+        self._ball_nominal = None if motion.ball_nominal is None else tensor(motion.ball_nominal)
+        self._ball_radius, self._source = motion.ball_radius, motion.source
+        self.strike_frame = motion.strike_frame  # the kick foot's peak-speed frame (-1: unknown)
         # adaptive sampling state (section 3.4): about one bin per second of motion
         self.num_bins = int(self.num_frames // round(1.0 / dt)) + 1
         self.bin_failed_count = torch.zeros(self.num_bins, device=self.device)
@@ -75,6 +78,27 @@ class MotionLibrary:
 
     def anchor_quat_w(self, frames: Tensor) -> Tensor:  # [N, 4]
         return self._data["anchor_quat_w"][frames]
+
+    # --- the ball the motion was made for ---------------------------------------------------------------
+    @property
+    def ball_nominal(self) -> Tensor:  # [3]
+        """The nominal ball centre (m) in the motion's own frame, like ``body_pos_w`` (add the world's
+        origin): resting on the floor (z = ``ball_radius``), its surface touching the kick foot's sole at
+        ``strike_frame``, ahead of the foot along its direction of travel (``Motion.ball_nominal``)."""
+        self._require_ball()
+        return self._ball_nominal
+
+    @property
+    def ball_radius(self) -> float:
+        """The radius (m) of the ball ``ball_nominal`` was derived for."""
+        self._require_ball()
+        return float(self._ball_radius)
+
+    def _require_ball(self) -> None:
+        if self._ball_nominal is None:
+            raise MotionFormatError(f"motion {self._source!r} has no ball_nominal; derive it with "
+                                    f"robonaldo.motion.checks.set_ball_nominal(motion, ball_radius) "
+                                    f"(Motion.load does it for files that lack it)")
 
     # --- anchor-relative reference (section 3.3) ------------------------------------------------------
     def relative_body_poses(self, frames: Tensor, robot_anchor_pos_w: Tensor,

@@ -12,11 +12,17 @@ project's G1 with mink. It strikes with the toe-down instep moving along +x, not
    kick);
 2. the kick swing as two Bezier arcs (backswing apex -> strike point -> follow-through apex) traversed with
    a smoothstep speed profile that peaks at ``kick.strike_speed`` on the strike point;
-3. differential IK at 50 Hz (``solve_ik``): mink FrameTasks (feet, pelvis, torso), ComTask, PostureTask,
-   joint-range and motor-velocity limits, daqp; a few sub-steps per frame, warm-started;
-4. ``kinematics.motion_from_trajectory`` -> ``Motion`` (body states by FK, velocities by differences).
+3. differential IK at 50 Hz (``solve_ik``): mink FrameTasks (feet, root, anchor), ComTask, PostureTask,
+   joint-range limits on the model's ranges shrunk to the soft ranges of the joint-limit reward
+   (robot.soft_joint_limit_factor, ``checks.soft_joint_range``) and motor-velocity limits, daqp; a few
+   sub-steps per frame, warm-started;
+4. ``kinematics.motion_from_trajectory`` -> ``Motion`` (body states by FK, velocities by differences), with
+   the ball it was made for (``checks.set_ball_nominal``: resting on the floor, touching the kick foot at
+   the strike frame).
 
-Every number is in ``synth_kick.yaml`` (package data). The result is deterministic.
+Every number is in ``synth_kick.yaml`` (package data), every body name comes from the robot config
+(robot.feet_bodies = [left, right], robot.kick_foot, robot.anchor_body) or the model (the root: the body of
+the free joint). The recipe is a right-foot kick (``kick.side``). The result is deterministic.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from robonaldo.motion.format import FPS, Motion
 
 NAME = "synth_kick"  # conf/motion/synth_kick.yaml's motion name
 PARAMS_FILE = "synth_kick.yaml"
-FEET = ("left_ankle_roll_link", "right_ankle_roll_link")
+SIDES = ("left", "right")  # robot.feet_bodies order
 
 
 def load_params(path: Optional[Path] = None) -> dict:
@@ -114,6 +120,23 @@ class StandPose:
     joint_pos: np.ndarray     # [29] the default joint pose
 
 
+def feet_of(robot: RobotCfg) -> tuple[str, str]:
+    """(left, right) foot bodies: robot.feet_bodies."""
+    if len(robot.feet_bodies) != len(SIDES):
+        raise ValueError(f"robot.feet_bodies must name the {' and '.join(SIDES)} foot, got {robot.feet_bodies}")
+    return tuple(robot.feet_bodies)
+
+
+def root_body(model) -> str:
+    """The body of the model's free joint (the G1's pelvis)."""
+    import mujoco
+
+    free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+    if len(free) != 1:
+        raise ValueError(f"expected one free joint in the robot model, found {len(free)}")
+    return model.body(int(model.jnt_bodyid[free[0]])).name
+
+
 def stand_pose(robot: RobotCfg) -> StandPose:
     """FK of the robot's default joint pose (conf/robot/g1.yaml: knees bent), lifted so the lowest sole
     point touches z = 0."""
@@ -125,16 +148,17 @@ def stand_pose(robot: RobotCfg) -> StandPose:
 
     m = g1_model()
     d = mujoco.MjData(m)
-    ends, radii = foot_capsules(FEET[0], m)
+    names = feet_of(robot)
+    ends, radii = foot_capsules(names[0], m)
     flat_height = float(-(ends[..., 2].min(axis=-1) - radii).min())
     d.qpos[:3], d.qpos[3:7], d.qpos[7:] = [0.0, 0.0, robot.init_height], [1.0, 0.0, 0.0, 0.0], default_joint_pos(robot)
     mujoco.mj_kinematics(m, d)
-    lift = flat_height - float(np.mean([d.body(f).xpos[2] for f in FEET]))
+    lift = flat_height - float(np.mean([d.body(f).xpos[2] for f in names]))
     d.qpos[2] += lift
     mujoco.mj_forward(m, d)
-    feet = np.array([d.body(f).xpos.copy() for f in FEET])
+    feet = np.array([d.body(f).xpos.copy() for f in names])
     feet[:, 2] = flat_height
-    return StandPose(qpos=d.qpos.copy(), feet=feet, com=d.subtree_com[m.body("pelvis").id].copy(),
+    return StandPose(qpos=d.qpos.copy(), feet=feet, com=d.subtree_com[m.body(root_body(m)).id].copy(),
                      flat_height=flat_height, joint_pos=default_joint_pos(robot))
 
 
@@ -144,12 +168,13 @@ class Targets:
     ground projection, pelvis height, the posture (joint angles), the kick foot's orientation cost."""
 
     t: np.ndarray
-    foot_pos: np.ndarray      # [T, 2, 3] left, right
+    foot_pos: np.ndarray      # [T, 2, 3] left, right (robot.feet_bodies)
     foot_pitch: np.ndarray    # [T, 2]
     com_xy: np.ndarray        # [T, 2]
     pelvis_z: np.ndarray      # [T]
     posture: np.ndarray       # [T, 29]
-    kick_orientation_cost: np.ndarray  # [T] the right foot's orientation cost (lower during the swing)
+    kick_foot: int            # 0 left, 1 right: the kicking foot
+    kick_orientation_cost: np.ndarray  # [T] the kick foot's orientation cost (lower during the swing)
     strike_frame: int         # planned
 
 
@@ -163,15 +188,23 @@ class Swing:
     xy: np.ndarray
 
 
+def side_index(side: str, where: str) -> int:
+    """0 (left) or 1 (right): the index into robot.feet_bodies of a recipe's ``foot``/``side`` value."""
+    if side not in SIDES:
+        raise ValueError(f"synth_kick.yaml {where}={side!r}; valid: {', '.join(SIDES)}")
+    return SIDES.index(side)
+
+
 def footsteps(p: dict, ball: np.ndarray) -> tuple[list[Swing], Swing, Swing]:
-    """(run-up steps including the plant, the kick swing's lift/land, the recovery step) from the params."""
-    side = {"left": 0, "right": 1}
-    steps = [Swing(side[s["foot"]], s["lift_s"], s["land_s"], np.array(s["xy"], float)) for s in p["run_up"]["steps"]]
-    plant = p["run_up"]["plant"]
-    steps.append(Swing(0, plant["lift_s"], plant["land_s"], ball[:2] + np.array(plant["ball_offset"], float)))
-    k, r = p["kick"], p["recovery"]
-    kick = Swing(1, k["lift_s"], k["land_s"], np.array(k["land_xy"], float))
-    recovery = Swing(0, r["lift_s"], r["land_s"], np.array(r["xy"], float))
+    """(run-up steps including the plant, the kick swing's lift/land, the recovery step) from the params:
+    the kick by ``kick.side``, the plant and the recovery step by the other foot."""
+    steps = [Swing(side_index(s["foot"], "run_up.steps.foot"), s["lift_s"], s["land_s"], np.array(s["xy"], float))
+             for s in p["run_up"]["steps"]]
+    k, r, plant = p["kick"], p["recovery"], p["run_up"]["plant"]
+    kicking = side_index(k["side"], "kick.side")
+    steps.append(Swing(1 - kicking, plant["lift_s"], plant["land_s"], ball[:2] + np.array(plant["ball_offset"], float)))
+    kick = Swing(kicking, k["lift_s"], k["land_s"], np.array(k["land_xy"], float))
+    recovery = Swing(1 - kicking, r["lift_s"], r["land_s"], np.array(r["xy"], float))
     schedule = [*steps, kick, recovery]
     for a, b in zip(schedule, schedule[1:]):
         if not a.lift_s < a.land_s <= b.lift_s:
@@ -273,24 +306,24 @@ def monotone_slopes(times: np.ndarray, values: np.ndarray) -> np.ndarray:
 
 def _kick_foot_track(stand: StandPose, steps: list[Swing], kick: Swing, swing: KickSwing, clearance: float,
                      t: np.ndarray) -> np.ndarray:
-    """Right ankle [T, 3]: the run-up steps, then lift to the backswing apex (min jerk), the strike arcs,
+    """Kick-foot ankle [T, 3]: the run-up steps, then lift to the backswing apex (min jerk), the strike arcs,
     lower to the landing spot (min jerk), stand."""
     flat = stand.flat_height
-    right = _foot_track(1, stand.feet[1], steps, flat, clearance, t)
-    last = np.array([*[s.xy for s in steps if s.foot == 1][-1], flat])
+    track = _foot_track(kick.foot, stand.feet[kick.foot], steps, flat, clearance, t)
+    last = np.array([*([stand.feet[kick.foot, :2]] + [s.xy for s in steps if s.foot == kick.foot])[-1], flat])
     land = np.array([*kick.xy, flat])
     back, follow = swing.position(np.array([swing.backswing_s, swing.follow_s]))
     air = keyed_track([(kick.lift_s, last), (swing.backswing_s, back), (swing.follow_s, follow),
                        (kick.land_s, land)], t)
-    right = np.where(((t > kick.lift_s) & (t < kick.land_s))[:, None], air, right)
+    track = np.where(((t > kick.lift_s) & (t < kick.land_s))[:, None], air, track)
     arcs = (t >= swing.backswing_s) & (t <= swing.follow_s)
-    right[arcs] = swing.position(t[arcs])
-    right[t >= kick.land_s] = land
-    return right
+    track[arcs] = swing.position(t[arcs])
+    track[t >= kick.land_s] = land
+    return track
 
 
 def _kick_foot_pitch(k: dict, kick: Swing, swing: KickSwing, t: np.ndarray) -> np.ndarray:
-    """Right foot pitch [T]: flat, toe down at the backswing, ``strike_pitch`` at the strike (turning at the
+    """Kick-foot pitch [T]: flat, toe down at the backswing, ``strike_pitch`` at the strike (turning at the
     mean rate of the swing), toe up at the follow-through apex, flat on landing."""
     rate = (k["follow_pitch"] - k["backswing_pitch"]) / (swing.follow_s - swing.backswing_s)
     return keyed_track([(kick.lift_s, 0.0), (swing.backswing_s, k["backswing_pitch"]),
@@ -299,7 +332,7 @@ def _kick_foot_pitch(k: dict, kick: Swing, swing: KickSwing, t: np.ndarray) -> n
 
 
 def _kick_orientation_cost(ik: dict, kick: Swing, swing: KickSwing, t: np.ndarray) -> np.ndarray:
-    """Right-foot orientation cost [T]: ``kick_foot_orientation_cost`` over the strike arcs, blended from
+    """Kick-foot orientation cost [T]: ``kick_foot_orientation_cost`` over the strike arcs, blended from
     and back to ``foot_orientation_cost`` over the lift and the landing."""
     foot, kicking = ik["foot_orientation_cost"], ik["kick_foot_orientation_cost"]
     return keyed_track([(kick.lift_s, foot), (swing.backswing_s, kicking), (swing.follow_s, kicking),
@@ -337,13 +370,15 @@ def plan_targets(p: dict, ball, stand: StandPose, fps: float = FPS) -> Targets:
         raise ValueError(f"synth_kick.yaml: the kick swing {swing.backswing_s:.3f}-{swing.follow_s:.3f} s must fit "
                          f"between kick.lift_s {kick.lift_s} and kick.land_s {kick.land_s}")
     swings, clearance = [*steps, kick, recovery], p["run_up"]["swing_height"]
-    left = _foot_track(0, stand.feet[0], swings, stand.flat_height, clearance, t)
-    right = _kick_foot_track(stand, steps, kick, swing, clearance, t)
+    support = 1 - kick.foot
+    foot_pos, foot_pitch = np.empty((len(t), 2, 3)), np.zeros((len(t), 2))
+    foot_pos[:, support] = _foot_track(support, stand.feet[support], swings, stand.flat_height, clearance, t)
+    foot_pos[:, kick.foot] = _kick_foot_track(stand, steps, kick, swing, clearance, t)
+    foot_pitch[:, kick.foot] = _kick_foot_pitch(p["kick"], kick, swing, t)
     com_keys = _com_keys(p, stand, swings, kick, p["recovery"]["settle_s"], p["run_up"]["start_s"])
-    return Targets(t=t, foot_pos=np.stack([left, right], axis=1),
-                   foot_pitch=np.stack([np.zeros_like(t), _kick_foot_pitch(p["kick"], kick, swing, t)], axis=1),
+    return Targets(t=t, foot_pos=foot_pos, foot_pitch=foot_pitch,
                    com_xy=keyed_track(com_keys, t), pelvis_z=_pelvis_height(p, stand, steps[0], recovery, t),
-                   posture=_posture(p["arms"], stand, t),
+                   posture=_posture(p["arms"], stand, t), kick_foot=kick.foot,
                    kick_orientation_cost=_kick_orientation_cost(p["ik"], kick, swing, t),
                    strike_frame=int(round(swing.strike_s * fps)))
 
@@ -367,25 +402,41 @@ def posture_costs(groups: dict) -> np.ndarray:
     return np.concatenate([np.zeros(6), [float(groups[joint_group(n)]) for n in joint_names()]])
 
 
-def solve_ik(targets: Targets, stand: StandPose, ik: dict, fps: float = FPS) -> np.ndarray:
-    """Track ``targets`` frame by frame with mink (daqp); returns qpos [T, 36]."""
+def soft_limited_model(factor: float):
+    """A copy of the G1 model whose hinge ranges are the soft ranges of ``factor`` (``checks.soft_joint_range``):
+    what mink's ConfigurationLimit keeps the IK inside."""
+    import copy
+
+    from robonaldo.motion.checks import soft_joint_range
+    from robonaldo.motion.kinematics import g1_model
+    from robonaldo.scene.g1 import joint_names
+
+    model = copy.deepcopy(g1_model())
+    ids = [model.joint(n).id for n in joint_names()]
+    model.jnt_range[ids] = soft_joint_range(joint_names(), factor, g1_model())
+    return model
+
+
+def solve_ik(targets: Targets, stand: StandPose, ik: dict, robot: RobotCfg, fps: float = FPS) -> np.ndarray:
+    """Track ``targets`` frame by frame with mink (daqp) inside the soft joint ranges of
+    robot.soft_joint_limit_factor (less ``ik.limit_margin``) and ``ik.velocity_limit_scale`` of the motor
+    limits; feet robot.feet_bodies, upright root and robot.anchor_body. Returns qpos [T, 36]."""
     import mink
 
-    from robonaldo.config import RobotCfg
-    from robonaldo.motion.kinematics import g1_model
     from robonaldo.scene.g1 import actuator_params, joint_names
 
-    model = g1_model()
+    model = soft_limited_model(robot.soft_joint_limit_factor)
     cfg = mink.Configuration(model, stand.qpos.copy())
     feet = [mink.FrameTask(f, "body", position_cost=ik["foot_position_cost"],
-                           orientation_cost=ik["foot_orientation_cost"]) for f in FEET]
-    pelvis = mink.FrameTask("pelvis", "body", position_cost=[0.0, 0.0, ik["pelvis_height_cost"]],
+                           orientation_cost=ik["foot_orientation_cost"]) for f in feet_of(robot)]
+    pelvis = mink.FrameTask(root_body(model), "body", position_cost=[0.0, 0.0, ik["pelvis_height_cost"]],
                             orientation_cost=ik["pelvis_orientation_cost"])
-    torso = mink.FrameTask("torso_link", "body", position_cost=0.0, orientation_cost=ik["torso_orientation_cost"])
+    torso = mink.FrameTask(robot.anchor_body, "body", position_cost=0.0,
+                           orientation_cost=ik["torso_orientation_cost"])
     com = mink.ComTask(cost=[ik["com_cost"], ik["com_cost"], 0.0])
     posture = mink.PostureTask(model, cost=posture_costs(ik["posture_cost"]))
     tasks = [*feet, pelvis, torso, com, posture]
-    vmax = ik["velocity_limit_scale"] * actuator_params(RobotCfg()).velocity_limit
+    vmax = ik["velocity_limit_scale"] * actuator_params(robot).velocity_limit
     limits = [mink.ConfigurationLimit(model, min_distance_from_limits=ik["limit_margin"]),
               mink.VelocityLimit(model, dict(zip(joint_names(), vmax)))]
     upright = mink.SO3.identity()
@@ -395,7 +446,7 @@ def solve_ik(targets: Targets, stand: StandPose, ik: dict, fps: float = FPS) -> 
         for j, task in enumerate(feet):
             rot = mink.SO3.from_y_radians(float(targets.foot_pitch[i, j]))
             task.set_target(mink.SE3.from_rotation_and_translation(rot, targets.foot_pos[i, j]))
-        feet[1].set_orientation_cost(targets.kick_orientation_cost[i])
+        feet[targets.kick_foot].set_orientation_cost(targets.kick_orientation_cost[i])
         pelvis.set_target(mink.SE3.from_rotation_and_translation(upright, np.array([0.0, 0.0, targets.pelvis_z[i]])))
         torso.set_target(mink.SE3.from_rotation(upright))
         com.set_target(np.array([*targets.com_xy[i], 0.0]))
@@ -411,32 +462,41 @@ def solve_ik(targets: Targets, stand: StandPose, ik: dict, fps: float = FPS) -> 
 # ---------------------------------------------------------------------------------------------- the clip
 
 def synthesize(params: Optional[dict] = None, *, robot: Optional[RobotCfg] = None, ball=None,
-               tau_kick: Optional[int] = None, seed: int = 0) -> Motion:
-    """The synthesized kick as a ``Motion``. Defaults from the composed config: ``robot`` (its default
-    pose), ``ball`` = conf/scene's ``ball_nominal``, ``tau_kick`` = conf/stage/3.yaml's ``planner.tau_kick``.
-    ``seed`` 0 is the nominal (shipped) clip; another seed jitters the run-up footsteps and the strike speed
-    by ``seed_jitter`` for variants."""
+               ball_radius: Optional[float] = None, tau_kick: Optional[int] = None, seed: int = 0) -> Motion:
+    """The synthesized kick as a ``Motion``. Defaults from the composed config: ``robot`` (default pose,
+    soft joint limit factor, feet, kick foot, anchor), ``ball`` = conf/scene's ``ball_nominal`` (the ball the
+    plan aims at: the sole sweeps through its centre), ``ball_radius`` = conf/scene's (for the motion's own
+    ``ball_nominal``: the ball resting on the floor that the foot touches at the strike frame),
+    ``tau_kick`` = conf/stage/3.yaml's ``planner.tau_kick``. ``seed`` 0 is the nominal (shipped) clip;
+    another seed jitters the run-up footsteps and the strike speed by ``seed_jitter`` for variants."""
     p = load_params() if params is None else params
-    if robot is None or ball is None or tau_kick is None:
+    if robot is None or ball is None or ball_radius is None or tau_kick is None:
         from robonaldo.tasks import compose_config
 
         cfg = compose_config(["stage=3"])
         robot = cfg.robot if robot is None else robot
         ball = cfg.scene.ball_nominal if ball is None else ball
+        ball_radius = cfg.scene.ball_radius if ball_radius is None else ball_radius
         tau_kick = cfg.stage.planner.tau_kick if tau_kick is None else tau_kick
     if seed:
         p = jitter(p, seed)
+    kicking = side_index(p["kick"]["side"], "kick.side")
+    if feet_of(robot)[kicking] != robot.kick_foot:
+        raise ValueError(f"synth_kick.yaml is a {SIDES[kicking]}-foot kick ({feet_of(robot)[kicking]}), but "
+                         f"robot.kick_foot is {robot.kick_foot!r}")
     stand = stand_pose(robot)
     targets = plan_targets(p, ball, stand)
-    qpos = solve_ik(targets, stand, p["ik"])
+    qpos = solve_ik(targets, stand, p["ik"], robot)
+    from robonaldo.motion.checks import set_ball_nominal
     from robonaldo.motion.kinematics import motion_from_trajectory
 
     motion = motion_from_trajectory(qpos[:, :3], qpos[:, 3:7], qpos[:, 7:], fps=FPS, tau_kick=int(tau_kick),
+                                    kick_foot=robot.kick_foot,
                                     source=f"robonaldo motion synth (synth_kick.yaml, seed {seed})")
     motion.strike_frame = strike_frame(motion, targets.strike_frame)
     if not 0 <= motion.tau_kick < motion.strike_frame:
         raise ValueError(f"tau_kick {motion.tau_kick} must come before the strike frame {motion.strike_frame}")
-    return motion.validate("synthesized kick")
+    return set_ball_nominal(motion, ball_radius).validate("synthesized kick")
 
 
 def strike_frame(motion: Motion, planned: int, search: int = 5) -> int:

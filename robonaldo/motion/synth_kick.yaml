@@ -27,6 +27,8 @@ run_up:
                                  # (official: 0.23 m left, ankle 2-4 cm behind)
 
 kick:                        # the right foot: lift, backswing, strike through the ball centre, follow-through
+  side: right                # the kicking foot (robot.feet_bodies [left, right]; must be robot.kick_foot); the
+                             # plant and recovery steps are the other foot's; every offset here is for a right kick
   lift_s: 4.92               # the right foot leaves the floor (CoM over the left foot by then)
   backswing_offset: [-0.40, -0.01, 0.30]   # ankle at the backswing apex = ball + this (heel up behind, the
                                            # ankle 0.415 m high); reached at 5.156 s (derived, see strike_speed)
@@ -77,7 +79,8 @@ seed_jitter:                 # robonaldo motion synth --seed N (N != 0): uniform
 ik:                          # mink differential IK, one solve per sub-step, warm-started from the last frame
   iterations: 4              # sub-steps per 50 Hz frame (the velocity limit is split across them)
   velocity_limit_scale: 0.9  # of the motor limits (scene/g1.yaml: 20-37 rad/s)
-  limit_margin: 0.01         # rad, kept inside every joint range
+  limit_margin: 0.01         # rad, kept inside every soft joint range (midpoint +- robot.soft_joint_limit_factor
+                             # x half-range: the ranges of the joint-limit reward)
   damping: 1.0e-3            # Levenberg-Marquardt damping of the QP
   foot_position_cost: 200.0
   foot_orientation_cost: 20.0
