@@ -369,8 +369,8 @@ class MotionChecks:
             f"closest approach  {100 * s.closest_approach:.1f} cm at frame {s.closest_approach_frame},"
             f" {100 * s.strike_distance:.1f} cm at strike",
             f"                  (ball centre to kick-foot sole surface;",
-            f"                  ball at {', '.join(f'{v:.3f}' for v in s.ball_pos)}"
-            + (": the motion's ball_nominal)" if s.ball_source == "motion" else ")"),
+            f"                  {'ball_nominal' if s.ball_source == 'motion' else 'ball at'} "
+            f"{', '.join(f'{v:.3f}' for v in s.ball_pos)})",
             f"CoM margin        {100 * s.com_margin:+.1f} cm at frame {s.com_margin_frame}",
             f"                  (strike window {s.strike_window[0]}-{s.strike_window[1]} exempt;",
             f"                  {s.flight_frames} frames without a foot down)",

@@ -4,8 +4,11 @@
 # 5.30 s with a 6.72 m/s right-ankle peak, follow-through, recovery steps, stand).
 #
 # Units: s, m, rad, m/s. World frame = the robot's start frame: the pelvis starts over the origin facing +x
-# in the knees-bent default pose (conf/robot/g1.yaml) with the soles on the floor; the ball is the
-# nominal one (conf/scene/soccer.yaml ball_nominal (1.0, -0.2, 0.115)); "ball +" offsets are from its centre.
+# in the knees-bent default pose (conf/robot/g1.yaml) with the soles on the floor; the ball the plan aims at
+# is the nominal one (conf/scene/soccer.yaml ball_nominal (1.0, -0.2, 0.115)); "ball +" offsets are from its
+# centre. The sole sweeps through that centre; the motion file records its own ball_nominal after the IK: the
+# ball on the floor that the sole touches at the strike frame (checks.strike_ball_position), 0.14 m further
+# along +x. The IK keeps every joint inside the soft ranges (robot.soft_joint_limit_factor).
 # Foot positions are the ankle-roll-link origin, which sits 0.035 m above the floor when the foot is flat.
 
 num_frames: 612              # 12.22 s at 50 Hz, as the official clip
