@@ -13,7 +13,7 @@ import torch
 from robonaldo.config import MotionCfg
 from robonaldo.rotations import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
                             quat_from_axis_angle, quat_from_euler_xyz, quat_mul, rot6d, yaw_from_quat, yaw_quat)
-from robonaldo.motion.format import MotionFormatError
+from robonaldo.motion.format import Motion, MotionFormatError
 from robonaldo.motion.kinematics import motion_from_trajectory
 from robonaldo.motion.library import MotionLibrary
 from robonaldo.motion.paths import cache_dir, load_motion, resolve_motion_path
@@ -68,7 +68,7 @@ def test_bad_construction(motion):
         library(motion, sampling="random")
 
 
-def test_ball_nominal_and_strike_frame(motion):
+def test_ball_nominal_and_strike_frame(motion, tmp_path):
     """MotionLibrary.ball_nominal: the motion's ball (motion frame) as a float32 tensor [3] on the device,
     its radius and the strike frame; a motion without one says how to get it."""
     from robonaldo.motion.checks import kick_foot_ball_distance, set_ball_nominal
@@ -81,6 +81,11 @@ def test_ball_nominal_and_strike_frame(motion):
     np.testing.assert_allclose(lib.ball_nominal.numpy(), placed.ball_nominal, atol=1e-7)
     assert lib.ball_radius == 0.115 and lib.strike_frame == 321 and lib.ball_nominal[2].item() == pytest.approx(0.115)
     assert kick_foot_ball_distance(placed, placed.ball_nominal)[321] == pytest.approx(0.115, abs=1e-9)
+    # a file without the field whose kick foot has no sole to touch a ball with: loads, without a ball
+    odd = Motion.load(dataclasses.replace(motion, kick_foot="torso_link").save(tmp_path / "odd.npz"))
+    assert odd.ball_nominal is None and not odd.ball_nominal_derived
+    with pytest.raises(MotionFormatError, match="has no ball_nominal"):
+        library(odd).ball_radius
 
 
 def test_shipped_motion_library_ball(cfg):

@@ -137,8 +137,11 @@ class Motion:
             from robonaldo.config import SceneCfg
             from robonaldo.motion.checks import set_ball_nominal
 
-            set_ball_nominal(motion, SceneCfg().ball_radius)
-            motion.ball_nominal_derived = True
+            try:
+                set_ball_nominal(motion, SceneCfg().ball_radius)
+                motion.ball_nominal_derived = True
+            except ValueError:  # a kick foot without sole capsules: no ball (MotionLibrary.ball_nominal says so)
+                motion.ball_nominal, motion.ball_radius = None, None
         return motion
 
 
