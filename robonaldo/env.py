@@ -96,6 +96,10 @@ class SoccerEnv:
         self.num_actions = len(joint_names())
 
         motion = motion if motion is not None else load_motion(cfg.motion)
+        if motion.ball_nominal is None or abs(motion.ball_radius - cfg.scene.ball_radius) > 1e-9:
+            from robonaldo.motion.checks import set_ball_nominal
+
+            set_ball_nominal(motion, cfg.scene.ball_radius)  # another ball than the motion's: re-derive
         lay = self.layout
         self.motion = MotionLibrary(motion, cfg.motion, lay.tracked_bodies, lay.anchor_body, device=self.device,
                                     dt=self.step_dt)
@@ -107,7 +111,7 @@ class SoccerEnv:
         f32 = dict(dtype=torch.float32, device=self.device)
         sc = cfg.scene
         self.ball_radius, self.goal_plane_x, self.target_area = sc.ball_radius, sc.goal_plane_x, tuple(sc.target_area)
-        self.ball_nominal = torch.tensor(sc.ball_nominal, **f32)
+        self.ball_nominal = self.motion.ball_nominal  # each motion's own ball (issue 9): spawn ranges are offsets
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32)
         act = actuator_params(cfg.robot)
         self.action_scale = torch.tensor(act.action_scale, **f32)

@@ -136,3 +136,16 @@ def test_goal_round_resets_after_its_delay_in_training_only():
     assert run(3) == [(True, True, 2), (True, True, 1), (True, True, 0), (False, False, 0), (False, False, 0),
                       (False, False, 0)]
     assert run(0)[-1] == (True, True, 0)
+
+
+def test_stage1_ball_sits_at_the_motions_own_ball(cfg, motion):
+    """The ball fits the motion: Stage 1 (no spawn range) puts it where the kick foot touches it at the strike."""
+    from robonaldo.tasks import compose_config
+
+    env = make_env(compose_config(["dr=none"]), motion)
+    try:
+        torch.testing.assert_close(env.ball_pos, torch.as_tensor(motion.ball_nominal, dtype=torch.float32).repeat(2, 1),
+                                   atol=1e-4, rtol=0)
+        assert (env.ball_pos[:, :2] - torch.tensor(cfg.scene.ball_nominal[:2])).norm(dim=-1).min() > 0.05
+    finally:
+        env.close()

@@ -1,6 +1,7 @@
 """MotionLibrary: lookup, start-frame sampling (beyondmimic-in-mjlab section 3.4), kick entry, the
 anchor-relative reference (section 3.3), motion path resolution and the torch quaternion helpers."""
 
+import dataclasses
 import math
 import tomllib
 from pathlib import Path
@@ -18,7 +19,7 @@ def motion_cfg(name: str, **kw) -> MotionCfg:
     return dataclasses.replace(packaged_group("motion", "synth_kick", MotionCfg), name=name, **kw)
 from robonaldo.rotations import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
                             quat_from_axis_angle, quat_from_euler_xyz, quat_mul, rot6d, yaw_from_quat, yaw_quat)
-from robonaldo.motion.format import MotionFormatError
+from robonaldo.motion.format import Motion, MotionFormatError
 from robonaldo.motion.kinematics import motion_from_trajectory
 from robonaldo.motion.library import MotionLibrary
 from robonaldo.motion.paths import cache_dir, load_motion, resolve_motion_path
@@ -71,6 +72,31 @@ def test_bad_construction(motion):
         MotionLibrary(motion, motion_cfg("x"), TRACKED, "torso_link", dt=0.01)
     with pytest.raises(ValueError, match="motion.sampling='random'"):
         library(motion, sampling="random")
+
+
+def test_ball_nominal_and_strike_frame(motion, tmp_path):
+    """MotionLibrary.ball_nominal: the motion's ball (motion frame) as a float32 tensor [3] on the device,
+    its radius and the strike frame; a motion without one says how to get it."""
+    from robonaldo.motion.checks import kick_foot_ball_distance, set_ball_nominal
+
+    with pytest.raises(MotionFormatError, match="has no ball_nominal; derive it with .*set_ball_nominal"):
+        library(motion).ball_nominal
+    placed = set_ball_nominal(dataclasses.replace(motion, strike_frame=321), 0.115)
+    lib = library(placed)
+    assert lib.ball_nominal.shape == (3,) and lib.ball_nominal.dtype == torch.float32
+    np.testing.assert_allclose(lib.ball_nominal.numpy(), placed.ball_nominal, atol=1e-7)
+    assert lib.ball_radius == 0.115 and lib.strike_frame == 321 and lib.ball_nominal[2].item() == pytest.approx(0.115)
+    assert kick_foot_ball_distance(placed, placed.ball_nominal)[321] == pytest.approx(0.115, abs=1e-9)
+    # a file without the field whose kick foot has no sole to touch a ball with: loads, without a ball
+    odd = Motion.load(dataclasses.replace(motion, kick_foot="torso_link").save(tmp_path / "odd.npz"))
+    assert odd.ball_nominal is None and not odd.ball_nominal_derived
+    with pytest.raises(MotionFormatError, match="has no ball_nominal"):
+        library(odd).ball_radius
+
+
+def test_shipped_motion_library_ball(cfg):
+    lib = MotionLibrary(load_motion(cfg.motion), cfg.motion, cfg.robot.tracked_bodies, cfg.robot.anchor_body)
+    assert lib.ball_nominal[2].item() == pytest.approx(cfg.scene.ball_radius) and lib.strike_frame == 265
 
 
 # --- start-frame sampling -----------------------------------------------------------------------------

@@ -4,8 +4,11 @@
 # 5.30 s with a 6.72 m/s right-ankle peak, follow-through, recovery steps, stand).
 #
 # Units: s, m, rad, m/s. World frame = the robot's start frame: the pelvis starts over the origin facing +x
-# in the knees-bent default pose (conf/robot/g1.yaml) with the soles on the floor; the ball is the
-# nominal one (conf/scene/soccer.yaml ball_nominal (1.0, -0.2, 0.115)); "ball +" offsets are from its centre.
+# in the knees-bent default pose (conf/robot/g1.yaml) with the soles on the floor; the ball the plan aims at
+# is the nominal one (conf/scene/soccer.yaml ball_nominal (1.0, -0.2, 0.115)); "ball +" offsets are from its
+# centre. The sole sweeps through that centre; the motion file records its own ball_nominal after the IK: the
+# ball on the floor that the sole touches at the strike frame (checks.strike_ball_position), 0.14 m further
+# along +x. The IK keeps every joint inside the soft ranges (robot.soft_joint_limit_factor).
 # Foot positions are the ankle-roll-link origin, which sits 0.035 m above the floor when the foot is flat.
 
 num_frames: 612              # 12.22 s at 50 Hz, as the official clip
@@ -27,6 +30,8 @@ run_up:
                                  # (official: 0.23 m left, ankle 2-4 cm behind)
 
 kick:                        # the right foot: lift, backswing, strike through the ball centre, follow-through
+  side: right                # the kicking foot (robot.feet_bodies [left, right]; must be robot.kick_foot); the
+                             # plant and recovery steps are the other foot's; every offset here is for a right kick
   lift_s: 4.92               # the right foot leaves the floor (CoM over the left foot by then)
   backswing_offset: [-0.40, -0.01, 0.30]   # ankle at the backswing apex = ball + this (heel up behind, the
                                            # ankle 0.415 m high); reached at 5.156 s (derived, see strike_speed)
@@ -77,7 +82,8 @@ seed_jitter:                 # robonaldo motion synth --seed N (N != 0): uniform
 ik:                          # mink differential IK, one solve per sub-step, warm-started from the last frame
   iterations: 4              # sub-steps per 50 Hz frame (the velocity limit is split across them)
   velocity_limit_scale: 0.9  # of the motor limits (scene/g1.yaml: 20-37 rad/s)
-  limit_margin: 0.01         # rad, kept inside every joint range
+  limit_margin: 0.01         # rad, kept inside every soft joint range (midpoint +- robot.soft_joint_limit_factor
+                             # x half-range: the ranges of the joint-limit reward)
   damping: 1.0e-3            # Levenberg-Marquardt damping of the QP
   foot_position_cost: 200.0
   foot_orientation_cost: 20.0
