@@ -157,8 +157,7 @@ class SoccerEnv:
     # -- state -------------------------------------------------------------------------------------------
     def _read_state(self) -> None:
         b = self.backend
-        r = self.layout.read(b.sensordata.to(self.device, torch.float32),
-                             b.sensordata_substeps.to(self.device, torch.float32))
+        r = self.layout.read(b.sensordata.to(self.device), b.sensordata_substeps.to(self.device))
         self.robot = BodyStates(r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w, self.anchor_idx)
         self.ball_pos, self.ball_vel = r.ball_pos, r.ball_vel
         self.imu_ang_vel, self.imu_lin_vel = r.imu_ang_vel, r.imu_lin_vel

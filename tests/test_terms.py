@@ -314,6 +314,13 @@ def test_anchor_ori_b_pitch_uses_the_row_major_two_column_layout():
     close(observations.anchor_ori_b(NS(robot=robot, ref=ref)), [[0.0, 0.0, 0.0, 1.0, -1.0, 0.0]])
 
 
+def test_anchor_ori_b_with_rotations_that_do_not_commute():
+    # robot yawed +90, reference = Rz(+90) Rx(+90): q_rob^-1 q_ref = Rx(+90) (q_ref q_rob^-1 would be Ry(+90))
+    robot = NS(anchor_quat_w=t([q_axis("z", 90.0)]))
+    ref = NS(anchor_quat_w=t([[0.5, 0.5, 0.5, 0.5]]))
+    close(observations.anchor_ori_b(NS(robot=robot, ref=ref)), [[1.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
+
+
 def _framed_env():
     """Torso (tracked body 0) at the origin, unrotated; pelvis (body 1) at (1, 0, 0.7) yawed 90 deg."""
     robot = bodies([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.7]]], quat=[[IDENT, q_axis("z", 90.0)]])
@@ -346,9 +353,18 @@ def test_body_pos_b():
     close(observations.body_pos_b(_anchor_yawed_env()), [[0.0, 0.0, 0.0, 1.0, 0.0, 0.5]])
 
 
+# (0.5, 0.5, 0.5, 0.5) = Rz(+90) Rx(+90) (120 deg about (1, 1, 1): x -> y -> z -> x); seen from a frame yawed +90
+# it is Rx(+90) = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]; the wrong-sided product would give Ry(+90)
+Q_ZX = [0.5, 0.5, 0.5, 0.5]
+ROT6D_ROLL_P90 = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+
+
 def test_body_ori_b():
-    # anchor relative to itself: identity; body 1 is yawed 180 - 90 = +90 relative to the anchor
+    # world 0: anchor relative to itself: identity; body 1 is yawed 180 - 90 = +90 relative to the anchor
     close(observations.body_ori_b(_anchor_yawed_env()), [ROT6D_IDENT + ROT6D_YAW_P90])
+    # world 1: body 1 rolled +90 about the anchor's own x axis (rotations that do not commute)
+    env = NS(robot=bodies([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]], quat=[[q_axis("z", 90.0), Q_ZX]]))
+    close(observations.body_ori_b(env), [ROT6D_IDENT + ROT6D_ROLL_P90])
 
 
 def test_body_lin_vel_b():
@@ -469,6 +485,8 @@ def test_frames_before_strike():
 
     assert frames(100, 1.1).tolist() == [45, 45, 45]   # 1.1 s = 55 steps before frame 100
     assert frames(100, 0.5).tolist() == [75, 75, 75]
+    assert frames(100, 0.035).tolist() == [98, 98, 98]   # 1.75 steps round to 2 (not truncated to 1)
+    assert frames(100, 0.025).tolist() == [99, 99, 99]   # 1.25 steps round to 1 (not up to 2)
     assert frames(30, 1.1).tolist() == [0, 0, 0]       # clamped at the clip start
     assert frames(-1, 1.1).tolist() == [0, 0, 0]       # no strike frame
     assert frames(100, 1.1).dtype == torch.long

@@ -83,12 +83,14 @@ class SceneLayout:
         return x.reshape(*x.shape[:-1], b.count, b.dim) if b.count > 1 else x
 
     def read(self, sens: torch.Tensor, substeps: torch.Tensor) -> SceneReading:
-        """Decode ``sens`` [N, nsensordata] (last substep) and ``substeps`` [N, k, nsensordata]."""
+        """Decode ``sens`` [N, nsensordata] (last substep) and ``substeps`` [N, k, nsensordata] (of which only
+        the kick-foot/ball contact is read), as float32 on the device of ``sens``."""
+        sens = sens.to(torch.float32)
         count = lambda name: self.block(name, sens)[:, 0]  # noqa: E731  (contact sensors: found count first)
         feet = torch.stack([count(f"contact_{i}_foot_floor") > 0 for i in ("left", "right")], -1)
         other = count("contact_robot_floor") - count("contact_left_foot_floor") - count("contact_right_foot_floor") \
             - count("contact_left_hand_floor") - count("contact_right_hand_floor")
-        kick = self.block("contact_kick_foot_ball", substeps)  # [N, k, 4]: found, force xyz
+        kick = self.block("contact_kick_foot_ball", substeps).to(sens)  # [N, k, 4]: found, force xyz
         return SceneReading(self.block("body_pos", sens), self.block("body_quat", sens),
                             self.block("body_lin_vel", sens), self.block("body_ang_vel", sens),
                             self.block("imu_ang_vel", sens), self.block("imu_lin_vel", sens),
