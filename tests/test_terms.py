@@ -111,7 +111,7 @@ def test_motion_feet_lin_vel_reads_only_the_feet():
     close(rewards.motion_feet_lin_vel(env, sigma=0.5), [math.exp(-0.125 / 0.25)])
 
 
-# -- task rewards -------------------------------------------------------------------------------------------------------
+# -- task rewards ------------------------------------------------------------------------------------------------------
 
 def test_error_ball_to_target():
     # world 0: no contact -> 0 (even with a small distance); world 1: contacted, post-contact min 0.6 m;
@@ -215,7 +215,7 @@ def test_alive():
     close(rewards.alive(NS(terminated=t([False, True], torch.bool))), [1.0, 0.0])
 
 
-# -- regularization rewards (positive magnitudes; the table's weights carry the sign) -------------------------------------
+# -- regularization rewards (positive magnitudes; the table's weights carry the sign) ----------------------------------
 
 def test_action_rate():
     env = NS(actions=t([[1.0, 2.0, 0.0]]), prev_actions=t([[0.5, 2.5, 0.0]]))
@@ -266,7 +266,7 @@ def test_feet_contact_time():
     close(rewards.feet_contact_time(env), [2.0, 1.0, 0.0])
 
 
-# -- observations ---------------------------------------------------------------------------------------------------------
+# -- observations ------------------------------------------------------------------------------------------------------
 
 def test_reference_and_proprioceptive_pass_throughs():
     ref = NS(joint_pos=t([[0.1, -0.2]]), joint_vel=t([[1.0, 2.0]]))
@@ -301,7 +301,8 @@ ROT6D_YAW_M90 = [0.0, 1.0, -1.0, 0.0, 0.0, 0.0]   # Rz(-90)
 
 
 def test_anchor_ori_b_is_the_rotation_from_the_robot_to_the_reference():
-    # world 0: equal (identity); world 1: reference yawed +90 from the robot; world 2: robot yawed +90 from the reference
+    # world 0: equal (identity); world 1: reference yawed +90 from the robot;
+    # world 2: robot yawed +90 from the reference
     robot = NS(anchor_quat_w=t([q_axis("z", 30.0), IDENT, q_axis("z", 90.0)]))
     ref = NS(anchor_quat_w=t([q_axis("z", 30.0), q_axis("z", 90.0), IDENT]))
     close(observations.anchor_ori_b(NS(robot=robot, ref=ref)), [ROT6D_IDENT, ROT6D_YAW_P90, ROT6D_YAW_M90])
@@ -377,7 +378,7 @@ def test_body_ang_vel_b():
     close(observations.body_ang_vel_b(_anchor_yawed_env()), [[0.0, 0.0, 1.0, 0.0, -1.0, 0.0]])
 
 
-# -- terminations (both sides of every threshold) -----------------------------------------------------------------------
+# -- terminations (both sides of every threshold) ----------------------------------------------------------------------
 
 def test_anchor_height():
     # dz = 0, +0.2, -0.3, +0.3 against 0.25 (absolute value)
@@ -420,7 +421,7 @@ def test_instability():
     assert terminations.instability(env, max_qvel=100.0).tolist() == [False, True, True, True, True, False]
 
 
-# -- events: pure samplers ----------------------------------------------------------------------------------------------
+# -- events: pure samplers ---------------------------------------------------------------------------------------------
 
 def _event_env(**kw):
     return NS(device=torch.device("cpu"), gen=torch.Generator().manual_seed(0), **kw)
@@ -511,7 +512,7 @@ def test_restitution_zero_is_critical_damping():
     assert events.restitution_to_dampratio(t([0.0])).item() == pytest.approx(1.0, abs=1e-3)
 
 
-# -- the term tables ------------------------------------------------------------------------------------------------------
+# -- the term tables ---------------------------------------------------------------------------------------------------
 
 def test_bind_rejects_an_unknown_term_naming_the_valid_ones():
     with pytest.raises(TermTableError) as e:
