@@ -116,8 +116,8 @@ def goal_area_target(env: "SoccerEnv", n: int) -> torch.Tensor:
 def restitution_to_dampratio(e: torch.Tensor) -> torch.Tensor:
     """MuJoCo has no restitution: a spring-damper contact with damping ratio z bounces with
     e = exp(-z pi / sqrt(1 - z^2)), so z = -ln e / sqrt(pi^2 + ln^2 e) (e -> 0 gives critical damping)."""
-    ln = torch.log(e.clamp(min=1e-6))
-    return (-ln / torch.sqrt(math.pi**2 + ln**2)).clamp(max=1.0)
+    ln = torch.log(e.clamp(min=1e-30))
+    return torch.where(e > 0, (-ln / torch.sqrt(math.pi**2 + ln**2)).clamp(max=1.0), 1.0)
 
 
 def randomize_robot_contact(env: "SoccerEnv", ids: torch.Tensor, static_friction, dynamic_friction,

@@ -506,8 +506,6 @@ def test_restitution_to_dampratio():
     assert torch.all(zz[1:] > zz[:-1]) and zz[-1] > 0.96 and torch.all(zz <= 1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="restitution_to_dampratio clamps e at 1e-6, so e = 0 gives z = 0.975, "
-                                       "not the critical damping (z = 1) its docstring promises for e -> 0")
 def test_restitution_zero_is_critical_damping():
     assert events.restitution_to_dampratio(t([0.0])).item() == pytest.approx(1.0, abs=1e-3)
 
