@@ -12,9 +12,15 @@ defaults:
   - robot: g1
   - scene: soccer
   - experiment: none
+  - train: default            # paper scale; train=quick: a bounded CPU run (conf/train/quick.yaml)
   - _self_
 
 seed: 0
+device: cpu
+logger: wandb                 # wandb (offline unless WANDB_MODE is set) | tensorboard | none
+checkpoint: null              # eval: a checkpoint path or a run id; train with resume=true: the one to continue
+resume: false                 # train: continue a run (the newest of this stage, seed, method, ablation, motion)
+init_from: null               # train: the parent, a checkpoint path or a run id (default: stage.init_from_stage)
 env:
   num_envs: 64                # CPU default; the paper trains 4096 on a GPU
   episode_length_s: 10.0      # paper appendix "Simulation": 10 s (500 steps)
@@ -29,10 +35,6 @@ env:
   rsi: {pos_xy: 0.05, pos_z: 0.01, roll_pitch: 0.1, yaw: 0.2, lin_vel: [0.5, 0.5, 0.2],
         ang_vel: [0.52, 0.52, 0.78], joint_pos: 0.1}
   termination: {anchor_ori: 0.8, max_qvel: 1000.0}
-train:
-  max_iterations: 100000      # appendix "PPO": up to 1e5 iterations per stage
-  save_interval: 1000         # checkpoints every 1e3
-  experiment: robonaldo
 eval:
   episodes: 16384             # section "Setup and metrics": 16,384 held-out episodes
   seed_offset: 1000003        # eval seeds = seed + offset, disjoint from training seeds
@@ -40,6 +42,10 @@ eval:
   weak_shot_speed: 3.0        # m/s, failure label "weak shot" (not in the paper)
   direction_delay_steps: 5    # PAiD's ball-direction metric, 5 control steps after contact
   start_frame: 0              # episodes start at the reference's first frame
+bench:
+  num_envs: 256
+  steps: 100                  # control steps per measurement
+  repeats: 3                  # measurements; the median is reported
 report:
   launch_speed: 1.0           # m/s, n_valid of the real-world table: contact with this post-contact speed
   heatmap_bins: [8, 4]        # goal-plane bins (y, z) of the target-conditioned heatmaps
@@ -57,6 +63,6 @@ hydra:
     chdir: false
   run:
     dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}  # microseconds: two runs in one second never share a dir
-  sweep:
-    dir: multirun/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:  # beside single runs, so a sweep's jobs are runs like any other (outputs/train/<date>/<time>/<job>)
+    dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -3,7 +3,6 @@ model, solver settings, initial states and controls; medians over ``bench.repeat
 
 from __future__ import annotations
 
-import json
 import statistics
 import time
 from pathlib import Path
@@ -14,6 +13,7 @@ import numpy as np
 import torch
 from mujoco import rollout
 
+from robonaldo import jsonio
 from robonaldo.config import Config
 from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
@@ -100,7 +100,7 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
                       "throughputs relative to raw rollout"}
     _print_table(result)
     if run_dir is not None:
-        (Path(run_dir) / "bench.json").write_text(json.dumps(result, indent=2))
+        jsonio.write(Path(run_dir) / "bench.json", result)
     return result
 
 
@@ -142,7 +142,7 @@ def _ppo_iteration_seconds(cfg: Config, n: int) -> float | None:
     except MotionFormatError:
         return None
     with contextlib.redirect_stdout(io.StringIO()):
-        runner = OnPolicyRunner(env, train_cfg_dict(cfg, Path(".")), log_dir=None, device=cfg.device)
+        runner = OnPolicyRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device)
         runner.learn(1)
         seconds = _median_seconds(lambda: runner.learn(1), cfg.bench.repeats)
     env.close()

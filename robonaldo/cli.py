@@ -7,11 +7,12 @@ Experiment commands (``train``, ``eval``, ``bench``) take Hydra overrides as arg
 from __future__ import annotations
 
 import sys
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Callable, Optional
 
 import typer
+
+from robonaldo.compose import config_groups, quote_numeric_group_choices
 
 CONFIG_PATH = "pkg://robonaldo.conf"
 HYDRA_STYLE = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": ["--help"]}
@@ -25,26 +26,6 @@ Multirun = Annotated[bool, typer.Option("--multirun", "-m", help="Sweep with the
 ShowCfg = Annotated[Optional[str], typer.Option("--cfg", "-c", help="Print the config (job|hydra|all) and exit.")]
 Info = Annotated[Optional[str], typer.Option("--info", "-i", help="Hydra info (all|config|defaults|searchpath|...).")]
 Resolve = Annotated[bool, typer.Option("--resolve", help="Resolve interpolations when printing --cfg.")]
-
-
-def config_groups() -> set[str]:
-    """Names of the config groups (sub-directories of the packaged conf/)."""
-    root = resources.files("robonaldo.conf")
-    return {p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_")}
-
-
-def quote_numeric_group_choices(overrides: list[str], groups: set[str]) -> list[str]:
-    """``stage=3`` -> ``stage="3"`` (Hydra rejects a bare number as a group option)."""
-    out = []
-    for ov in overrides:
-        key, sep, value = ov.partition("=")
-        if sep and key.lstrip("+~") in groups and value:
-            parts = value.split(",")
-            if any(p.strip().lstrip("-").replace(".", "", 1).isdigit() for p in parts):
-                value = ",".join(f'"{p}"' if p.strip().lstrip("-").replace(".", "", 1).isdigit() else p for p in parts)
-                ov = f"{key}={value}"
-        out.append(ov)
-    return out
 
 
 def hydra_argv(job: str, overrides: list[str], multirun: bool = False, cfg: Optional[str] = None,
@@ -67,22 +48,43 @@ def run_hydra(task: Callable, argv: list[str]) -> None:
         sys.argv = saved
 
 
-def _experiment_command(name: str, task_name: str, doc: str):
+def validate_overrides(command: str, overrides: list[str]) -> None:
+    """Compose and validate as a run would (``--cfg`` prints only a valid config). Hydra's own errors
+    (an unknown option, a sweep) are left to Hydra, which reports them."""
+    from robonaldo.compose import ConfigError, compose_dict, validate
+
+    plain = [o for o in overrides if not o.startswith("-") and not o.lstrip("+~").startswith("hydra")]
+    try:
+        cfg = compose_dict(plain)
+    except Exception:  # noqa: BLE001 - Hydra reports composition errors itself, with its options
+        return
+    try:
+        validate(cfg)
+    except ConfigError as e:
+        fail(command, f"Config error: {e}")
+
+
+def _experiment_command(name: str, job: str, doc: str):
     def command(ctx: typer.Context, multirun: Multirun = False, cfg: ShowCfg = None, info: Info = None,
                 resolve: Resolve = False):
-        from robonaldo import tasks
+        from robonaldo import hydra_jobs
 
-        run_hydra(getattr(tasks, task_name), hydra_argv(name, ctx.args, multirun, cfg, info, resolve))
+        if cfg is not None:
+            validate_overrides(name, ctx.args)
+        run_hydra(getattr(hydra_jobs, job), hydra_argv(name, ctx.args, multirun, cfg, info, resolve))
 
     command.__doc__ = doc
     app.command(name, context_settings=HYDRA_STYLE)(command)
 
 
-_experiment_command("train", "train_task",
-                    "Train a stage. Extra args are Hydra overrides: stage=2 seed=3 env.num_envs=256; -m seed=0,1,2")
-_experiment_command("eval", "eval_task",
-                    "Evaluate a checkpoint: checkpoint=PATH regime=free_kick|moving eval.episodes=N; -m to sweep")
-_experiment_command("bench", "bench_task",
+_experiment_command("train", "train_job",
+                    "Train a stage. Extra args are Hydra overrides: stage=2 seed=3 env.num_envs=256; -m seed=0,1,2; "
+                    "train=quick for a bounded CPU run. A stage starts from the one run of stage.init_from_stage "
+                    "with its seed, method, ablation and motion (or init_from=RUN_ID|PATH).")
+_experiment_command("eval", "eval_job",
+                    "Evaluate a checkpoint: checkpoint=PATH|RUN_ID or experiment=<row> (its run of this seed), "
+                    "regime=free_kick|moving eval.episodes=N; -m to sweep")
+_experiment_command("bench", "bench_job",
                     "Throughput of raw mujoco.rollout, the physics backend (and the environment), with ratios. "
                     "Overrides: bench.num_envs=256 bench.steps=100 sim.nthread=2")
 
@@ -97,33 +99,92 @@ def fail(command: str, message: object, code: int = 1) -> None:
 def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dirs or globs (containing summary.json).")],
            out: Annotated[Path, typer.Option(help="Output directory.")] = Path("report"),
            trials: Annotated[Optional[Path], typer.Option(help="CSV of real trials for the real-world table.")] = None):
-    """LaTeX Table 1 (paper layout), ours vs the paper, heatmaps (PNG+PDF), real-world and related-work tables."""
+    """LaTeX Table 1 (paper layout), ours vs the paper, heatmaps (PNG+PDF), real-world and related-work tables.
+    A result enters a row when its checkpoint's lineage (stages, method, ablation) and regime are the row's."""
+    from robonaldo.compose import compose_config
     from robonaldo.report import ReportError, make_report
 
+    cfg = compose_config([])
     try:
-        result = make_report(results, out, trials)
+        result = make_report(results, out, cfg.report, cfg.scene.target_area, trials)
     except ReportError as e:
         fail("report", e)
-    typer.echo(f"{result['runs']} runs -> rows {result['rows_with_results']}")
+    typer.echo(f"{result['runs']} results -> rows {result['rows_with_results']}")
     typer.echo(f"rows without results (--): {', '.join(result['rows_missing'])}")
-    if result["not_in_table1"]:
-        typer.echo(f"results that are not a Table 1 row (heatmaps and CSV only): {', '.join(result['not_in_table1'])}")
+    for u in result["unmatched"]:
+        typer.echo(f"fits no Table 1 row (heatmaps and CSV only): {u['name']}: {len(u['results'])} result(s), "
+                   f"{u['why']}")
     typer.echo(result["latex"])
     typer.echo(f"wrote {out}/table1.tex, report.tex, paper_comparison.csv, {len(result['figures'])} heatmap files")
+
+
+@app.command()
+def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: train.runs_root, outputs/train).")] = None,
+         as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):
+    """The training runs and their lineage: stage, seed, method, ablation, motion, iterations, parent, checkpoint."""
+    from robonaldo.runs import run_rows
+
+    if root is None:
+        from robonaldo.compose import compose_config
+
+        root = Path(compose_config([]).train.runs_root)
+    rows = run_rows(root)
+    if as_json:
+        from robonaldo import jsonio
+
+        typer.echo(jsonio.dumps(rows, indent=2))
+        return
+    if not rows:
+        typer.echo(f"no runs under {root}")
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"runs under {root}")
+    for col in ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "newest checkpoint"):
+        table.add_column(col, justify="right" if col in ("stage", "seed", "iterations") else "left",
+                         overflow="fold")
+    for r in rows:
+        parent = r["parent"] or "-"
+        if r["resumed_from"]:
+            parent += f" (resumes {r['resumed_from']})"
+        ckpt = "-" if r["checkpoint"] is None else Path(r["checkpoint"]).name
+        table.add_row(r["id"], str(r["stage"]), str(r["seed"]), r["method"], r["ablation"], r["motion"],
+                      "-" if r["iterations"] is None else str(r["iterations"]), parent, ckpt)
+    Console(width=200).print(table)
+
+
+def write_scene(cfg, out: Optional[Path]) -> dict:
+    from robonaldo.scene import build_scene
+
+    scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(scene.spec.to_xml())
+    return scene.summary()
 
 
 @app.command()
 def scene(out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the compiled scene as MJCF XML.")] = None,
           overrides: Annotated[Optional[list[str]], typer.Argument(help="Hydra overrides (robot.*, scene.*, sim.*).")] = None):
     """Compose the G1 soccer scene, print a summary, optionally write it as XML for MuJoCo's viewer."""
-    from robonaldo.tasks import compose_config, write_scene
+    from robonaldo.compose import compose_config
 
-    cfg = compose_config(overrides or [])
-    summary = write_scene(cfg, out)
+    summary = write_scene(compose_config(overrides or []), out)
     for k, v in summary.items():
         typer.echo(f"{k:>16}: {v}")
     if out is not None:
         typer.echo(f"wrote {out}")
+
+
+def motion_defaults() -> dict:
+    """What the motion tools label and place by default, from conf: stage 3's ``planner.tau_kick`` (the
+    paper's, for the official motion), ``robot.kick_foot``, and the scene configs."""
+    from robonaldo.compose import compose_config
+
+    cfg = compose_config(["stage=3"])
+    return {"tau_kick": cfg.stage.planner.tau_kick, "kick_foot": cfg.robot.kick_foot, "robot": cfg.robot,
+            "scene": cfg.scene, "sim": cfg.sim}
 
 
 @motion_app.command("import")
@@ -140,8 +201,10 @@ def motion_import(
     from robonaldo.motion.importer import import_motion, write_motion
     from robonaldo.motion.paths import cached_motion_path
 
+    defaults = motion_defaults()
     try:
-        report = import_motion(file, order, fps, tau_kick=tau_kick)
+        report = import_motion(file, order, fps, kick_foot=defaults["kick_foot"],
+                               tau_kick=defaults["tau_kick"] if tau_kick is None else tau_kick)
         path = write_motion(report.motion, out or cached_motion_path(name or file.stem))
     except MotionFormatError as e:
         fail("motion import", e)
@@ -159,8 +222,10 @@ def motion_fetch(
     from robonaldo.motion import fetch
     from robonaldo.motion.format import MotionFormatError
 
+    defaults = motion_defaults()
     try:
-        path, report = fetch.fetch_official_motion(url or fetch.OFFICIAL_URL, sha256 or fetch.OFFICIAL_SHA256)
+        path, report = fetch.fetch_official_motion(url or fetch.OFFICIAL_URL, sha256 or fetch.OFFICIAL_SHA256,
+                                                   tau_kick=defaults["tau_kick"], kick_foot=defaults["kick_foot"])
     except (MotionFormatError, fetch.MotionFetchError) as e:
         fail("motion fetch", e)
     for line in report.summary():
@@ -176,10 +241,11 @@ def motion_synth(
     """Synthesize the project's own right-foot kick by IK (mink) from motion/synth_kick.yaml and check it."""
     from robonaldo.motion.checks import check_motion
     from robonaldo.motion.synth import synth_command
-    from robonaldo.tasks import compose_config
 
-    path, motion = synth_command(out, seed)
-    for line in check_motion(motion, compose_config([]).scene.ball_nominal).lines():
+    defaults = motion_defaults()
+    ball = defaults["scene"].ball_nominal
+    path, motion = synth_command(out, seed, robot=defaults["robot"], ball=ball, tau_kick=defaults["tau_kick"])
+    for line in check_motion(motion, ball).lines():
         typer.echo(line)
     typer.echo(f"wrote {path}")
 
@@ -203,7 +269,9 @@ def motion_inspect(
     except ValueError:
         fail("motion inspect", f"--ball wants x,y,z, got {ball!r}", code=2)
     try:
-        summary, report = inspect_file(file, out, ball_pos, render)
+        defaults = motion_defaults()
+        summary, report = inspect_file(file, out, ball_pos, render, robot_cfg=defaults["robot"],
+                                       scene_cfg=defaults["scene"], sim_cfg=defaults["sim"])
     except MotionFormatError as e:
         fail("motion inspect", e)
     for line in summary.lines():

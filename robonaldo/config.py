@@ -265,63 +265,73 @@ class EnvCfg:
 
 @dataclass
 class TrainCfg:
-    max_iterations: int = 100000
-    save_interval: int = 1000
-    experiment: str = "robonaldo"
+    """``robonaldo train`` (conf/train/: ``default`` is the paper's scale, ``quick`` a bounded CPU run)."""
+
+    max_iterations: int = MISSING     # PPO iterations of a stage (a resumed run counts from its checkpoint)
+    save_interval: int = MISSING      # iterations between checkpoints (and one at the end)
+    experiment: str = MISSING         # project name of the logger; runs of another name are never chained
+    runs_root: str = MISSING          # where training runs live; a run's id is its dir relative to it
 
 
 @dataclass
 class EvalCfg:
     """Paper section "Setup and metrics"."""
 
-    episodes: int = 16384
-    seed_offset: int = 1_000_003      # evaluation seeds are seed + offset: disjoint from training seeds
-    success_thresholds: List[float] = field(default_factory=lambda: [0.5, 1.0])
-    weak_shot_speed: float = 3.0      # m/s: a contact whose peak ball speed stays below is a "weak shot"
-    direction_delay_steps: int = 5    # PAiD measures the ball direction 5 control steps after contact
-    start_frame: int = 0
+    episodes: int = MISSING
+    seed_offset: int = MISSING        # evaluation seeds are seed + offset: disjoint from training seeds
+    success_thresholds: List[float] = MISSING
+    weak_shot_speed: float = MISSING  # m/s: a contact whose peak ball speed stays below is a "weak shot"
+    direction_delay_steps: int = MISSING  # PAiD measures the ball direction this many control steps after contact
+    start_frame: int = MISSING
+
+
+@dataclass
+class ChainStepCfg:
+    """One trained stage of a lineage, from the root: what the run was trained as."""
+
+    stage: int = MISSING
+    method: str = MISSING
+    ablation: str = MISSING
 
 
 @dataclass
 class ExperimentCfg:
-    """One row of the paper's Table "Simulation results and ablations" (conf/experiment/)."""
+    """One row of the paper's Table "Simulation results and ablations" (conf/experiment/). A result belongs
+    to the row when its checkpoint's lineage chain and its regime equal ``chain`` and ``regime``."""
 
-    row: str = "none"
-    label: str = ""
-    section: str = ""
-    regime: str = ""
-    method: str = "robonaldo"
-    ablation: str = "none"
-    chain: List[str] = field(default_factory=list)
-    implemented: bool = True
-    missing_reason: str = ""
-    paper: Dict[str, float] = field(default_factory=dict)
+    row: str = MISSING                # "none": no row selected
+    order: Optional[int] = MISSING    # position in the paper's table (1 = first row)
+    label: Optional[str] = MISSING    # the paper's entry text (LaTeX)
+    section: Optional[str] = MISSING  # block of the table (report.SECTIONS)
+    regime: Optional[str] = MISSING   # evaluation regime (conf/regime/)
+    chain: List[ChainStepCfg] = MISSING   # the trained stages from the root (a random policy has none before)
+    paper: Dict[str, float] = MISSING     # the paper's figures (metric and metric_std)
 
 
 @dataclass
 class BenchCfg:
-    num_envs: int = 256
-    steps: int = 100
-    repeats: int = 3
+    num_envs: int = MISSING
+    steps: int = MISSING              # control steps per measurement
+    repeats: int = MISSING            # measurements; the median is reported
 
 
 @dataclass
 class ReportCfg:
     """``robonaldo report`` settings (not from the paper unless noted)."""
 
-    launch_speed: float = 1.0            # m/s: a real-world-style "valid launch" needs this post-contact speed
-    heatmap_bins: List[int] = field(default_factory=lambda: [8, 4])   # goal-plane bins along y and z
-    related_work: Dict[str, List[bool]] = field(default_factory=dict)  # paper Table "Comparison ..." rows
+    launch_speed: float = MISSING            # m/s: a real-world-style "valid launch" needs this post-contact speed
+    heatmap_bins: List[int] = MISSING        # goal-plane bins along y and z
+    related_work: Dict[str, List[bool]] = MISSING  # paper Table "Comparison ..." rows
 
 
 @dataclass
 class Config:
-    seed: int = 0
-    device: str = "cpu"
-    checkpoint: Optional[str] = None
-    resume: bool = False
-    init_from: Optional[str] = None
-    logger: LoggerKind = LoggerKind.wandb
+    seed: int = MISSING
+    device: str = MISSING
+    checkpoint: Optional[str] = MISSING     # eval: a checkpoint path or a run id; train resume: the one to continue
+    resume: bool = MISSING
+    init_from: Optional[str] = MISSING      # train: the parent, a checkpoint path or a run id (its newest checkpoint)
+    logger: LoggerKind = MISSING
     env: EnvCfg = field(default_factory=EnvCfg)
     train: TrainCfg = field(default_factory=TrainCfg)
     eval: EvalCfg = field(default_factory=EvalCfg)

@@ -20,12 +20,15 @@ import dataclasses
 import io
 import json
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 import pandas as pd
 import torch
 
+from robonaldo import jsonio, runs
 from robonaldo.config import Config
+from robonaldo.experiments import chain_key, describe_chain, missing_features
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
 
@@ -56,7 +59,8 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
 
 
 def summarize(df: pd.DataFrame) -> dict:
-    """Table 1's metrics: rates in %, shot error (m) and peak speed (m/s) as means."""
+    """Table 1's metrics: rates in %, shot error (m) and peak speed (m/s) as means; ``direction_cos`` is
+    NaN (written as null) when no episode has a ball direction."""
     out = {"episodes": int(len(df))}
     for m in ("success_05", "success_10", "contact", "alive"):
         out[m] = float(100.0 * df[m].mean())
@@ -70,12 +74,11 @@ def summarize(df: pd.DataFrame) -> dict:
 def load_policy(env, cfg: Config, ckpt: Path):
     from rsl_rl.runners import OnPolicyRunner
 
-    from robonaldo.train import check_compatible, checkpoint_signature, train_cfg_dict
+    from robonaldo.train import train_cfg_dict
 
-    saved = torch.load(ckpt, weights_only=False)
-    check_compatible(saved.get("infos"), checkpoint_signature(cfg, env), ckpt)
+    runs.check_compatible(runs.load_infos(ckpt), runs.checkpoint_signature(cfg, env), ckpt)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the networks
-        runner = OnPolicyRunner(env, train_cfg_dict(cfg, Path(".")), log_dir=None, device=cfg.device)
+        runner = OnPolicyRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device)
         runner.load(str(ckpt))
     return runner.get_inference_policy(cfg.device)
 
@@ -86,7 +89,7 @@ def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
 
     if not ckpt.exists():
         raise EvalError(f"checkpoint {ckpt} does not exist")
-    saved = (torch.load(ckpt, weights_only=False).get("infos") or {}).get("config")
+    saved = runs.load_infos(ckpt).get("config")
     if saved is None:
         raise EvalError(f"{ckpt} carries no config; it was not written by robonaldo train")
     base = OmegaConf.structured(Config)
@@ -96,31 +99,33 @@ def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
 
 
 def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
-    from robonaldo.train import latest_checkpoint
-
+    """``checkpoint=`` (a path or a run id), else the run of ``experiment=<row>``'s chain with this seed."""
     exp = cfg.experiment
-    if exp.row != "none" and not exp.implemented:
-        raise EvalError(f"experiment={exp.row} ({exp.label}) is declared but missing: {exp.missing_reason}")
-    if cfg.checkpoint:
-        return Path(cfg.checkpoint)
     if exp.row != "none":
-        last = exp.chain[-1]
-        stage = int(last.split("=")[1].split()[0])
-        found = latest_checkpoint(train_root, stage, cfg.train.experiment)
-        if found is None:
-            raise EvalError(f"experiment={exp.row} needs a stage-{stage} checkpoint (chain {exp.chain}); "
-                            f"none under {train_root}: train it or pass checkpoint=PATH")
-        return found
-    raise EvalError("no checkpoint: pass checkpoint=PATH (a model_*.pt of robonaldo train) or experiment=<row>")
+        missing = missing_features(exp.chain)
+        if missing:
+            raise EvalError(f"experiment={exp.row} ({exp.label}, chain {describe_chain(exp.chain)}) needs "
+                            f"{', '.join(missing)}, which is not implemented yet")
+        if cfg.regime.name != exp.regime:
+            raise EvalError(f"experiment={exp.row} is evaluated in regime {exp.regime}, not {cfg.regime.name}; "
+                            "drop the regime override")
+    if cfg.checkpoint:
+        return Path(runs.resolve_reference(cfg.checkpoint, train_root)["checkpoint"])
+    if exp.row != "none":
+        return runs.resolve_chain(chain_key(exp.chain), cfg.seed, cfg.motion.name, cfg.train.experiment,
+                                  train_root, f"experiment={exp.row} (chain {describe_chain(exp.chain)})")
+    raise EvalError("no checkpoint: pass checkpoint=PATH|RUN_ID (of robonaldo train; see robonaldo runs) "
+                    "or experiment=<row>")
 
 
-def run_eval(cfg: Config, run_dir: Path, train_root: Path = Path("outputs/train")) -> dict:
+def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> dict:
     from rich.progress import Progress
 
     from robonaldo.env import SoccerEnv
 
-    ckpt = resolve_checkpoint(cfg, train_root)
+    ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root) if train_root is None else train_root)
     cfg = checkpoint_config(ckpt, cfg)
+    lineage = runs.checkpoint_lineage(ckpt)
     cfg = dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
     target = cfg.eval.episodes
     n = min(cfg.env.num_envs, target)
@@ -146,8 +151,9 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Path = Path("outputs/train"
     rec = {k: np.concatenate(v) for k, v in records.items()}
     df = episode_table(rec, cfg)
     df.to_parquet(run_dir / "episodes.parquet", index=False)
+    # lineage: what the checkpoint is (its chain from the root), which places the result in report's rows
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
-               "experiment": cfg.experiment.row, "seed": cfg.seed, **summarize(df)}
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(json.dumps({k: summary[k] for k in ("episodes", *METRICS)}, indent=1))
+               "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage, **summarize(df)}
+    jsonio.write(run_dir / "summary.json", summary)
+    print(json.dumps(jsonio.finite_or_none({k: summary[k] for k in ("episodes", *METRICS)}), indent=1))
     return summary

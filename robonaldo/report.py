@@ -1,6 +1,11 @@
 """``robonaldo report``: the paper's Table "Simulation results and ablations" (LaTeX, paper layout and row
 order), our figures beside the paper's, target-conditioned heatmaps, the real-world table's format and the
-related-work capability table, from ``robonaldo eval`` run directories."""
+related-work capability table, from ``robonaldo eval`` run directories.
+
+A result enters a row only when the lineage chain of the checkpoint it evaluated (stages, methods, ablations
+from the root, recorded by ``robonaldo train``) and its regime are exactly the row's (``conf/experiment/``);
+results that fit no row are listed as such. A row's +- is the std over training seeds (distinct training
+lineages); the episodes of several eval seeds of one checkpoint are pooled into one sample."""
 
 from __future__ import annotations
 
@@ -9,13 +14,16 @@ import json
 import re
 import shutil
 import subprocess
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from robonaldo.evaluation import METRICS
+from robonaldo import jsonio
+from robonaldo.config import ExperimentCfg, ReportCfg
+from robonaldo.evaluation import METRICS, summarize
+from robonaldo.experiments import describe_chain, row_of, table_rows
 
 SECTIONS = {"main_free_kick": "Main comparison: free-kick", "main_moving": "Main comparison: moving-ball shooting",
             "ablation_curriculum": "Ablations: curriculum", "ablation_mechanism": "Ablations: mechanism",
@@ -27,11 +35,13 @@ HEADER = [r"0.5m suc. (\%) $\uparrow$", r"1.0m suc. (\%) $\uparrow$", r"Shot err
           r"$v^{max}_\text{ball}$ (m/s) $\uparrow$", r"Contact (\%) $\uparrow$", r"Alive (\%) $\uparrow$"]
 DECIMALS = {"success_05": 1, "success_10": 1, "shot_error": 3, "peak_speed": 3, "contact": 1, "alive": 1}
 REGIME_LABEL = {"free_kick": "Free-kick", "moving": "Moving"}
-# A run without an experiment row is placed by (stage, regime).
-IMPLICIT_ROWS = {(1, "free_kick"): "stage1_free_kick", (2, "free_kick"): "stage2_free_kick",
-                 (2, "moving"): "stage2_zero_shot_moving", (3, "free_kick"): "stage3_free_kick",
-                 (3, "moving"): "stage3_moving"}
-IGNORED_KEYS = ("seed", "checkpoint", "hydra", "eval", "env", "bench", "sim", "device", "logger")
+# Keys of an eval run's config that may differ between the results of one row: seeds, paths, compute, and
+# what the checkpoint overrides (its stage and motion) or the row itself decides (experiment, regime).
+IGNORED_KEYS = ("seed", "checkpoint", "hydra", "eval", "env", "bench", "sim", "device", "logger", "experiment",
+                "stage", "motion", "train", "resume", "init_from", "report")
+CAPTION = (r"\textbf{Simulation results and ablations} (mean $\pm$ std over training seeds, $n$ per row: distinct "
+           r"training lineages; the episodes of several evaluation seeds of one checkpoint are pooled into one "
+           r"sample; rows without results are --).")
 
 
 class ReportError(ValueError):
@@ -39,30 +49,42 @@ class ReportError(ValueError):
 
 
 @dataclass
-class Run:
+class Result:
+    """One eval run: its summary, config and the lineage of the checkpoint it evaluated."""
+
     path: Path
     summary: dict
     config: dict
-    row: str
+
+    @property
+    def regime(self) -> str:
+        return self.summary.get("regime")
+
+    @property
+    def chain(self) -> list | None:
+        lineage = self.summary.get("lineage")
+        return None if not lineage else lineage["chain"]
+
+    @property
+    def training(self) -> str | None:
+        """The training lineage: the runs of its chain from the root (one training seed)."""
+        return None if self.chain is None else " -> ".join(str(step["run"]) for step in self.chain)
 
 
-def registry() -> list[dict]:
-    """The rows of Table 1, in the paper's order (conf/experiment/)."""
-    from importlib import resources
+@dataclass
+class Placement:
+    """Results by Table 1 row, and those that fit no row (by chain and regime), with the reason."""
 
-    import yaml
+    rows: dict[str, list[Result]] = field(default_factory=dict)
+    unmatched: dict[str, list[Result]] = field(default_factory=dict)
+    why: dict[str, str] = field(default_factory=dict)
 
-    root = resources.files("robonaldo.conf").joinpath("experiment")
-    rows = []
-    for f in root.iterdir():
-        if f.name.endswith(".yaml") and f.name != "none.yaml":
-            text = f.read_text()
-            order = int(re.search(r"row (\d+):", text).group(1))
-            rows.append((order, yaml.safe_load(text)["experiment"]))
-    return [r for _, r in sorted(rows, key=lambda x: x[0])]
+    @property
+    def groups(self) -> dict[str, list[Result]]:
+        return {**self.rows, **self.unmatched}
 
 
-def find_runs(patterns: list[str]) -> list[Run]:
+def find_results(patterns: list[str]) -> list[Result]:
     import yaml
 
     dirs: list[Path] = []
@@ -73,7 +95,7 @@ def find_runs(patterns: list[str]) -> list[Run]:
                 dirs.append(m.parent)
             elif m.is_dir():
                 dirs += [p.parent for p in m.rglob("summary.json")]
-    runs = []
+    results = []
     for d in sorted(set(dirs)):
         try:
             summary = json.loads((d / "summary.json").read_text())
@@ -81,89 +103,123 @@ def find_runs(patterns: list[str]) -> list[Run]:
             raise ReportError(f"{d / 'summary.json'} is not valid JSON ({e})") from None
         cfg_file = d / ".hydra" / "config.yaml"
         config = yaml.safe_load(cfg_file.read_text()) if cfg_file.exists() else {}
-        row = summary.get("experiment") or "none"
-        if row == "none":
-            key = (summary.get("stage"), summary.get("regime"))
-            row = IMPLICIT_ROWS.get(key, f"stage{key[0]}_{key[1]}")  # not a Table 1 row: heatmaps only
-        runs.append(Run(d, summary, config, row))
-    if not runs:
+        results.append(Result(d, summary, config))
+    if not results:
         raise ReportError(f"no results: no summary.json under {patterns}; run `robonaldo eval checkpoint=...` "
                           "first and pass its run or sweep directories")
-    return runs
+    return results
+
+
+def place(results: list[Result], rows: list[ExperimentCfg] | None = None) -> Placement:
+    """A result enters a row only when its checkpoint's chain (stages, methods, ablations) and its regime are
+    exactly the row's; the others are grouped by chain and regime as results that fit no row."""
+    rows = table_rows() if rows is None else rows
+    out = Placement()
+    for r in results:
+        if r.chain is None:
+            name = f"no lineage / {r.regime}"
+            out.why[name] = "the checkpoint records no lineage (an older robonaldo train)"
+            out.unmatched.setdefault(name, []).append(r)
+            continue
+        row = row_of(r.chain, r.regime, rows)
+        if row is not None:
+            out.rows.setdefault(row.row, []).append(r)
+        else:
+            name = f"{describe_chain(r.chain)} / {r.regime}"
+            out.why[name] = f"no Table 1 row is chain {describe_chain(r.chain)} in regime {r.regime}"
+            out.unmatched.setdefault(name, []).append(r)
+    return out
 
 
 def _config_key(config: dict) -> dict:
     return {k: v for k, v in config.items() if k not in IGNORED_KEYS}
 
 
-def check_rows_consistent(runs: list[Run]) -> None:
-    """All runs of one row must share their config up to the seed and the checkpoint."""
-    by_row: dict[str, list[Run]] = {}
-    for r in runs:
-        by_row.setdefault(r.row, []).append(r)
-    for row, rs in by_row.items():
-        ref = _config_key(rs[0].config)
-        for r in rs[1:]:
-            other = _config_key(r.config)
-            diff = sorted(k for k in set(ref) | set(other) if ref.get(k) != other.get(k))
-            if diff:
-                raise ReportError(f"row {row!r} mixes results of different configs: {rs[0].path} and {r.path} "
-                                  f"differ in {diff}; report them separately or fix the sweep")
+def check_consistent(name: str, results: list[Result]) -> None:
+    """All results of one row share their eval config up to seeds, paths and compute."""
+    ref = _config_key(results[0].config)
+    for r in results[1:]:
+        other = _config_key(r.config)
+        diff = sorted(k for k in set(ref) | set(other) if ref.get(k) != other.get(k))
+        if diff:
+            raise ReportError(f"row {name!r} mixes results of different configs: {results[0].path} and {r.path} "
+                              f"differ in {diff}; report them separately or fix the sweep")
 
 
-def aggregate(runs: list[Run]) -> pd.DataFrame:
-    """mean and std across runs (seeds) of each row's metrics."""
-    check_rows_consistent(runs)
-    recs = [{"row": r.row, **{m: r.summary[m] for m in METRICS}} for r in runs]
+def samples(name: str, results: list[Result]) -> list[list[Result]]:
+    """One sample per training lineage (training seed): the eval runs of its checkpoint, to be pooled.
+    Two checkpoints of one training in one row are refused: they are not independent seeds."""
+    by_training: dict[str, list[Result]] = {}
+    for r in results:
+        by_training.setdefault(r.training or str(r.path), []).append(r)
+    for training, rs in by_training.items():
+        ckpts = sorted({r.summary.get("checkpoint") for r in rs})
+        if len(ckpts) > 1:
+            raise ReportError(f"row {name!r} has results of {len(ckpts)} checkpoints of one training ({training}): "
+                              f"{', '.join(map(str, ckpts))}; report one checkpoint per training seed")
+    return list(by_training.values())
+
+
+def pooled_metrics(sample: list[Result]) -> dict:
+    """Table 1's metrics of the concatenated episodes of one checkpoint's eval runs."""
+    return summarize(pd.concat([load_episodes(r) for r in sample], ignore_index=True))
+
+
+def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
+    """Per group (row): mean and std (ddof 0) over training seeds of the pooled metrics, and n seeds."""
+    recs = []
+    for name, results in groups.items():
+        check_consistent(name, results)
+        for sample in samples(name, results):
+            metrics = pooled_metrics(sample)
+            recs.append({"row": name, **{m: metrics[m] for m in METRICS}})
     df = pd.DataFrame(recs)
-    g = df.groupby("row")
+    g = df.groupby("row", sort=False)
     mean, std = g.mean(), g.std(ddof=0).fillna(0.0)
     out = pd.concat({"mean": mean, "std": std}, axis=1)
     out[("n", "")] = g.size()
     return out
 
 
-def table1(agg: pd.DataFrame) -> tuple[str, list[str]]:
-    """LaTeX Table 1 in the paper's layout; returns the .tex and the rows without results."""
-    reg = registry()
-    missing, cells, labels = [], [], []
+def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[str, list[str]]:
+    """LaTeX Table 1 in the paper's layout, with n training seeds per row; returns the .tex and the rows
+    without results."""
+    reg = table_rows() if reg is None else reg
+    missing, cells = [], []
     for r in reg:
-        labels.append(r["label"])
-        if r["row"] in agg.index:
-            cells.append([REGIME_LABEL[r["regime"]]] + [
-                f"${agg.loc[r['row'], ('mean', m)]:.{DECIMALS[m]}f}\\pm{agg.loc[r['row'], ('std', m)]:.{DECIMALS[m]}f}$"
-                for m in METRICS])
+        if r.row in agg.index:
+            cells.append([REGIME_LABEL[r.regime]] + [
+                f"${agg.loc[r.row, ('mean', m)]:.{DECIMALS[m]}f}\\pm{agg.loc[r.row, ('std', m)]:.{DECIMALS[m]}f}$"
+                for m in METRICS] + [str(int(agg.loc[r.row, ("n", "")]))])
         else:
-            missing.append(r["row"])
-            cells.append([REGIME_LABEL[r["regime"]]] + ["--"] * len(METRICS))
-    keys = [r["row"] for r in reg]
-    df = pd.DataFrame(cells, index=keys, columns=["Regime", *HEADER])
+            missing.append(r.row)
+            cells.append([REGIME_LABEL[r.regime]] + ["--"] * len(METRICS) + ["--"])
+    keys = [r.row for r in reg]
+    df = pd.DataFrame(cells, index=keys, columns=["Regime", *HEADER, "$n$"])
     bold = pd.DataFrame(False, index=df.index, columns=df.columns)
     for sec in BOLD_SECTIONS:
-        idx = [i for i, r in enumerate(reg) if r["section"] == sec and r["row"] in agg.index]
+        idx = [i for i, r in enumerate(reg) if r.section == sec and r.row in agg.index]
         for j, m in enumerate(METRICS):
             if not idx:
                 continue
-            vals = [agg.loc[reg[i]["row"], ("mean", m)] for i in idx]
+            vals = [agg.loc[reg[i].row, ("mean", m)] for i in idx]
             best = max(vals) if HIGHER_IS_BETTER[m] else min(vals)
             for i, v in zip(idx, vals):
                 bold.iloc[i, j + 1] = v == best
     styler = df.style.apply(lambda _: np.where(bold, "boldmath:--wrap;", ""), axis=None)
-    latex = styler.to_latex(hrules=True, column_format="llcccccc", position="t", position_float="centering",
-                            caption=r"\textbf{Simulation results and ablations} (mean $\pm$ std over seeds; "
-                                    r"rows without results are --).", label="tab:main")
+    latex = styler.to_latex(hrules=True, column_format="llccccccc", position="t", position_float="centering",
+                            caption=CAPTION, label="tab:main")
     latex = latex.replace(r"\boldmath{", r"{\boldmath")
-    lines = latex.splitlines()
     out, seen = [], set()
-    for line in lines:
-        for r, lab in zip(reg, labels):
-            if line.startswith(f"{r['row']} &"):
-                if r["section"] not in seen:
+    for line in latex.splitlines():
+        for r in reg:
+            if line.startswith(f"{r.row} &"):
+                if r.section not in seen:
                     if seen:
                         out.append(r"\addlinespace[3pt]")
-                    out.append(f"\\multicolumn{{8}}{{l}}{{\\emph{{{SECTIONS[r['section']]}}}}} \\\\")
-                    seen.add(r["section"])
-                line = f"\\quad {lab}" + line[len(r["row"]):]
+                    out.append(f"\\multicolumn{{9}}{{l}}{{\\emph{{{SECTIONS[r.section]}}}}} \\\\")
+                    seen.add(r.section)
+                line = f"\\quad {r.label}" + line[len(r.row):]
         out.append(line)
     tex = "\n".join(out).replace(r"\begin{tabular}", r"\resizebox{\linewidth}{!}{%" + "\n" + r"\begin{tabular}")
     tex = tex.replace(r"\end{tabular}", r"\end{tabular}}")
@@ -174,13 +230,14 @@ def table1(agg: pd.DataFrame) -> tuple[str, list[str]]:
 def comparison(agg: pd.DataFrame) -> pd.DataFrame:
     """Ours next to the paper's figures, and the difference, per row and metric."""
     out = []
-    for r in registry():
-        if r["row"] not in agg.index:
+    for r in table_rows():
+        if r.row not in agg.index:
             continue
         for m in METRICS:
-            ours = float(agg.loc[r["row"], ("mean", m)])
-            paper = float(r["paper"][m])
-            out.append({"row": r["row"], "metric": m, "ours": ours, "paper": paper, "difference": ours - paper})
+            ours = float(agg.loc[r.row, ("mean", m)])
+            paper = float(r.paper[m])
+            out.append({"row": r.row, "metric": m, "ours": ours, "paper": paper, "difference": ours - paper,
+                        "n_training_seeds": int(agg.loc[r.row, ("n", "")])})
     return pd.DataFrame(out)
 
 
@@ -263,7 +320,7 @@ def related_work_table(rows: dict[str, list[bool]]) -> str:
                              label="tab:related")
 
 
-def load_episodes(run: Run) -> pd.DataFrame:
+def load_episodes(run: Result) -> pd.DataFrame:
     path = run.path / "episodes.parquet"
     try:
         return pd.read_parquet(path)
@@ -295,44 +352,51 @@ def compile_pdf(tex: Path) -> str:
     return f"compiled {tex.with_suffix('.pdf')}"
 
 
-def make_report(patterns: list[str], out: Path, trials_csv: Path | None = None, cfg=None) -> dict:
-    from robonaldo.tasks import compose_config
+def _slug(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_")
 
-    cfg = cfg or compose_config([])
+
+def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area: list[float],
+                trials_csv: Path | None = None) -> dict:
+    """Everything ``robonaldo report`` writes into ``out``. ``settings``: conf's ``report``; ``target_area``:
+    the goal-plane target area (``scene.target_area``, width and height in m)."""
     out.mkdir(parents=True, exist_ok=True)
-    runs = find_runs(patterns)
-    agg = aggregate(runs)
+    results = find_results(patterns)
+    placement = place(results)
+    agg = aggregate(placement.groups)
     tex_table, missing = table1(agg)
     (out / "table1.tex").write_text(tex_table)
     agg.to_csv(out / "table1.csv")
     comp = comparison(agg)
     comp.to_csv(out / "paper_comparison.csv", index=False)
     figures = []
-    for row in agg.index:
-        eps = pd.concat([load_episodes(r) for r in runs if r.row == row], ignore_index=True)
-        figures += heatmaps(eps, list(cfg.report.heatmap_bins), row, out / f"heatmaps_{row}",
-                            tuple(cfg.scene.target_area))
+    for name, group in placement.groups.items():
+        eps = pd.concat([load_episodes(r) for r in group], ignore_index=True)
+        base = name if name in placement.rows else "unmatched_" + _slug(name)
+        figures += heatmaps(eps, list(settings.heatmap_bins), name, out / f"heatmaps_{base}", tuple(target_area))
     if trials_csv is not None:
-        rw = real_world_table(read_trials_csv(trials_csv), cfg.report.launch_speed, cfg.scene.target_area[0])
+        rw = real_world_table(read_trials_csv(trials_csv), settings.launch_speed, target_area[0])
     else:
-        eps = pd.concat([load_episodes(r) for r in runs], ignore_index=True)
-        rw = real_world_table(eps, cfg.report.launch_speed, cfg.scene.target_area[0])
+        eps = pd.concat([load_episodes(r) for r in results], ignore_index=True)
+        rw = real_world_table(eps, settings.launch_speed, target_area[0])
     rw.to_csv(out / "real_world_format.csv")
     rw_cols = {"n_total": r"$n_\text{total}$", "n_valid": r"$n_\text{valid}$", "success_05": r"0.5m suc. (\%)",
                "success_10": r"1.0m suc. (\%)", "shot_error": "Shot err. (m)", "speed": r"$v_\text{ball}$ (m/s)",
                "contact": r"Contact (\%)", "alive": r"Alive (\%)"}
     rw_tex = rw.rename(columns=rw_cols).style.format(precision=1, na_rep="--").to_latex(
         hrules=True, caption="Real-world table format (from simulated episodes or a trials CSV).", label="tab:hardware")
-    related = related_work_table(dict(cfg.report.related_work))
+    related = related_work_table(dict(settings.related_work))
     comp_tex = comp.style.format(precision=3).hide(axis="index").to_latex(
         hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
     doc = PREAMBLE + tex_table + "\n" + comp_tex.replace("_", r"\_") + "\n" + rw_tex.replace("±", r"$\pm$") + "\n" \
         + related + "\n\\end{document}\n"
     (out / "report.tex").write_text(doc)
     compiled = compile_pdf(out / "report.tex")
-    table_rows = {r["row"] for r in registry()}
-    result = {"runs": len(runs), "rows_with_results": [r for r in agg.index if r in table_rows],
-              "not_in_table1": [r for r in agg.index if r not in table_rows], "rows_missing": missing,
+    with_results = [r.row for r in table_rows() if r.row in placement.rows]
+    result = {"runs": len(results), "rows_with_results": with_results, "rows_missing": missing,
+              "n_training_seeds": {name: int(agg.loc[name, ("n", "")]) for name in placement.groups},
+              "unmatched": [{"name": name, "why": placement.why[name], "results": [str(r.path) for r in rs]}
+                            for name, rs in placement.unmatched.items()],
               "figures": [str(p) for p in figures], "latex": compiled}
-    (out / "report.json").write_text(json.dumps(result, indent=2))
+    jsonio.write(out / "report.json", result)
     return result

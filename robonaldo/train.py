@@ -1,27 +1,36 @@
 """``robonaldo train``: rsl-rl PPO on ``SoccerEnv`` with the paper's settings, checkpoints, resume and
-stage-to-stage initialisation (paper Sec. "Curriculum Design": each stage starts from the previous one)."""
+stage-to-stage initialisation (paper Sec. "Curriculum Design": each stage starts from the previous one).
+
+The parent of a stage, the run a ``resume=true`` continues and the record every run and checkpoint carries
+are ``robonaldo.runs``'s; this module only trains.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import io
-import json
+import math
 import os
 import signal
 import time
-from dataclasses import asdict
 from pathlib import Path
+from typing import Optional
 
 import torch
-import yaml
+from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils.logger import Logger
 
+from robonaldo import jsonio, runs
 from robonaldo.config import Config
-
-class CheckpointMismatch(RuntimeError):
-    pass
+from robonaldo.experiments import missing_features
 
 
-def train_cfg_dict(cfg: Config, run_dir: Path) -> dict:
+class NotImplementedFeature(RuntimeError):
+    """The config asks for a stage, method or ablation the code does not implement."""
+
+
+def train_cfg_dict(cfg: Config) -> dict:
+    """rsl-rl's train config of the paper's PPO settings (``method.ppo``)."""
     p = cfg.method.ppo
     logger = {"wandb": {"class_name": "WandbLogWriter", "project_name": cfg.train.experiment},
               "tensorboard": "tensorboard", "none": "tensorboard"}[cfg.logger.value]
@@ -41,148 +50,154 @@ def train_cfg_dict(cfg: Config, run_dir: Path) -> dict:
     }
 
 
-def checkpoint_signature(cfg: Config, env) -> dict:
-    return {"actor_obs": int(env.get_observations()["actor"].shape[-1]),
-            "critic_obs": int(env.get_observations()["critic"].shape[-1]), "num_actions": env.num_actions,
-            "robot": cfg.robot.name, "motion": cfg.motion.name, "hidden": list(cfg.method.ppo.actor_hidden_dims),
-            "method": cfg.method.name}
+class ProgressLogger(Logger):
+    """rsl-rl's logger, printing one progress line per iteration; rsl-rl's own block goes to
+    ``<run dir>/rsl_rl.log`` and each line's numbers to ``<run dir>/progress.jsonl``."""
+
+    def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.tracking_keys = [f"/Episode_Reward/{name}" for name in tracking_terms]
+        self.steps_per_iteration = steps_per_iteration
+        self.history: list[dict] = []
+        self.start = time.time()
+
+    def init_logging_writer(self) -> None:
+        super().init_logging_writer()
+        self.start = time.time()
+
+    def log(self, **kw) -> None:
+        episodes = list(self.ep_extras)  # rsl-rl clears them
+        block = io.StringIO()
+        with contextlib.redirect_stdout(block):
+            super().log(**kw)
+        it, total = kw["it"], kw["total_it"]
+
+        def mean(key: str) -> float:  # nan: no episode ended yet
+            values = [torch.as_tensor(e[key], dtype=torch.float) for e in episodes if key in e]
+            return float(torch.stack(values).mean()) if values else math.nan
+
+        tracking = sum(mean(key) for key in self.tracking_keys)
+        ep_len = float(torch.tensor(list(self.lenbuffer)).mean()) if self.lenbuffer else math.nan
+        left = (time.time() - self.start) / max(it - kw["start_it"] + 1, 1) * (total - it - 1)
+        row = {"iteration": it, "env_steps_per_s": self.steps_per_iteration / (kw["collect_time"] + kw["learn_time"]),
+               "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("/Metrics/contact_rate"),
+               "action_std": float(kw["action_std"].detach().mean())}
+        self.history.append(row)
+        print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} env steps/s | ep len {_fmt(ep_len, '.1f')} | "
+              f"tracking {_fmt(tracking, '.3f')} | contact {_fmt(row['contact_rate'], '.2f')} | "
+              f"left {left / 60:.1f} min", flush=True)
+        if self.log_dir:
+            with open(Path(self.log_dir) / "rsl_rl.log", "a") as f:
+                f.write(block.getvalue())
+            jsonio.append_line(Path(self.log_dir) / "progress.jsonl", row)
 
 
-def check_compatible(infos: dict | None, signature: dict, path: Path) -> None:
-    saved = (infos or {}).get("signature")
-    if saved is None:
-        raise CheckpointMismatch(f"{path} carries no RoboNaldo config signature; it was not written by robonaldo train")
-    diff = {k: (saved.get(k), v) for k, v in signature.items() if saved.get(k) != v}
-    if diff:
-        lines = ", ".join(f"{k}: checkpoint {a!r} vs config {b!r}" for k, (a, b) in diff.items())
-        raise CheckpointMismatch(f"{path} was trained with another config ({lines}); "
-                                 "use a checkpoint of this config or change the overrides")
+def _fmt(x: float, spec: str) -> str:
+    return "-" if x != x else format(x, spec)
 
 
-def latest_checkpoint(root: Path, stage: int | None = None, experiment: str | None = None) -> Path | None:
-    """Newest model_*.pt under ``root`` (outputs/train), optionally of a given stage/experiment."""
-    found = []
-    for ckpt in root.glob("*/*/model_*.pt"):
-        meta = ckpt.parent / "run.json"
-        if meta.exists():
-            info = json.loads(meta.read_text())
-            if stage is not None and info.get("stage") != stage:
-                continue
-            if experiment is not None and info.get("experiment") != experiment:
-                continue
-        elif stage is not None:
-            continue
-        found.append((ckpt.stat().st_mtime, int(ckpt.stem.split("_")[1]), ckpt))
-    return max(found)[2] if found else None
+class RoboNaldoRunner(OnPolicyRunner):
+    """rsl-rl's on-policy runner whose every checkpoint carries ``infos`` (config signature, config, lineage)
+    and whose progress is one line per iteration (``ProgressLogger``)."""
+
+    def __init__(self, env, train_cfg: dict, log_dir: Optional[str], device: str, *, infos: dict,
+                 tracking_terms: list[str]):
+        super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        self.infos = infos
+        self.logger = ProgressLogger(
+            log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
+            is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
+            gpu_global_rank=self.gpu_global_rank, device=self.device, tracking_terms=tracking_terms,
+            steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"])
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        super().save(path, {**self.infos, **(infos or {})})
 
 
 class Interrupted(Exception):
     pass
 
 
-def train(cfg: Config, run_dir: Path) -> Path:
-    """Train one stage; returns the final checkpoint path."""
-    from rsl_rl.runners import OnPolicyRunner
+def check_implemented(cfg: Config) -> None:
+    missing = missing_features([{"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name}])
+    if missing:
+        raise NotImplementedFeature(f"{', '.join(missing)} is not implemented yet; training it would train "
+                                    "something else under its name (implemented: robonaldo.experiments)")
 
+
+def train(cfg: Config, run_dir: Path) -> Path:
+    """Train one stage in ``run_dir``; returns the final checkpoint path."""
     from robonaldo.env import SoccerEnv
     from robonaldo.rewards import weights_table
+
+    check_implemented(cfg)
+    started = time.time()
+    root = Path(cfg.train.runs_root)
+    rid = runs.run_id(run_dir, root)
+    # resolved before anything is written, so this run never passes for its own parent
+    resumed, others = runs.resolve_resume(cfg, root) if cfg.resume else (None, [])
+    parent = None if cfg.resume else runs.resolve_parent(cfg, root)
 
     os.environ.setdefault("WANDB_MODE", "offline")
     os.environ.setdefault("WANDB_DIR", str(run_dir))
     torch.manual_seed(cfg.seed)
     env = SoccerEnv(cfg, device=cfg.device)
     (run_dir / "reward_weights.txt").write_text(weights_table(env.terms, cfg.reward.scale_by_dt, env.step_dt) + "\n")
-    train_root = run_dir.parent.parent
-    tcfg = train_cfg_dict(cfg, run_dir)
-    log_dir = str(run_dir)  # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
-    runner = OnPolicyRunner(env, tcfg, log_dir=log_dir, device=cfg.device)
-    signature = checkpoint_signature(cfg, env)
-    infos = {"signature": signature, "config": asdict_safe(cfg)}
+    signature = runs.checkpoint_signature(cfg, env)
+    record = runs.lineage(cfg, rid, parent=parent, resumed=resumed)
+    infos = {"signature": signature, "config": asdict_safe(cfg), "lineage": record}
+    tracking = [t.name for t in env.terms if t.group == "motion"]
+    # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
+    runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir), cfg.device, infos=infos, tracking_terms=tracking)
 
-    if cfg.resume:
-        ckpt = Path(cfg.checkpoint) if cfg.checkpoint else latest_checkpoint(train_root, cfg.stage.id,
-                                                                             cfg.train.experiment)
-        if ckpt is None:
-            raise FileNotFoundError(f"resume=true but no checkpoint of stage {cfg.stage.id} under {train_root}")
-        check_compatible(torch.load(ckpt, weights_only=False).get("infos"), signature, ckpt)
-        runner.load(str(ckpt))
+    print(f"run {rid} ({run_dir}): stage {cfg.stage.id}, seed {cfg.seed}, method {cfg.method.name}, "
+          f"ablation {cfg.ablation.name}, motion {cfg.motion.name}", flush=True)
+    if resumed is not None:
+        runs.check_compatible(runs.load_infos(Path(resumed["checkpoint"])), signature, resumed["checkpoint"])
+        runner.load(resumed["checkpoint"])
         runner.current_learning_iteration += 1
-        print(f"resumed from {ckpt} at iteration {runner.current_learning_iteration}")
-    elif cfg.stage.init_from_stage is not None or cfg.init_from:
-        ckpt = Path(cfg.init_from) if cfg.init_from else latest_checkpoint(train_root, cfg.stage.init_from_stage,
-                                                                           cfg.train.experiment)
-        if ckpt is None:
-            raise FileNotFoundError(f"stage {cfg.stage.id} starts from a stage-{cfg.stage.init_from_stage} checkpoint, "
-                                    f"but none was found under {train_root}; train stage={cfg.stage.init_from_stage} "
-                                    "first or pass init_from=PATH")
-        check_compatible(torch.load(ckpt, weights_only=False).get("infos"), signature, ckpt)
-        runner.load(str(ckpt), load_cfg={"actor": True, "critic": True, "optimizer": False, "iteration": False},
-                    strict=True)
-        print(f"initialised from {ckpt}")
-    # written only now, so this run's own dir never passes for the checkpoint it starts from
-    (run_dir / "run.json").write_text(json.dumps({"stage": cfg.stage.id, "experiment": cfg.train.experiment,
-                                                  "seed": cfg.seed}))
-    (run_dir / "init.json").write_text(json.dumps({"resume": cfg.resume, "init_from": str(cfg.init_from)}))
-
-    _concise_logging(runner, env, cfg)
-    remaining = cfg.train.max_iterations - runner.current_learning_iteration
-    original_save = runner.save
-    runner.save = lambda path, infos_=None: original_save(path, infos)  # every checkpoint records the config
+        print(f"resumed from {resumed['checkpoint']} (run {resumed['run']}) at iteration "
+              f"{runner.current_learning_iteration}" + (f"; other candidates, older: {', '.join(r.id for r in others)}"
+                                                        if others else ""))
+    elif parent is not None:
+        runs.check_compatible(runs.load_infos(Path(parent["checkpoint"])), signature, parent["checkpoint"])
+        runner.load(parent["checkpoint"], load_cfg={"actor": True, "critic": True, "optimizer": False,
+                                                    "iteration": False}, strict=True)
+        print(f"initialised from {parent['checkpoint']} (run {parent['run']})")
+    else:
+        print("initialised from a random policy")
+    runs.write_run(run_dir, record)
+    first = runner.current_learning_iteration
 
     def on_signal(signum, frame):
         raise Interrupted(signal.Signals(signum).name)
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        runner.learn(max(remaining, 0), init_at_random_ep_len=not cfg.resume)  # a resumed run keeps its pace
+        runner.learn(max(cfg.train.max_iterations - first, 0), init_at_random_ep_len=not cfg.resume)
     except Interrupted as e:
         path = run_dir / f"model_{runner.current_learning_iteration}.pt"
-        original_save(str(path), infos)
+        runner.save(str(path))
         print(f"{e}: saved {path}; continue with resume=true")
         raise SystemExit(130) from None
     finally:
         for s, h in old.items():
             signal.signal(s, h)
         env.close()
-    return run_dir / f"model_{runner.current_learning_iteration}.pt"
+    final = run_dir / f"model_{runner.current_learning_iteration}.pt"
+    print(summary_line(runner.logger.history, runner.logger.steps_per_iteration, final, time.time() - started))
+    return final
+
+
+def summary_line(history: list[dict], steps_per_iteration: int, checkpoint: Path, seconds: float) -> str:
+    """One line at the end of a run: iterations, env steps, final episode length and tracking, checkpoint."""
+    last = history[-1] if history else {}
+    return (f"done: {len(history)} iterations, {len(history) * steps_per_iteration:,} env steps in "
+            f"{seconds / 60:.1f} min | final mean episode length {_fmt(last.get('mean_episode_length', math.nan), '.1f')}"
+            f" | tracking {_fmt(last.get('tracking_reward', math.nan), '.3f')} | checkpoint {checkpoint}")
 
 
 def asdict_safe(cfg: Config) -> dict:
     from omegaconf import OmegaConf
 
     return OmegaConf.to_container(OmegaConf.structured(cfg), enum_to_str=True)
-
-
-def _concise_logging(runner, env, cfg: Config) -> None:
-    """One progress line per iteration (rsl-rl's block goes to the run's log file only)."""
-    logger = runner.logger
-    original = logger.log
-    start = time.time()
-    steps_per_it = env.num_envs * cfg.method.ppo.num_steps_per_env
-    history = []
-
-    def log(**kw):
-        buf = io.StringIO()
-        ep = list(logger.ep_extras)
-        with contextlib.redirect_stdout(buf):
-            original(**kw)
-        it, total = kw["it"], kw["total_it"]
-        dt = kw["collect_time"] + kw["learn_time"]
-        mean = lambda key: float(torch.stack([torch.as_tensor(e[key], dtype=torch.float) for e in ep if key in e]).mean()) \
-            if any(key in e for e in ep) else float("nan")  # noqa: E731
-        tracking = sum(mean(f"/Episode_Reward/{t.name}") for t in env.terms if t.group == "motion")
-        ep_len = float(torch.tensor(list(logger.lenbuffer)).mean()) if logger.lenbuffer else float("nan")
-        left = (time.time() - start) / max(it - kw["start_it"] + 1, 1) * (total - it - 1)
-        row = {"iteration": it, "env_steps_per_s": steps_per_it / dt, "mean_episode_length": ep_len,
-               "tracking_reward": tracking, "contact_rate": mean("/Metrics/contact_rate"),
-               "action_std": float(kw["action_std"].detach().mean())}
-        history.append(row)
-        fmt = lambda x, spec: "-" if x != x else format(x, spec)  # noqa: E731  (nan: no episode ended yet)
-        print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} env steps/s | ep len {fmt(ep_len, '.1f')} | "
-              f"tracking {fmt(tracking, '.3f')} | contact {fmt(row['contact_rate'], '.2f')} | "
-              f"left {left / 60:.1f} min", flush=True)
-        if logger.log_dir:
-            with open(Path(logger.log_dir) / "progress.jsonl", "a") as f:
-                f.write(json.dumps(row) + "\n")
-
-    logger.log = log

@@ -14,7 +14,7 @@ MJB_FROM_ILB = [0, 1, 4, 7, 10, 14, 18, 2, 5, 8, 11, 15, 19, 3, 6, 9, 12, 16, 20
 
 @pytest.fixture(scope="session")
 def cfg():
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     return compose_config([])
 

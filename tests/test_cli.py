@@ -28,6 +28,13 @@ def test_train_cfg_job_prints_composed_stage():
     assert "name: adapt" in r.output and "w_task: 0.8" in r.output
 
 
+def test_cfg_job_validates_like_a_run(tmp_path):
+    r = runner.invoke(app, ["train", "--cfg", "job", "+env.num_envz=3"])
+    assert r.exit_code == 1
+    assert "unknown key(s) ['num_envz'] under 'env'" in r.output and "num_envs: 64" not in r.output
+    assert not (tmp_path / "outputs").exists()
+
+
 def test_bad_option_fails_before_work(tmp_path):
     r = runner.invoke(app, ["train", "ablation=no_planer", "--cfg", "job"])
     assert r.exit_code != 0
@@ -44,7 +51,7 @@ def test_bench_writes_json_in_run_dir(tmp_path):
     assert r.exit_code == 0, r.output
     files = list((tmp_path / "outputs" / "bench").glob("*/*/bench.json"))
     assert len(files) == 1
-    result = json.loads(files[0].read_text())
+    result = json.loads(files[0].read_text(), parse_constant=lambda c: pytest.fail(f"{c} in bench.json"))
     assert set(result["rows"]) == {"raw_rollout", "backend_step", "env_step", "ppo_iteration"}
     assert all(row["phys_steps_per_s"] > 0 for row in result["rows"].values())
     assert (files[0].parent / ".hydra" / "config.yaml").exists()
@@ -53,7 +60,7 @@ def test_bench_writes_json_in_run_dir(tmp_path):
 def test_multirun_makes_one_job_dir_per_seed(tmp_path):
     r = runner.invoke(app, ["bench", "-m", "seed=0,1", "bench.num_envs=2", "bench.steps=1", "bench.repeats=1"])
     assert r.exit_code == 0, r.output
-    jobs = sorted(p.parent.name for p in (tmp_path / "multirun" / "bench").glob("*/*/*/bench.json"))
+    jobs = sorted(p.parent.name for p in (tmp_path / "outputs" / "bench").glob("*/*/*/bench.json"))
     assert jobs == ["0", "1"]
 
 

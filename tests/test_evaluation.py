@@ -10,7 +10,7 @@ from robonaldo.soccer_state import SoccerState
 
 def play(ball_path, contact_at, target, fell=False, cfg=None):
     """Run SoccerState over a scripted ball trajectory [T, 3] (velocity by differences at 50 Hz)."""
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     cfg = cfg or compose_config([])
     s = SoccerState.zeros(1, "cpu")

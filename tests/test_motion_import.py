@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
+from robonaldo.cli import app, motion_defaults
 from robonaldo.config import MotionCfg
 from robonaldo.motion.fetch import OFFICIAL_SHA256, MotionFetchError, fetch_official_motion
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
-from robonaldo.motion.importer import (conf_defaults, import_csv, import_motion, import_npz, mujoco_from, slerp,
+from robonaldo.motion.importer import (import_csv, import_motion, import_npz, mujoco_from, slerp,
                                        yaw_of)
 from robonaldo.motion.kinematics import motion_from_trajectory
 from robonaldo.motion.paths import resolve_motion_path
@@ -26,7 +26,8 @@ def rot_z(a):
 
 @pytest.fixture(scope="module")
 def official():
-    return import_npz(require(NPZ), "isaaclab")
+    d = motion_defaults()  # what `robonaldo motion import` labels by default
+    return import_npz(require(NPZ), "isaaclab", tau_kick=d["tau_kick"], kick_foot=d["kick_foot"])
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +94,7 @@ def test_official_npz_metadata(official):
     # official-robonaldo-code.md section 8: right-ankle speed peak at frame 265, 6.72 m/s (Isaac Lab's
     # velocities; ours are finite differences of the same poses)
     assert m.strike_frame == 265 and official.peak_foot_speed == pytest.approx(6.72, abs=0.1)
-    assert m.tau_kick == conf_defaults()[0] == 240 and m.kick_foot == "right_ankle_roll_link"
+    assert m.tau_kick == motion_defaults()["tau_kick"] == 240 and m.kick_foot == "right_ankle_roll_link"
 
 
 def test_wrong_order_fails_the_fk_check():
@@ -103,7 +104,8 @@ def test_wrong_order_fails_the_fk_check():
 
 def test_tau_kick_beyond_the_clip_is_unknown(tmp_path, synthetic_motion):
     path = write_official_like(tmp_path / "short.npz", synthetic_motion)
-    assert import_npz(path, tau_kick=None).motion.tau_kick == -1  # 240 >= 20 frames
+    assert import_npz(path, tau_kick=240).motion.tau_kick == -1  # 240 >= 20 frames
+    assert import_npz(path, tau_kick=None).motion.tau_kick == -1  # not labelled
     assert import_npz(path, tau_kick=5).motion.tau_kick == 5
 
 

@@ -46,7 +46,7 @@ def test_shipped_metadata(shipped, cfg):
     assert shipped.source.startswith("robonaldo motion synth")
     assert shipped.kick_foot == cfg.robot.kick_foot == "right_ankle_roll_link"
     assert shipped.num_frames == load_params()["num_frames"] == 612
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     assert shipped.tau_kick == compose_config(["stage=3"]).stage.planner.tau_kick < shipped.strike_frame
 
@@ -188,14 +188,15 @@ def test_inspect_writes_png_and_json(tmp_path, shipped):
     assert "CoM margin" in r.output
 
 
-def test_inspect_without_opengl_still_writes_the_plots(tmp_path, shipped, monkeypatch, capsys):
+def test_inspect_without_opengl_still_writes_the_plots(tmp_path, shipped, monkeypatch, capsys, cfg):
     from robonaldo.motion import inspect
 
     def no_gl(width, height):
         raise inspect.RenderUnavailable("no OpenGL backend for offscreen rendering (test)")
 
     monkeypatch.setattr(inspect, "gl_context", no_gl)
-    summary, report = inspect.inspect_file(shipped.save(tmp_path / "kick.npz"), tmp_path / "k.png")
+    summary, report = inspect.inspect_file(shipped.save(tmp_path / "kick.npz"), tmp_path / "k.png",
+                                           robot_cfg=cfg.robot, scene_cfg=cfg.scene, sim_cfg=cfg.sim)
     assert (tmp_path / "k.png").stat().st_size > 50_000 and (tmp_path / "k.json").exists()
     assert report["filmstrip"].startswith("no OpenGL backend") and "not rendered" in capsys.readouterr().out
     assert summary.strike_frame == shipped.strike_frame

@@ -1,4 +1,5 @@
-"""Tiny end-to-end training for both stages, resume and checkpoint compatibility (CPU, a few iterations)."""
+"""Tiny end-to-end training (CPU, the shipped synth_kick, a few iterations): stage chaining by lineage,
+resume, refusals, checkpoint compatibility, the run records and ``robonaldo runs``."""
 
 import json
 from pathlib import Path
@@ -8,63 +9,139 @@ import torch
 from typer.testing import CliRunner
 
 from robonaldo.cli import app
-from tests.conftest import REFERENCE, require
 
 runner = CliRunner()
 TINY = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.max_iterations=2", "train.save_interval=1",
-        "logger=tensorboard", "sim.nthread=2"]
+        "logger=tensorboard", "sim.nthread=2", "method.ppo.actor_hidden_dims=[32]",
+        "method.ppo.critic_hidden_dims=[32]"]
 
 
-@pytest.fixture(scope="module")
-def motion_file(tmp_path_factory):
-    from robonaldo.motion.importer import import_npz
+def strict_json(text: str):
+    """json.loads that rejects NaN/Infinity (not JSON)."""
+    def reject(name):
+        raise ValueError(f"{name} is not JSON")
 
-    path = tmp_path_factory.mktemp("motion") / "right_kick.npz"
-    import_npz(require(REFERENCE / "motions" / "right_kick.npz"), "isaaclab").motion.save(path)
-    return path
+    return json.loads(text, parse_constant=reject)
 
 
-def train(tmp_path, monkeypatch, *args):
+def train(*args):
+    r = runner.invoke(app, ["train", *TINY, *args])
+    return r
+
+
+def run_records(root: Path) -> dict[str, dict]:
+    return {json.loads(p.read_text())["run"]: json.loads(p.read_text()) for p in root.rglob("run.json")}
+
+
+def newest(records: dict[str, dict], **where) -> dict:
+    found = [r for r in records.values() if all(r[k] == v for k, v in where.items())]
+    return max(found, key=lambda r: r["created"])
+
+
+@pytest.fixture
+def in_tmp(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    return runner.invoke(app, ["train", *args])
+    return tmp_path / "outputs" / "train"
 
 
-def checkpoints(tmp_path, stage):
-    out = []
-    for run in sorted((tmp_path / "outputs" / "train").glob("*/*")):
-        if (run / "run.json").exists() and json.loads((run / "run.json").read_text())["stage"] == stage:
-            out += sorted(run.glob("model_*.pt"))
-    return out
-
-
-def test_stage1_then_stage2_then_resume(tmp_path, monkeypatch, motion_file):
-    motion = f"motion.file={motion_file}"
-    r = train(tmp_path, monkeypatch, "stage=1", motion, *TINY)
+def test_stage1_then_stage2_then_resume(in_tmp):
+    r = train("stage=1")
     assert r.exit_code == 0, r.output
-    assert "env steps/s" in r.output and "tracking" in r.output
-    s1 = checkpoints(tmp_path, 1)
-    assert s1, "stage 1 wrote no checkpoint"
-    saved = torch.load(s1[-1], weights_only=False)
+    assert "env steps/s" in r.output and "tracking" in r.output and "initialised from a random policy" in r.output
+    assert "done: 2 iterations, 32 env steps" in r.output  # the one-line summary at the end
+    s1 = newest(run_records(in_tmp), stage=1)
+    assert s1["parent"] is None and s1["resumed_from"] is None and s1["seed"] == 0
+    assert s1["method"] == "robonaldo" and s1["ablation"] == "none" and s1["motion"] == "synth_kick"
+    assert s1["experiment"] == {"train": "robonaldo", "row": "none"}
+    assert [(c["stage"], c["run"]) for c in s1["chain"]] == [(1, s1["run"])]
+    s1_ckpt = in_tmp / s1["run"] / "model_1.pt"
+    saved = torch.load(s1_ckpt, weights_only=False)
     assert saved["infos"]["signature"]["actor_obs"] == 547
     assert saved["infos"]["config"]["stage"]["id"] == 1
+    assert saved["infos"]["lineage"] == s1  # the checkpoint alone says what it is
+    for line in (in_tmp / s1["run"] / "progress.jsonl").read_text().splitlines():
+        row = strict_json(line)  # no NaN: an iteration before any episode ended writes null
+        assert set(row) >= {"iteration", "mean_episode_length", "tracking_reward"}
 
-    r = train(tmp_path, monkeypatch, "stage=2", motion, *TINY)
+    r = train("stage=2")
     assert r.exit_code == 0, r.output
-    assert f"initialised from {s1[-1]}" in r.output
-    assert checkpoints(tmp_path, 2)
+    assert f"initialised from {s1_ckpt.resolve()} (run {s1['run']})" in r.output
+    s2 = newest(run_records(in_tmp), stage=2)
+    assert s2["parent"] == {"run": s1["run"], "checkpoint": str(s1_ckpt.resolve()), "iteration": 1}
+    assert [(c["stage"], c["run"]) for c in s2["chain"]] == [(1, s1["run"]), (2, s2["run"])]
+    assert torch.load(in_tmp / s2["run"] / "model_1.pt", weights_only=False)["infos"]["lineage"]["chain"] == s2["chain"]
 
-    r = train(tmp_path, monkeypatch, "stage=1", motion, "resume=true", *TINY[:-4], "train.max_iterations=4",
-              "train.save_interval=1", "logger=tensorboard")
+    r = train("stage=1", "resume=true", "train.max_iterations=4")
     assert r.exit_code == 0, r.output
-    assert "resumed from" in r.output and "it 4/4" in r.output
+    assert f"resumed from {s1_ckpt.resolve()} (run {s1['run']})" in r.output and "it 4/4" in r.output
+    resumed = newest(run_records(in_tmp), stage=1)
+    assert resumed["resumed_from"]["run"] == s1["run"] and resumed["chain"] == s1["chain"]  # same training
 
-    r = train(tmp_path, monkeypatch, "stage=2", motion, f"init_from={s1[-1]}", "method.ppo.actor_hidden_dims=[32]",
-              *TINY)
+    r = train("stage=2", f"init_from={s1_ckpt}", "method.ppo.actor_hidden_dims=[16]")
     assert r.exit_code == 1
     assert "another config" in r.output
 
 
-def test_stage2_without_stage1_checkpoint_says_what_to_do(tmp_path, monkeypatch, motion_file):
-    r = train(tmp_path, monkeypatch, "stage=2", f"motion.file={motion_file}", *TINY)
+def test_stage2_without_a_stage1_run_says_what_to_train(in_tmp):
+    r = train("stage=2", "seed=3")
     assert r.exit_code == 1
-    assert "train stage=1 first or pass init_from=PATH" in r.output
+    assert "train it first (robonaldo train stage=1 seed=3" in r.output and "init_from=RUN_ID|PATH" in r.output
+    assert not list(in_tmp.rglob("model_*.pt"))
+
+
+def test_sweep_pairs_each_seed_with_its_own_stage1_parent(in_tmp):
+    r = runner.invoke(app, ["train", "-m", "stage=1", "seed=0,1", *TINY[:2], "train.max_iterations=1", *TINY[3:]])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["train", "-m", "stage=2", "seed=0,1", *TINY[:2], "train.max_iterations=1", *TINY[3:]])
+    assert r.exit_code == 0, r.output
+    records = run_records(in_tmp)
+    stage1 = {rec["seed"]: rec["run"] for rec in records.values() if rec["stage"] == 1}
+    stage2 = [rec for rec in records.values() if rec["stage"] == 2]
+    assert len(stage1) == 2 and len(stage2) == 2
+    for rec in stage2:  # the newest stage-1 run (seed 1) is no longer every seed's parent
+        assert rec["parent"]["run"] == stage1[rec["seed"]], rec
+        assert rec["chain"][0]["seed"] == rec["seed"]
+    assert all(rec["run"].count("/") == 2 for rec in records.values())  # <date>/<time>/<job>: under outputs/train
+
+    r = runner.invoke(app, ["runs", "--json"])
+    assert r.exit_code == 0, r.output
+    rows = strict_json(r.output)
+    assert [(x["stage"], x["seed"]) for x in rows] == [(1, 0), (1, 1), (2, 0), (2, 1)]
+    assert all(x["iterations"] == 1 and x["checkpoint"].endswith("model_0.pt") for x in rows)
+    assert [x["parent"] for x in rows[2:]] == [stage1[0], stage1[1]]
+    r = runner.invoke(app, ["runs"])
+    assert r.exit_code == 0, r.output
+    for col in ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "checkpoint"):
+        assert col in r.output
+    assert stage1[0] in r.output and "model_0.pt" in r.output
+
+
+def test_several_candidates_refuse_and_init_from_a_run_id_chooses(in_tmp):
+    for _ in range(2):
+        r = train("stage=1", "train.max_iterations=1")
+        assert r.exit_code == 0, r.output
+    ids = sorted(rec["run"] for rec in run_records(in_tmp).values())
+    r = train("stage=2")
+    assert r.exit_code == 1
+    assert "2 fit; pass init_from=RUN_ID" in r.output and all(i in r.output for i in ids), r.output
+    r = train("stage=2", f"init_from={ids[0]}", "train.max_iterations=1")
+    assert r.exit_code == 0, r.output
+    assert newest(run_records(in_tmp), stage=2)["parent"]["run"] == ids[0]
+    r = train("stage=2", "init_from=2099-01-01/nope")
+    assert r.exit_code == 1 and "neither a checkpoint file nor the id of a run" in r.output
+
+
+def test_stage2_from_scratch_and_unimplemented_stage(in_tmp):
+    r = train("stage=2", "stage.init_from_stage=null", "train.max_iterations=1")
+    assert r.exit_code == 0, r.output
+    assert "initialised from a random policy" in r.output
+    rec = newest(run_records(in_tmp), stage=2)
+    assert rec["parent"] is None and [c["stage"] for c in rec["chain"]] == [2]
+    r = train("stage=3")
+    assert r.exit_code == 1 and "stage 3 is not implemented yet" in r.output
+
+
+def test_train_with_another_seed_does_not_resume_the_first(in_tmp):
+    assert train("stage=1", "train.max_iterations=1").exit_code == 0
+    r = train("stage=1", "seed=5", "resume=true")
+    assert r.exit_code == 1 and "resume=true, but" in r.output and "seed 5" in r.output

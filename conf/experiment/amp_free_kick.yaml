@@ -4,12 +4,10 @@ defaults:
   - override /regime: free_kick
 experiment:
   row: amp_free_kick
+  order: 2
   label: "AMP"
   section: main_free_kick
   regime: free_kick
-  method: amp
-  ablation: none
-  chain: ["amp from scratch, budget of stages 1+2"]
-  implemented: false
-  missing_reason: "method amp is not implemented yet"
+  # AMP from a random policy on the free-kick task, the budget of stages 1+2
+  chain: [{stage: 2, method: amp, ablation: none}]
   paper: {success_05: 0.9, success_10: 3.3, shot_error: 3.733, peak_speed: 1.771, contact: 38.6, alive: 41.6, success_05_std: 0.1, success_10_std: 0.1, shot_error_std: 0.004, peak_speed_std: 0.051, contact_std: 2.8, alive_std: 2.3}

@@ -4,12 +4,10 @@ defaults:
   - override /regime: moving
 experiment:
   row: amp_moving
+  order: 8
   label: "AMP"
   section: main_moving
   regime: moving
-  method: amp
-  ablation: none
-  chain: ["amp from scratch"]
-  implemented: false
-  missing_reason: "method amp is not implemented yet"
+  # AMP from a random policy on the moving-ball task
+  chain: [{stage: 3, method: amp, ablation: none}]
   paper: {success_05: 0.9, success_10: 3.5, shot_error: 3.575, peak_speed: 4.334, contact: 12.5, alive: 15.7, success_05_std: 0.1, success_10_std: 0.1, shot_error_std: 0.015, peak_speed_std: 0.012, contact_std: 0.2, alive_std: 0.3}

@@ -4,12 +4,10 @@ defaults:
   - override /regime: moving
 experiment:
   row: no_adaptive_sampling
+  order: 15
   label: "W/o adaptive sampling"
   section: ablation_mechanism
   regime: moving
-  method: robonaldo
-  ablation: no_adaptive_sampling
-  chain: ["stage=1", "stage=2", "stage=3 ablation=no_adaptive_sampling"]
-  implemented: false
-  missing_reason: "stage 3 is not implemented yet"
+  chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none},
+          {stage: 3, method: robonaldo, ablation: no_adaptive_sampling}]
   paper: {success_05: 4.5, success_10: 12.6, shot_error: 3.398, peak_speed: 12.084, contact: 28.9, alive: 32.8, success_05_std: 0.2, success_10_std: 0.3, shot_error_std: 0.011, peak_speed_std: 0.064, contact_std: 0.2, alive_std: 2.0}

@@ -4,12 +4,10 @@ defaults:
   - override /regime: moving
 experiment:
   row: paid_moving
+  order: 9
   label: "PAiD"
   section: main_moving
   regime: moving
-  method: paid
-  ablation: none
-  chain: ["paid stage I", "paid stage II (moving)"]
-  implemented: false
-  missing_reason: "method paid is not implemented yet"
+  # PAiD's stage I, then stage II on moving balls
+  chain: [{stage: 1, method: paid, ablation: none}, {stage: 3, method: paid, ablation: none}]
   paper: {success_05: 3.5, success_10: 9.3, shot_error: 2.149, peak_speed: 5.03, contact: 50.6, alive: 48.1, success_05_std: 0.4, success_10_std: 0.6, shot_error_std: 0.034, peak_speed_std: 0.005, contact_std: 0.6, alive_std: 0.5}

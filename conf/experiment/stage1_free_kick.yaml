@@ -4,12 +4,9 @@ defaults:
   - override /regime: free_kick
 experiment:
   row: stage1_free_kick
+  order: 4
   label: "Stage~1 motion tracking"
   section: main_free_kick
   regime: free_kick
-  method: robonaldo
-  ablation: none
-  chain: ["stage=1"]
-  implemented: true
-  missing_reason: ""
+  chain: [{stage: 1, method: robonaldo, ablation: none}]
   paper: {success_05: 2.6, success_10: 9.2, shot_error: 2.835, peak_speed: 1.353, contact: 27.9, alive: 99.9, success_05_std: 0.1, success_10_std: 0.3, shot_error_std: 0.008, peak_speed_std: 0.006, contact_std: 0.6, alive_std: 0.1}

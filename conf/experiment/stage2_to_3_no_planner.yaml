@@ -4,12 +4,10 @@ defaults:
   - override /regime: moving
 experiment:
   row: stage2_to_3_no_planner
+  order: 14
   label: "Stage~2$\\!\\to\\!$3 w/o planner"
   section: ablation_curriculum
   regime: moving
-  method: robonaldo
-  ablation: no_planner
-  chain: ["stage=1", "stage=2", "stage=3 ablation=no_planner"]
-  implemented: false
-  missing_reason: "stage 3 is not implemented yet"
+  chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none},
+          {stage: 3, method: robonaldo, ablation: no_planner}]
   paper: {success_05: 0.9, success_10: 3.9, shot_error: 3.283, peak_speed: 4.71, contact: 19.1, alive: 18.9, success_05_std: 0.3, success_10_std: 0.3, shot_error_std: 0.024, peak_speed_std: 0.006, contact_std: 1.1, alive_std: 1.0}

@@ -4,12 +4,10 @@ defaults:
   - override /regime: free_kick
 experiment:
   row: stage3_free_kick
+  order: 6
   label: "\\method{} stage~3"
   section: main_free_kick
   regime: free_kick
-  method: robonaldo
-  ablation: none
-  chain: ["stage=1", "stage=2", "stage=3"]
-  implemented: false
-  missing_reason: "stage 3 (planner, locomotion command) is not implemented yet"
+  chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none},
+          {stage: 3, method: robonaldo, ablation: none}]
   paper: {success_05: 36.3, success_10: 66.5, shot_error: 1.055, peak_speed: 14.178, contact: 81.1, alive: 99.7, success_05_std: 0.1, success_10_std: 0.2, shot_error_std: 0.012, peak_speed_std: 0.034, contact_std: 0.1, alive_std: 0.1}

@@ -54,10 +54,10 @@ def download(url: str, dest: Path, sha256: str) -> Path:
 
 
 def fetch_official_motion(url: str = OFFICIAL_URL, sha256: str = OFFICIAL_SHA256, out: Optional[Path] = None,
-                          tau_kick: Optional[int] = None) -> tuple[Path, ImportReport]:
+                          tau_kick: Optional[int] = None, kick_foot: Optional[str] = None) -> tuple[Path, ImportReport]:
     """Download, verify, import (Isaac Lab order) and write ``<cache>/motions/right_kick.npz``."""
     out = Path(out) if out is not None else cached_motion_path(MOTION_NAME)
     with tempfile.TemporaryDirectory(prefix="robonaldo-fetch-") as tmp:
         raw = download(url, Path(tmp) / Path(OFFICIAL_PATH).name, sha256)
-        report = import_npz(raw, OFFICIAL_ORDER, tau_kick=tau_kick, source=url)
+        report = import_npz(raw, OFFICIAL_ORDER, tau_kick=tau_kick, kick_foot=kick_foot, source=url)
     return write_motion(report.motion, out), report

@@ -15,7 +15,6 @@ from __future__ import annotations
 import os
 from collections import deque
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 from typing import Optional
 
@@ -177,16 +176,6 @@ def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 # --- import -------------------------------------------------------------------------------------------
 
-@lru_cache(maxsize=1)
-def conf_defaults() -> tuple[int, str]:
-    """(tau_kick, kick_foot) from conf: stage 3 planner tau_kick (paper, for the official motion) and
-    robot.kick_foot."""
-    from robonaldo.tasks import compose_config
-
-    cfg = compose_config(["stage=3"])
-    return cfg.stage.planner.tau_kick, cfg.robot.kick_foot
-
-
 @dataclass
 class ImportReport:
     motion: Motion
@@ -204,21 +193,25 @@ class ImportReport:
 
 
 def motion_from_root_and_joints(root_pos: np.ndarray, root_quat: np.ndarray, joint_pos: np.ndarray, *, source: str,
-                                tau_kick: Optional[int]) -> tuple[Motion, float, np.ndarray, float]:
-    """Re-orient (start at x = y = 0 facing +x), FK, and label strike frame and tau_kick.
-    Returns (motion, removed yaw, removed xy offset, peak kick-foot speed)."""
-    default_tau, kick_foot = conf_defaults()
-    tau = default_tau if tau_kick is None else tau_kick
+                                tau_kick: Optional[int],
+                                kick_foot: Optional[str] = None) -> tuple[Motion, float, np.ndarray, float]:
+    """Re-orient (start at x = y = 0 facing +x), FK, and label strike frame and tau_kick (None or beyond the
+    clip: unknown, -1). ``kick_foot`` None: the format's default. The CLI passes conf's stage-3
+    ``planner.tau_kick`` and ``robot.kick_foot``. Returns (motion, removed yaw, removed xy offset, peak
+    kick-foot speed)."""
+    tau = -1 if tau_kick is None else tau_kick
     yaw, origin = float(yaw_of(root_quat[0])), root_pos[0, :2].copy()
+    foot = {} if kick_foot is None else {"kick_foot": kick_foot}
     motion = motion_from_trajectory(reorient_positions(root_pos, yaw, origin), reorient_quats(root_quat, yaw),
-                                    joint_pos, fps=FPS, source=source, kick_foot=kick_foot,
+                                    joint_pos, fps=FPS, source=source, **foot,
                                     tau_kick=tau if 0 <= tau < joint_pos.shape[0] else -1)
     peak, motion.strike_frame = peak_kick_foot_speed(motion)
     return motion.validate(source), yaw, origin, peak
 
 
 def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[int] = None,
-               source: Optional[str] = None, tolerance_m: float = FK_TOLERANCE_M) -> ImportReport:
+               kick_foot: Optional[str] = None, source: Optional[str] = None,
+               tolerance_m: float = FK_TOLERANCE_M) -> ImportReport:
     """An official npz: permute, re-orient, FK, and check FK against the file's re-oriented body positions."""
     path = Path(path)
     jperm, bperm = mujoco_from(order)
@@ -227,7 +220,7 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
     root = body_names().index(ROOT_BODY)
     motion, yaw, origin, peak = motion_from_root_and_joints(
         body_pos[:, root], body_quat[:, root], src["joint_pos"][:, jperm], source=source or path.name,
-        tau_kick=tau_kick)
+        tau_kick=tau_kick, kick_foot=kick_foot)
     err = np.linalg.norm(motion.body_pos_w - reorient_positions(body_pos, yaw, origin), axis=-1)
     worst = float(err.max())
     if worst > tolerance_m:
@@ -240,26 +233,29 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
 
 
 def import_csv(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
-               tau_kick: Optional[int] = None, source: Optional[str] = None) -> ImportReport:
+               tau_kick: Optional[int] = None, kick_foot: Optional[str] = None,
+               source: Optional[str] = None) -> ImportReport:
     """A retargeted CSV at ``fps`` (default ``CSV_FPS``): permute joints, resample to 50 Hz, re-orient, FK."""
     path = Path(path)
     jperm, _ = mujoco_from(order)
     root_pos, root_quat, joints = resample(*read_csv(path), fps_in=CSV_FPS if fps is None else fps)
     motion, yaw, _, peak = motion_from_root_and_joints(root_pos, root_quat, joints[:, jperm],
-                                                       source=source or path.name, tau_kick=tau_kick)
+                                                       source=source or path.name, tau_kick=tau_kick,
+                                                       kick_foot=kick_foot)
     return ImportReport(motion, float(np.degrees(yaw)), peak, None)
 
 
 def import_motion(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
-                  tau_kick: Optional[int] = None, source: Optional[str] = None) -> ImportReport:
+                  tau_kick: Optional[int] = None, kick_foot: Optional[str] = None,
+                  source: Optional[str] = None) -> ImportReport:
     """Dispatch on the suffix: ``.npz`` (official format) or ``.csv`` (``fps``: its frame rate)."""
     path = Path(path)
     if path.suffix == ".npz":
         if fps is not None:
             raise MotionFormatError(f"{path}: an npz carries its own fps; --fps is the frame rate of a CSV")
-        return import_npz(path, order, tau_kick=tau_kick, source=source)
+        return import_npz(path, order, tau_kick=tau_kick, kick_foot=kick_foot, source=source)
     if path.suffix == ".csv":
-        return import_csv(path, order, fps, tau_kick=tau_kick, source=source)
+        return import_csv(path, order, fps, tau_kick=tau_kick, kick_foot=kick_foot, source=source)
     _require_file(path)
     raise MotionFormatError(f"{path}: unknown motion file type {path.suffix!r}; valid: .npz (official), .csv")
 

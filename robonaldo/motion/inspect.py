@@ -70,16 +70,15 @@ def film_frames(motion: Motion, count: int = FILM_FRAMES) -> list[int]:
     return sorted({0, last, *(int(np.clip(s + round(o * motion.fps), 0, last)) for o in offsets_s)})
 
 
-def render_film(motion: Motion, ball_pos, frames: list[int], size: tuple[int, int] = FILM_SIZE) -> list[np.ndarray]:
-    """RGB images [H, W, 3] of ``frames`` in the soccer scene (conf defaults), the ball at ``ball_pos``,
-    a camera following the pelvis from the right (kicking) side of the start heading."""
+def render_film(motion: Motion, ball_pos, frames: list[int], robot_cfg, scene_cfg, sim_cfg,
+                size: tuple[int, int] = FILM_SIZE) -> list[np.ndarray]:
+    """RGB images [H, W, 3] of ``frames`` in the soccer scene of ``robot_cfg``/``scene_cfg``/``sim_cfg``, the
+    ball at ``ball_pos``, a camera following the pelvis from the right (kicking) side of the start heading."""
     import mujoco
 
     from robonaldo.scene import build_scene
-    from robonaldo.tasks import compose_config
 
-    cfg = compose_config([])
-    scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
+    scene = build_scene(robot_cfg, scene_cfg, sim_cfg)
     scene.spec.add_texture(name="inspect_sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
                            builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.62, 0.76, 0.92],
                            rgb2=[0.12, 0.16, 0.24], width=256, height=1536)
@@ -232,17 +231,14 @@ def plot_motion(motion: Motion, summary: checks.MotionChecks, images: Optional[l
     return out
 
 
-def inspect_file(path: Path, out: Optional[Path] = None, ball=None,
-                 render: bool = True) -> tuple[checks.MotionChecks, dict]:
+def inspect_file(path: Path, out: Optional[Path] = None, ball=None, render: bool = True, *, robot_cfg, scene_cfg,
+                 sim_cfg) -> tuple[checks.MotionChecks, dict]:
     """Check, plot and summarize the motion file ``path``: (the checks, the JSON report also written beside
     the PNG). ``ball``: the ball centre in the motion's world frame (default: conf's ``ball_nominal`` placed
-    in the motion's start frame)."""
-    from robonaldo.tasks import compose_config
-
+    in the motion's start frame). ``robot_cfg``, ``scene_cfg``, ``sim_cfg``: the scene (the CLI passes conf's)."""
     motion = Motion.load(path)
-    scene = compose_config([]).scene
     if ball is None:
-        ball = checks.ball_in_start_frame(motion, scene.ball_nominal)
+        ball = checks.ball_in_start_frame(motion, scene_cfg.ball_nominal)
     summary = checks.check_motion(motion, ball)
     png = Path(out) if out is not None else Path(path).with_name(Path(path).stem + "_inspect.png")
     png.parent.mkdir(parents=True, exist_ok=True)
@@ -250,12 +246,12 @@ def inspect_file(path: Path, out: Optional[Path] = None, ball=None,
     images, note = None, "not requested"
     if render:
         try:
-            images, note = render_film(motion, ball, frames), "rendered"
+            images, note = render_film(motion, ball, frames, robot_cfg, scene_cfg, sim_cfg), "rendered"
         except RenderUnavailable as e:
             note = str(e)
             print(f"filmstrip not rendered: {e}; writing the plots only")
     plot_motion(motion, summary, images, frames, png, f"{Path(path).name}: {motion.source or 'motion'}",
-                scene.ball_radius)
+                scene_cfg.ball_radius)
     report = {"file": str(path), "source": motion.source, "kick_foot": motion.kick_foot, **summary.as_dict(),
               "png": str(png), "filmstrip_frames": frames, "filmstrip": note}
     png.with_suffix(".json").write_text(json.dumps(report, indent=2))

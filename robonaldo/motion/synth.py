@@ -410,20 +410,12 @@ def solve_ik(targets: Targets, stand: StandPose, ik: dict, fps: float = FPS) -> 
 
 # ---------------------------------------------------------------------------------------------- the clip
 
-def synthesize(params: Optional[dict] = None, *, robot: Optional[RobotCfg] = None, ball=None,
-               tau_kick: Optional[int] = None, seed: int = 0) -> Motion:
-    """The synthesized kick as a ``Motion``. Defaults from the composed config: ``robot`` (its default
-    pose), ``ball`` = conf/scene's ``ball_nominal``, ``tau_kick`` = conf/stage/3.yaml's ``planner.tau_kick``.
-    ``seed`` 0 is the nominal (shipped) clip; another seed jitters the run-up footsteps and the strike speed
-    by ``seed_jitter`` for variants."""
+def synthesize(params: Optional[dict] = None, *, robot: RobotCfg, ball, tau_kick: int, seed: int = 0) -> Motion:
+    """The synthesized kick as a ``Motion``: ``robot`` (its default pose), the ball at ``ball`` and
+    ``tau_kick`` labelled (the CLI passes conf's ``robot``, ``scene.ball_nominal`` and conf/stage/3.yaml's
+    ``planner.tau_kick``). ``seed`` 0 is the nominal (shipped) clip; another seed jitters the run-up
+    footsteps and the strike speed by ``seed_jitter`` for variants."""
     p = load_params() if params is None else params
-    if robot is None or ball is None or tau_kick is None:
-        from robonaldo.tasks import compose_config
-
-        cfg = compose_config(["stage=3"])
-        robot = cfg.robot if robot is None else robot
-        ball = cfg.scene.ball_nominal if ball is None else ball
-        tau_kick = cfg.stage.planner.tau_kick if tau_kick is None else tau_kick
     if seed:
         p = jitter(p, seed)
     stand = stand_pose(robot)
@@ -461,7 +453,8 @@ def jitter(p: dict, seed: int) -> dict:
     return q
 
 
-def synth_command(out: Optional[Path] = None, seed: int = 0) -> tuple[Path, Motion]:
+def synth_command(out: Optional[Path] = None, seed: int = 0, *, robot: RobotCfg, ball,
+                  tau_kick: int) -> tuple[Path, Motion]:
     """``robonaldo motion synth``: synthesize and save (default: the packaged ``data/synth_kick.npz``)."""
-    motion = synthesize(seed=seed)
+    motion = synthesize(seed=seed, robot=robot, ball=ball, tau_kick=tau_kick)
     return motion.save(out if out is not None else shipped_path()), motion

@@ -1,0 +1,79 @@
+"""The rows of the paper's Table "Simulation results and ablations" (``conf/experiment/<row>.yaml``) and what
+the code implements.
+
+A row is data: its regime and its *chain*, the trained stages from the root, each a ``{stage, method,
+ablation}``. A trained run records the same chain (``robonaldo.runs``), so a result belongs to a row exactly
+when its checkpoint's chain and its regime equal the row's. Whether a row can be produced follows from the
+registry below, the one place that says which stages, methods and ablations the code implements.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+from robonaldo.config import ChainStepCfg, ExperimentCfg
+
+# What the code implements today. A new stage, method or ablation is added here when its code lands.
+IMPLEMENTED_STAGES = (1, 2)
+IMPLEMENTED_METHODS = ("robonaldo",)
+IMPLEMENTED_ABLATIONS = ("none",)
+
+ChainKey = tuple[tuple[int, str, str], ...]
+
+
+def missing_features(chain: list) -> list[str]:
+    """The features a chain needs that the code does not implement, e.g. ``["stage 3", "method amp"]``.
+    ``chain``: ``ChainStepCfg`` objects or dicts with ``stage``, ``method``, ``ablation``."""
+    missing: list[str] = []
+    for stage, method, ablation in chain_key(chain):
+        for what, value, known in (("stage", stage, IMPLEMENTED_STAGES), ("method", method, IMPLEMENTED_METHODS),
+                                   ("ablation", ablation, IMPLEMENTED_ABLATIONS)):
+            name = f"{what} {value}"
+            if value not in known and name not in missing:
+                missing.append(name)
+    return missing
+
+
+def chain_key(chain: list) -> ChainKey:
+    """The comparable form of a chain: ``((stage, method, ablation), ...)`` from the root."""
+    def get(step, k):
+        return step[k] if isinstance(step, dict) else getattr(step, k)
+
+    return tuple((int(get(s, "stage")), str(get(s, "method")), str(get(s, "ablation"))) for s in chain)
+
+
+def describe_chain(chain: list) -> str:
+    """``S1 -> S2`` for RoboNaldo without ablation, else ``S1 -> S2 (amp, hdmi_reward)`` per step."""
+    parts = []
+    for stage, method, ablation in chain_key(chain):
+        extra = [x for x, default in ((method, "robonaldo"), (ablation, "none")) if x != default]
+        parts.append(f"S{stage}" + (f" ({', '.join(extra)})" if extra else ""))
+    return " -> ".join(parts) if parts else "(no chain)"
+
+
+def table_rows() -> list[ExperimentCfg]:
+    """The rows of Table 1 in the paper's order, validated against ``ExperimentCfg``."""
+    import yaml
+    from omegaconf import OmegaConf
+
+    root = resources.files("robonaldo.conf").joinpath("experiment")
+    rows = []
+    for f in root.iterdir():
+        if f.name.endswith(".yaml") and f.name != "none.yaml":
+            data = yaml.safe_load(f.read_text())["experiment"]
+            rows.append(OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(ExperimentCfg), data)))
+    return sorted(rows, key=lambda r: r.order)
+
+
+def row_of(chain: list, regime: str, rows: list[ExperimentCfg]) -> ExperimentCfg | None:
+    """The row whose chain and regime equal these exactly, or None."""
+    key = chain_key(chain)
+    for r in rows:
+        if chain_key(r.chain) == key and r.regime == regime:
+            return r
+    return None
+
+
+def is_implemented(row: ExperimentCfg) -> bool:
+    return not missing_features(row.chain)
+

@@ -1,0 +1,58 @@
+"""The Hydra job functions behind ``robonaldo train``, ``eval`` and ``bench``: each gets the composed config
+of one run (module level, so that launchers can pickle them), validates it and runs in Hydra's run dir."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from robonaldo.compose import ConfigError, validate
+from robonaldo.config import Config
+
+
+def typed(cfg: DictConfig) -> Config:
+    """The validated config; an invalid one exits 1 with the offending key."""
+    try:
+        return validate(cfg)
+    except ConfigError as e:
+        print(f"Config error: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
+
+
+def run_dir() -> Path:
+    from hydra.core.hydra_config import HydraConfig
+
+    return Path(HydraConfig.get().runtime.output_dir)
+
+
+def bench_job(cfg: DictConfig) -> None:
+    from robonaldo.bench import run_bench
+
+    run_bench(typed(cfg), run_dir())
+
+
+def train_job(cfg: DictConfig) -> None:
+    from robonaldo.runs import CheckpointMismatch, LineageError
+    from robonaldo.train import NotImplementedFeature, train
+
+    config = typed(cfg)
+    try:
+        train(config, run_dir())
+    except (CheckpointMismatch, LineageError, NotImplementedFeature) as e:
+        print(f"robonaldo train: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
+
+
+def eval_job(cfg: DictConfig) -> None:
+    from robonaldo.evaluation import EvalError, run_eval
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.runs import CheckpointMismatch, LineageError
+
+    config = typed(cfg)
+    try:
+        run_eval(config, run_dir())
+    except (EvalError, CheckpointMismatch, LineageError, MotionFormatError) as e:
+        print(f"robonaldo eval: {e}", file=sys.stderr)
+        raise SystemExit(1) from None

@@ -1,0 +1,345 @@
+"""Training runs and their checkpoints: what a run is, where its checkpoints are, and how a run is picked.
+
+A run is a directory under the runs root (``train.runs_root``, ``outputs/train``) holding ``run.json`` and
+``model_<iteration>.pt`` files. Its id is that directory relative to the root (``2026-12-14/03-50-00-123456``;
+a sweep job adds ``/<job number>``). ``run.json`` records the run's *lineage*:
+
+- ``run``, ``created`` (UTC, ISO 8601), ``stage``, ``seed``, ``method``, ``ablation``, ``motion``,
+  ``experiment`` (``train``: ``train.experiment``, ``row``: ``experiment.row``);
+- ``parent``: the checkpoint it started from (``run``, ``checkpoint``, ``iteration``), or null from scratch;
+- ``resumed_from``: the checkpoint it continues (``resume=true``), or null;
+- ``chain``: the trained stages from the root, each ``{stage, method, ablation, seed, run}``. ``run`` is the
+  run that started that stage's training; a resumed run continues the training of the run it resumed,
+  so its chain is that run's.
+
+Every checkpoint stores the same dict in ``infos["lineage"]``, so a checkpoint alone says what it is.
+Everything that picks a run (stage chaining, ``resume=true``, ``eval experiment=<row>``, ``robonaldo runs``)
+asks these records, ordered by their recorded time, never the file system's.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from robonaldo import jsonio
+from robonaldo.config import Config
+
+RUN_FILE = "run.json"
+
+
+class CheckpointMismatch(RuntimeError):
+    """A checkpoint was trained with a config whose network or observation layout differs."""
+
+
+class LineageError(RuntimeError):
+    """No run, or more than one, fits what was asked (``init_from_stage``, ``resume``, an experiment row)."""
+
+
+# --- checkpoints ---------------------------------------------------------------------------------------
+
+def checkpoint_signature(cfg: Config, env) -> dict:
+    """What must agree between a checkpoint and the config that loads it."""
+    obs = env.get_observations()
+    return {"actor_obs": int(obs["actor"].shape[-1]), "critic_obs": int(obs["critic"].shape[-1]),
+            "num_actions": env.num_actions, "robot": cfg.robot.name, "motion": cfg.motion.name,
+            "hidden": list(cfg.method.ppo.actor_hidden_dims), "method": cfg.method.name}
+
+
+def check_compatible(infos: dict | None, signature: dict, path: Path) -> None:
+    saved = (infos or {}).get("signature")
+    if saved is None:
+        raise CheckpointMismatch(f"{path} carries no RoboNaldo config signature; it was not written by robonaldo train")
+    diff = {k: (saved.get(k), v) for k, v in signature.items() if saved.get(k) != v}
+    if diff:
+        lines = ", ".join(f"{k}: checkpoint {a!r} vs config {b!r}" for k, (a, b) in diff.items())
+        raise CheckpointMismatch(f"{path} was trained with another config ({lines}); "
+                                 "use a checkpoint of this config or change the overrides")
+
+
+def load_infos(path: Path) -> dict:
+    """The ``infos`` a checkpoint was saved with (config, signature, lineage)."""
+    import torch
+
+    return torch.load(path, weights_only=False, map_location="cpu").get("infos") or {}
+
+
+def checkpoint_lineage(path: Path) -> dict | None:
+    """The lineage stored in a checkpoint, or None for a checkpoint of an older ``robonaldo train``."""
+    return load_infos(path).get("lineage")
+
+
+def checkpoint_iteration(path: Path) -> int:
+    """The iteration of ``model_<iteration>.pt`` (``iteration + 1`` iterations are done)."""
+    return int(Path(path).stem.split("_", 1)[1])
+
+
+def checkpoints(run_dir: Path) -> list[Path]:
+    """The run's checkpoints, oldest iteration first."""
+    return sorted(Path(run_dir).glob("model_*.pt"), key=checkpoint_iteration)
+
+
+# --- run records ---------------------------------------------------------------------------------------
+
+def now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="microseconds")
+
+
+def run_id(run_dir: Path, root: Path) -> str:
+    """The run dir relative to the runs root (its absolute path if it lies outside)."""
+    run_dir, root = Path(run_dir).resolve(), Path(root).resolve()
+    try:
+        return run_dir.relative_to(root).as_posix()
+    except ValueError:
+        return run_dir.as_posix()
+
+
+@dataclass(frozen=True)
+class Run:
+    """A run directory and its ``run.json`` record."""
+
+    id: str
+    dir: Path
+    record: dict
+
+    @property
+    def created(self) -> str:
+        return self.record["created"]
+
+    @property
+    def stage(self) -> int:
+        return self.record["stage"]
+
+    @property
+    def seed(self) -> int:
+        return self.record["seed"]
+
+    @property
+    def method(self) -> str:
+        return self.record["method"]
+
+    @property
+    def ablation(self) -> str:
+        return self.record["ablation"]
+
+    @property
+    def motion(self) -> str:
+        return self.record["motion"]
+
+    @property
+    def experiment(self) -> dict:
+        return self.record.get("experiment") or {}
+
+    @property
+    def parent(self) -> Optional[dict]:
+        return self.record.get("parent")
+
+    @property
+    def resumed_from(self) -> Optional[dict]:
+        return self.record.get("resumed_from")
+
+    @property
+    def chain(self) -> list[dict]:
+        return self.record["chain"]
+
+    @property
+    def checkpoints(self) -> list[Path]:
+        return checkpoints(self.dir)
+
+    @property
+    def newest_checkpoint(self) -> Optional[Path]:
+        found = self.checkpoints
+        return found[-1] if found else None
+
+    @property
+    def iterations(self) -> Optional[int]:
+        """Iterations done at the newest checkpoint."""
+        ckpt = self.newest_checkpoint
+        return None if ckpt is None else checkpoint_iteration(ckpt) + 1
+
+    @property
+    def training(self) -> str:
+        """The run that started this stage's training (itself, unless it resumed another)."""
+        return self.record["chain"][-1]["run"]
+
+    def reference(self, checkpoint: Optional[Path] = None) -> dict:
+        """``{run, checkpoint, iteration}`` of one of its checkpoints (default: the newest)."""
+        ckpt = Path(checkpoint or self.newest_checkpoint).resolve()
+        return {"run": self.id, "checkpoint": str(ckpt), "iteration": checkpoint_iteration(ckpt)}
+
+
+def lineage(cfg: Config, rid: str, parent: Optional[dict] = None, resumed: Optional[dict] = None) -> dict:
+    """The record of a new run. ``parent`` / ``resumed``: ``{run, checkpoint, iteration, lineage}`` of the
+    checkpoint it starts from (``lineage``: that checkpoint's record)."""
+    step = {"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name, "seed": cfg.seed,
+            "run": rid}
+    if resumed is not None:
+        chain = list(resumed["lineage"]["chain"])
+        parent_ref = resumed["lineage"]["parent"]
+    elif parent is not None:
+        chain = [*parent["lineage"]["chain"], step]
+        parent_ref = {k: parent[k] for k in ("run", "checkpoint", "iteration")}
+    else:
+        chain, parent_ref = [step], None
+    return {"run": rid, "created": now(), "stage": cfg.stage.id, "seed": cfg.seed, "method": cfg.method.name,
+            "ablation": cfg.ablation.name, "motion": cfg.motion.name,
+            "experiment": {"train": cfg.train.experiment, "row": cfg.experiment.row},
+            "parent": parent_ref,
+            "resumed_from": None if resumed is None else {k: resumed[k] for k in ("run", "checkpoint", "iteration")},
+            "chain": chain}
+
+
+def write_run(run_dir: Path, record: dict) -> Path:
+    return jsonio.write(Path(run_dir) / RUN_FILE, record)
+
+
+def read_run(run_dir: Path, root: Path) -> Optional[Run]:
+    """The run in ``run_dir``, or None where there is no lineage record (not a run of this version)."""
+    path = Path(run_dir) / RUN_FILE
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    if not isinstance(record, dict) or "chain" not in record or "created" not in record:
+        return None
+    return Run(run_id(run_dir, root), Path(run_dir), record)
+
+
+def find_runs(root: Path) -> list[Run]:
+    """Every run under ``root``, oldest recorded time first."""
+    root = Path(root)
+    runs = [r for p in root.rglob(RUN_FILE) if (r := read_run(p.parent, root)) is not None] if root.is_dir() else []
+    return sorted(runs, key=lambda r: (r.created, r.id))
+
+
+def get_run(root: Path, rid: str) -> Optional[Run]:
+    path = Path(rid) if Path(rid).is_absolute() else Path(root) / rid
+    return read_run(path, root) if (path / RUN_FILE).is_file() else None
+
+
+# --- picking a run -------------------------------------------------------------------------------------
+
+def _describe(run: Run) -> str:
+    ckpt = run.newest_checkpoint
+    parent = run.parent["run"] if run.parent else "-"
+    return (f"  {run.id}  (created {run.created}, {run.iterations} iterations, parent {parent}, "
+            f"checkpoint {ckpt})")
+
+
+def matching(runs: list[Run], *, stage: int, seed: int, method: str, ablation: str, motion: str,
+             experiment: str) -> list[Run]:
+    """The runs of this stage/seed/method/ablation/motion/experiment that have a checkpoint."""
+    return [r for r in runs if r.stage == stage and r.seed == seed and r.method == method and r.ablation == ablation
+            and r.motion == motion and r.experiment.get("train") == experiment and r.newest_checkpoint is not None]
+
+
+def newest_per_training(runs: list[Run]) -> list[Run]:
+    """One run per training: a resumed run supersedes the runs it continues (the newest recorded wins)."""
+    best: dict[str, Run] = {}
+    for r in sorted(runs, key=lambda r: r.created):
+        best[r.training] = r
+    return sorted(best.values(), key=lambda r: r.created)
+
+
+def _what(stage: int, cfg: Config) -> str:
+    return (f"stage-{stage} run of seed {cfg.seed}, method {cfg.method.name}, ablation {cfg.ablation.name}, "
+            f"motion {cfg.motion.name}, train.experiment {cfg.train.experiment}")
+
+
+def resolve_reference(value: str, root: Path) -> dict:
+    """``init_from=`` / ``checkpoint=``: a checkpoint path, or a run id (its newest checkpoint). Returns
+    ``{run, checkpoint, iteration, lineage}`` (``lineage`` None for a checkpoint without a record)."""
+    path = Path(value)
+    if path.is_file():
+        record = checkpoint_lineage(path)
+        rid = record["run"] if record else None
+        return {"run": rid, "checkpoint": str(path.resolve()), "iteration": checkpoint_iteration(path),
+                "lineage": record}
+    run = get_run(root, value)
+    if run is None:
+        raise LineageError(f"{value} does not exist: it is neither a checkpoint file nor the id of a run under "
+                           f"{root} (see `robonaldo runs`)")
+    ckpt = run.newest_checkpoint
+    if ckpt is None:
+        raise LineageError(f"run {run.id} has no checkpoint yet")
+    return {**run.reference(ckpt), "lineage": checkpoint_lineage(ckpt)}
+
+
+def resolve_parent(cfg: Config, root: Path) -> Optional[dict]:
+    """The checkpoint a new run starts from: ``init_from`` (path or run id), else the one run of stage
+    ``stage.init_from_stage`` with this seed, method, ablation, motion and train.experiment; None from
+    scratch. Refuses (``LineageError``) when no run or several runs fit."""
+    if cfg.init_from:
+        ref = resolve_reference(cfg.init_from, root)
+        if ref["lineage"] is None:
+            raise LineageError(f"init_from={cfg.init_from}: {ref['checkpoint']} carries no lineage record (written "
+                               "by an older robonaldo train); its children could not be placed in the report")
+        return ref
+    parent_stage = cfg.stage.init_from_stage
+    if parent_stage is None:
+        return None
+    found = newest_per_training(matching(find_runs(root), stage=parent_stage, seed=cfg.seed, method=cfg.method.name,
+                                         ablation=cfg.ablation.name, motion=cfg.motion.name,
+                                         experiment=cfg.train.experiment))
+    if not found:
+        raise LineageError(
+            f"stage {cfg.stage.id} starts from a {_what(parent_stage, cfg)}, but {root} has none with a checkpoint: "
+            f"train it first (robonaldo train stage={parent_stage} seed={cfg.seed} ...), pass init_from=RUN_ID|PATH, "
+            "or start from a random policy with stage.init_from_stage=null")
+    if len(found) > 1:
+        raise LineageError(
+            f"stage {cfg.stage.id} starts from a {_what(parent_stage, cfg)}, and {len(found)} fit; pass "
+            "init_from=RUN_ID (or a checkpoint PATH) to choose:\n" + "\n".join(_describe(r) for r in found))
+    run = found[0]
+    return {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint)}
+
+
+def resolve_resume(cfg: Config, root: Path) -> tuple[dict, list[Run]]:
+    """The checkpoint ``resume=true`` continues: ``checkpoint=`` (path or run id), else the newest checkpoint
+    of the newest recorded run of this stage, seed, method, ablation, motion and train.experiment.
+    Returns it and the other candidates (for the message)."""
+    if cfg.checkpoint:
+        ref = resolve_reference(cfg.checkpoint, root)
+        if ref["lineage"] is None:
+            raise LineageError(f"checkpoint={cfg.checkpoint}: {ref['checkpoint']} carries no lineage record "
+                               "(written by an older robonaldo train)")
+        return ref, []
+    found = matching(find_runs(root), stage=cfg.stage.id, seed=cfg.seed, method=cfg.method.name,
+                     ablation=cfg.ablation.name, motion=cfg.motion.name, experiment=cfg.train.experiment)
+    if not found:
+        raise LineageError(f"resume=true, but {root} has no {_what(cfg.stage.id, cfg)} with a checkpoint")
+    run = found[-1]
+    return {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint)}, found[:-1]
+
+
+def resolve_chain(chain_key: tuple, seed: int, motion: str, experiment: str, root: Path, what: str) -> Path:
+    """The newest checkpoint of the one training whose lineage chain is ``chain_key`` (``experiments.chain_key``)
+    with this root seed, motion and train.experiment. Refuses when none or several trainings fit."""
+    from robonaldo.experiments import chain_key as key_of
+
+    runs = [r for r in find_runs(root) if key_of(r.chain) == tuple(chain_key) and r.seed == seed
+            and r.motion == motion and r.experiment.get("train") == experiment and r.newest_checkpoint is not None]
+    found = newest_per_training(runs)
+    if not found:
+        raise LineageError(f"{what} needs a run of seed {seed}, motion {motion}, train.experiment {experiment} "
+                           f"trained as {chain_key}; none under {root}: train it or pass checkpoint=PATH|RUN_ID")
+    if len(found) > 1:
+        raise LineageError(f"{what}: {len(found)} runs of seed {seed} fit; pass checkpoint=RUN_ID (or a PATH):\n"
+                           + "\n".join(_describe(r) for r in found))
+    return found[0].newest_checkpoint
+
+
+def run_rows(root: Path) -> list[dict]:
+    """``robonaldo runs``: one dict per run, oldest first."""
+    rows = []
+    for r in find_runs(root):
+        ckpt = r.newest_checkpoint
+        rows.append({"id": r.id, "created": r.created, "stage": r.stage, "seed": r.seed, "method": r.method,
+                     "ablation": r.ablation, "motion": r.motion, "iterations": r.iterations,
+                     "parent": r.parent["run"] if r.parent else None,
+                     "resumed_from": r.resumed_from["run"] if r.resumed_from else None,
+                     "checkpoint": None if ckpt is None else str(ckpt)})
+    return rows
