@@ -1,5 +1,5 @@
-"""A tiny trained checkpoint evaluated in both regimes, swept over seeds with --multirun (basic and joblib
-launchers), then turned into a report."""
+"""Tiny trained checkpoints evaluated in both regimes, swept over seeds with --multirun (basic and joblib
+launchers), then turned into a report that places each result by its checkpoint's lineage."""
 
 import json
 
@@ -14,22 +14,40 @@ TINY = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.max_iteration
         "sim.nthread=2"]
 
 
+def strict_json(text: str):
+    def reject(name):
+        raise ValueError(f"{name} is not JSON")
+
+    return json.loads(text, parse_constant=reject)
+
+
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory):
     return tmp_path_factory.mktemp("e2e")
 
 
-@pytest.fixture(scope="module")
-def checkpoint(workdir):
+def _train(workdir, *args):
     mp = pytest.MonkeyPatch()
     mp.chdir(workdir)
-    r = runner.invoke(app, ["train", "stage=1", *TINY])
+    r = runner.invoke(app, ["train", *args, *TINY])
     mp.undo()
     assert r.exit_code == 0, r.output
-    return next((workdir / "outputs" / "train").glob("*/*/model_*.pt"))
+    runs = [json.loads(p.read_text()) for p in (workdir / "outputs" / "train").rglob("run.json")]
+    return max(runs, key=lambda x: x["created"])
 
 
-def test_eval_both_regimes_writes_parquet_and_summary(workdir, checkpoint, monkeypatch):
+@pytest.fixture(scope="module")
+def stage1(workdir):
+    rec = _train(workdir, "stage=1")
+    return rec, next((workdir / "outputs" / "train" / rec["run"]).glob("model_*.pt"))
+
+
+@pytest.fixture(scope="module")
+def checkpoint(stage1):
+    return stage1[1]
+
+
+def test_eval_both_regimes_writes_parquet_and_summary(workdir, stage1, checkpoint, monkeypatch):
     monkeypatch.chdir(workdir)
     for regime in ("free_kick", "moving"):
         r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", f"regime={regime}", "eval.episodes=6",
@@ -38,14 +56,15 @@ def test_eval_both_regimes_writes_parquet_and_summary(workdir, checkpoint, monke
     summaries = sorted((workdir / "outputs" / "eval").glob("*/*/summary.json"))
     assert len(summaries) == 2
     for s in summaries:
-        summary = json.loads(s.read_text())
+        summary = strict_json(s.read_text())  # NaN (no ball direction) is written as null
         assert summary["episodes"] == 6 and summary["stage"] == 1
+        assert summary["lineage"]["chain"] == stage1[0]["chain"]  # what the checkpoint is, from the root
         df = pd.read_parquet(s.parent / "episodes.parquet")
         assert len(df) == 6 and {"shot_error", "failure", "target_y", "cross_y", "direction_cos"} <= set(df)
         assert 0 <= summary["contact"] <= 100 and summary["shot_error"] > 0
 
 
-def test_eval_sweep_and_report(workdir, checkpoint, monkeypatch):
+def test_eval_sweeps(workdir, checkpoint, monkeypatch):
     monkeypatch.chdir(workdir)
     r = runner.invoke(app, ["eval", "-m", "seed=0,1", f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2",
                             "sim.nthread=2"])
@@ -53,13 +72,50 @@ def test_eval_sweep_and_report(workdir, checkpoint, monkeypatch):
     r = runner.invoke(app, ["eval", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=2,3",
                             f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2", "sim.nthread=1"])
     assert r.exit_code == 0, r.output
-    sweeps = sorted((workdir / "multirun" / "eval").glob("*/*"))
+    sweeps = sorted(p for p in (workdir / "outputs" / "eval").glob("*/*") if (p / "0").is_dir())
     assert len(sweeps) == 2 and all(len(list(s.glob("*/summary.json"))) == 2 for s in sweeps)
-    r = runner.invoke(app, ["report", str(workdir / "multirun" / "eval"), "--out", str(workdir / "rep")])
+
+
+def test_report_pools_eval_seeds_of_one_checkpoint(workdir, monkeypatch):
+    monkeypatch.chdir(workdir)
+    r = runner.invoke(app, ["report", str(workdir / "outputs" / "eval"), "--out", str(workdir / "rep")])
     assert r.exit_code == 0, r.output
     assert "stage1_free_kick" in r.output
+    assert "fits no Table 1 row (heatmaps and CSV only): S1 / moving" in r.output  # stage 1 has no moving row
+    assert (workdir / "rep" / "heatmaps_unmatched_S1_moving.png").exists()
     tex = (workdir / "rep" / "table1.tex").read_text()
+    # 5 free-kick evals of one checkpoint: pooled into one sample, one training seed
     assert r"\quad Stage~1 motion tracking & Free-kick & {\boldmath $" in tex
+    line = next(x for x in tex.splitlines() if x.startswith(r"\quad Stage~1 motion tracking"))
+    assert line.rstrip(" \\").endswith("& 1")
+    assert "std over training seeds" in tex
+    rep = strict_json((workdir / "rep" / "report.json").read_text())
+    assert rep["n_training_seeds"]["stage1_free_kick"] == 1
+
+
+def test_eval_by_experiment_uses_the_lineage(workdir, stage1, monkeypatch):
+    monkeypatch.chdir(workdir)
+    r = runner.invoke(app, ["eval", "experiment=stage1_free_kick", "eval.episodes=2", "env.num_envs=2",
+                            "sim.nthread=2"])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["eval", "experiment=stage2_free_kick", "eval.episodes=2", "env.num_envs=2"])
+    assert r.exit_code == 1 and "needs a run of seed 0" in r.output and "train it or pass checkpoint" in r.output
+
+
+def test_stage2_from_scratch_lands_in_stage0_to_2(workdir, monkeypatch):
+    rec = _train(workdir, "stage=2", "stage.init_from_stage=null")
+    monkeypatch.chdir(workdir)
+    r = runner.invoke(app, ["eval", f"checkpoint={rec['run']}", "eval.episodes=3", "env.num_envs=3",
+                            "sim.nthread=2", "hydra.run.dir=outputs/eval_scratch/run"])
+    assert r.exit_code == 0, r.output
+    summary = strict_json((workdir / "outputs" / "eval_scratch" / "run" / "summary.json").read_text())
+    assert [c["stage"] for c in summary["lineage"]["chain"]] == [2]
+    r = runner.invoke(app, ["report", str(workdir / "outputs" / "eval_scratch"), "--out", str(workdir / "rep0")])
+    assert r.exit_code == 0, r.output
+    rep = strict_json((workdir / "rep0" / "report.json").read_text())
+    assert rep["rows_with_results"] == ["stage0_to_2"] and rep["unmatched"] == []
+    tex = (workdir / "rep0" / "table1.tex").read_text()
+    assert next(x for x in tex.splitlines() if x.startswith(r"\quad \method{} stage~2")).count("--") >= 6
 
 
 def test_eval_errors(workdir, monkeypatch):
@@ -67,6 +123,10 @@ def test_eval_errors(workdir, monkeypatch):
     r = runner.invoke(app, ["eval"])
     assert r.exit_code == 1 and "pass checkpoint=PATH" in r.output
     r = runner.invoke(app, ["eval", "experiment=stage3_moving"])
-    assert r.exit_code == 1 and "declared but missing" in r.output
+    assert r.exit_code == 1 and "needs stage 3, which is not implemented yet" in r.output
+    r = runner.invoke(app, ["eval", "experiment=amp_free_kick"])
+    assert r.exit_code == 1 and "needs method amp, which is not implemented yet" in r.output
+    r = runner.invoke(app, ["eval", "experiment=stage2_free_kick", "regime=moving"])
+    assert r.exit_code == 1 and "is evaluated in regime free_kick" in r.output
     r = runner.invoke(app, ["eval", "checkpoint=/nope.pt"])
     assert r.exit_code == 1 and "does not exist" in r.output

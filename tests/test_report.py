@@ -1,6 +1,8 @@
-"""robonaldo report on synthetic results, and its bad inputs."""
+"""robonaldo report on synthetic results: placement by lineage, pooling of eval seeds, the std over training
+seeds, and its bad inputs."""
 
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -9,43 +11,119 @@ import pandas as pd
 import pytest
 import yaml
 
-from robonaldo.report import ReportError, aggregate, find_runs, make_report, real_world_table, registry, table1
+from robonaldo.experiments import chain_key, is_implemented, table_rows
+from robonaldo.report import ReportError, aggregate, find_results, make_report, place, real_world_table, table1
+
+METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
 
 
-def fake_run(root: Path, name: str, row: str, regime: str, seed: int, rng, stage=2, extra_cfg=None) -> Path:
+def chain(*stages, training="t0", method="robonaldo", ablation="none"):
+    return [{"stage": s, "method": method, "ablation": ablation, "seed": 0, "run": f"{training}/s{s}"}
+            for s in stages]
+
+
+def episodes(rng, n=64, shot_error=None) -> pd.DataFrame:
+    return pd.DataFrame({"success_05": rng.random(n) < 0.3, "success_10": rng.random(n) < 0.6,
+                         "shot_error": rng.uniform(0.2, 2, n) if shot_error is None else np.full(n, shot_error),
+                         "peak_speed": rng.uniform(5, 15, n), "peak_speed_post": rng.uniform(5, 15, n),
+                         "contact": rng.random(n) < 0.8, "alive": rng.random(n) < 0.95,
+                         "target_y": rng.uniform(-4, 4, n), "target_z": rng.uniform(0, 2, n), "failure": "ok",
+                         "direction_cos": np.full(n, np.nan)})
+
+
+def fake_result(root: Path, name: str, stages, regime: str, rng, training="t0", checkpoint=None, eval_seed=0,
+                extra_cfg=None, df=None, lineage=True) -> Path:
+    """An eval run dir as robonaldo eval writes it: episodes.parquet, summary.json, .hydra/config.yaml."""
     d = root / name
     (d / ".hydra").mkdir(parents=True)
-    n = 64
-    df = pd.DataFrame({"success_05": rng.random(n) < 0.3, "success_10": rng.random(n) < 0.6,
-                       "shot_error": rng.uniform(0.2, 2, n), "peak_speed": rng.uniform(5, 15, n),
-                       "peak_speed_post": rng.uniform(5, 15, n), "contact": rng.random(n) < 0.8,
-                       "alive": rng.random(n) < 0.95, "target_y": rng.uniform(-4, 4, n),
-                       "target_z": rng.uniform(0, 2, n), "failure": "ok"})
+    df = episodes(rng) if df is None else df
     df.to_parquet(d / "episodes.parquet")
-    summary = {"experiment": row, "regime": regime, "stage": stage, "seed": seed,
+    lin = {"run": f"{training}/s{stages[-1]}", "chain": chain(*stages, training=training)} if lineage else None
+    summary = {"checkpoint": checkpoint or f"{training}/s{stages[-1]}/model_9.pt", "regime": regime,
+               "stage": stages[-1], "seed": eval_seed, "experiment": "none", "lineage": lin,
                **{m: float(df[m].mean() * (100 if m in ("success_05", "success_10", "contact", "alive") else 1))
-                  for m in ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")}}
+                  for m in METRICS}}
     (d / "summary.json").write_text(json.dumps(summary))
-    cfg = {"seed": seed, "checkpoint": f"ckpt{seed}.pt", "regime": {"name": regime}, "stage": {"id": stage}}
+    cfg = {"seed": eval_seed, "checkpoint": summary["checkpoint"], "regime": {"name": regime}, "stage": {"id": 1}}
     cfg.update(extra_cfg or {})
     (d / ".hydra" / "config.yaml").write_text(yaml.safe_dump(cfg))
     return d
 
 
-def test_registry_has_the_papers_14_result_rows_in_order():
-    reg = registry()
+def strict_json(text: str):
+    def reject(name):
+        raise ValueError(f"{name} is not JSON")
+
+    return json.loads(text, parse_constant=reject)
+
+
+@pytest.fixture
+def settings(cfg):
+    return {"settings": cfg.report, "target_area": cfg.scene.target_area}
+
+
+def test_registry_has_the_papers_17_rows_in_order_as_chains():
+    reg = table_rows()
     assert len(reg) == 17  # 17 table rows, 14 named entries (PPO/AMP/PAiD appear in both regimes)
-    assert reg[0]["row"] == "ppo_free_kick" and reg[4]["row"] == "stage2_free_kick" and reg[-1]["row"] == "hdmi_reward"
-    assert reg[4]["paper"]["shot_error"] == 0.899 and reg[4]["paper"]["peak_speed"] == 14.792
-    assert sum(r["implemented"] for r in reg) == 3
+    assert [r.order for r in reg] == list(range(1, 18))
+    assert reg[0].row == "ppo_free_kick" and reg[4].row == "stage2_free_kick" and reg[-1].row == "hdmi_reward"
+    assert reg[4].paper["shot_error"] == 0.899 and reg[4].paper["peak_speed"] == 14.792
+    by = {r.row: r for r in reg}
+    assert chain_key(by["stage2_free_kick"].chain) == ((1, "robonaldo", "none"), (2, "robonaldo", "none"))
+    assert chain_key(by["stage0_to_2"].chain) == ((2, "robonaldo", "none"),)  # Stage 2 from a random policy
+    assert chain_key(by["stage1_to_3"].chain) == ((1, "robonaldo", "none"), (3, "robonaldo", "none"))
+    assert chain_key(by["hdmi_reward"].chain)[-1] == (2, "robonaldo", "hdmi_reward")
+    # derived from the code's registry, not flags in conf: stages 1-2 of robonaldo without ablation
+    assert sorted(r.row for r in reg if is_implemented(r)) == ["stage0_to_2", "stage1_free_kick", "stage2_free_kick",
+                                                               "stage2_zero_shot_moving"]
+
+
+def test_results_are_placed_by_lineage_and_regime(tmp_path):
+    rng = np.random.default_rng(3)
+    fake_result(tmp_path, "s2", (1, 2), "free_kick", rng)
+    fake_result(tmp_path, "s2_moving", (1, 2), "moving", rng)
+    fake_result(tmp_path, "scratch", (2,), "free_kick", rng, training="t1")  # stage.init_from_stage=null
+    fake_result(tmp_path, "s1_moving", (1,), "moving", rng)
+    fake_result(tmp_path, "old", (2,), "free_kick", rng, lineage=False)
+    p = place(find_results([str(tmp_path)]))
+    assert {k: [r.path.name for r in v] for k, v in p.rows.items()} == {
+        "stage2_free_kick": ["s2"], "stage2_zero_shot_moving": ["s2_moving"], "stage0_to_2": ["scratch"]}
+    assert {k: [r.path.name for r in v] for k, v in p.unmatched.items()} == {
+        "S1 / moving": ["s1_moving"], "no lineage / free_kick": ["old"]}
+    assert "no Table 1 row is chain S1 in regime moving" in p.why["S1 / moving"]
+
+
+def test_eval_seeds_are_pooled_and_the_std_is_over_training_seeds(tmp_path):
+    rng = np.random.default_rng(4)
+    # training A, one checkpoint, two eval seeds of 2 and 6 episodes; training B, one eval
+    fake_result(tmp_path, "a0", (1, 2), "free_kick", rng, training="A", eval_seed=0, df=episodes(rng, 2, 1.0))
+    fake_result(tmp_path, "a1", (1, 2), "free_kick", rng, training="A", eval_seed=1, df=episodes(rng, 6, 3.0))
+    fake_result(tmp_path, "b0", (1, 2), "free_kick", rng, training="B", eval_seed=0, df=episodes(rng, 4, 5.0))
+    agg = aggregate(place(find_results([str(tmp_path)])).rows)
+    row = agg.loc["stage2_free_kick"]
+    assert row[("n", "")] == 2  # two training seeds, not three eval runs
+    pooled_a = (2 * 1.0 + 6 * 3.0) / 8  # concatenated episodes, not the mean of the two summaries
+    assert row[("mean", "shot_error")] == pytest.approx((pooled_a + 5.0) / 2)
+    assert row[("std", "shot_error")] == pytest.approx(abs(5.0 - pooled_a) / 2)
+    tex, _ = table1(agg)
+    line = next(x for x in tex.splitlines() if x.startswith(r"\quad \method{} stage~2"))
+    assert line.rstrip(" \\").endswith("& 2") and "std over training seeds" in tex
+
+
+def test_two_checkpoints_of_one_training_are_refused(tmp_path):
+    rng = np.random.default_rng(5)
+    fake_result(tmp_path, "early", (1, 2), "free_kick", rng, checkpoint="t0/s2/model_3.pt")
+    fake_result(tmp_path, "late", (1, 2), "free_kick", rng, checkpoint="t0/s2/model_9.pt")
+    with pytest.raises(ReportError, match="2 checkpoints of one training"):
+        aggregate(place(find_results([str(tmp_path)])).rows)
 
 
 def test_table1_layout_bold_and_missing_rows(tmp_path):
     rng = np.random.default_rng(0)
     for s in range(3):
-        fake_run(tmp_path, f"s2_{s}", "stage2_free_kick", "free_kick", s, rng)
-        fake_run(tmp_path, f"s1_{s}", "stage1_free_kick", "free_kick", s, rng, stage=1)
-    agg = aggregate(find_runs([str(tmp_path)]))
+        fake_result(tmp_path, f"s2_{s}", (1, 2), "free_kick", rng, training=f"seed{s}")
+        fake_result(tmp_path, f"s1_{s}", (1,), "free_kick", rng, training=f"seed{s}")
+    agg = aggregate(place(find_results([str(tmp_path)])).rows)
     assert agg.loc["stage2_free_kick", ("n", "")] == 3
     tex, missing = table1(agg)
     assert "ppo_free_kick" in missing and "stage2_free_kick" not in missing
@@ -57,40 +135,42 @@ def test_table1_layout_bold_and_missing_rows(tmp_path):
     assert tex.count("--") >= 6 * len(missing)
 
 
-def test_report_writes_tex_heatmaps_and_compiles(tmp_path):
+def test_report_writes_tex_heatmaps_and_compiles(tmp_path, settings):
     rng = np.random.default_rng(1)
     runs = tmp_path / "runs"
     for s in range(2):
-        fake_run(runs, f"a{s}", "stage2_free_kick", "free_kick", s, rng)
-        fake_run(runs, f"b{s}", "stage2_zero_shot_moving", "moving", s, rng)
+        fake_result(runs, f"a{s}", (1, 2), "free_kick", rng, training=f"seed{s}")
+        fake_result(runs, f"b{s}", (1, 2), "moving", rng, training=f"seed{s}")
     out = tmp_path / "rep"
-    result = make_report([str(runs / "**")], out)
-    assert set(result["rows_with_results"]) == {"stage2_free_kick", "stage2_zero_shot_moving"}
+    result = make_report([str(runs / "**")], out, **settings)
+    assert result["rows_with_results"] == ["stage2_free_kick", "stage2_zero_shot_moving"]
+    assert result["unmatched"] == []
     for f in ("table1.tex", "report.tex", "paper_comparison.csv", "heatmaps_stage2_free_kick.png",
               "heatmaps_stage2_free_kick.pdf", "real_world_format.csv"):
         assert (out / f).exists(), f
     comp = pd.read_csv(out / "paper_comparison.csv")
     row = comp[(comp.row == "stage2_free_kick") & (comp.metric == "shot_error")].iloc[0]
-    assert row.paper == 0.899 and row.difference == pytest.approx(row.ours - 0.899)
+    assert row.paper == 0.899 and row.difference == pytest.approx(row.ours - 0.899) and row.n_training_seeds == 2
+    strict_json((out / "report.json").read_text())
     if shutil.which("pdflatex"):
         assert (out / "report.pdf").exists()
     else:
         assert "not compiled" in result["latex"]
 
 
-def test_bad_inputs_give_clear_errors(tmp_path):
+def test_bad_inputs_give_clear_errors(tmp_path, settings):
     with pytest.raises(ReportError, match="no results"):
-        find_runs([str(tmp_path / "nothing")])
+        find_results([str(tmp_path / "nothing")])
     rng = np.random.default_rng(2)
-    fake_run(tmp_path, "x0", "stage2_free_kick", "free_kick", 0, rng)
-    fake_run(tmp_path, "x1", "stage2_free_kick", "free_kick", 1, rng, extra_cfg={"dr": {"enabled": False}})
+    fake_result(tmp_path, "x0", (1, 2), "free_kick", rng, training="A")
+    fake_result(tmp_path, "x1", (1, 2), "free_kick", rng, training="B", extra_cfg={"dr": {"enabled": False}})
     with pytest.raises(ReportError, match="mixes results of different configs.*dr"):
-        aggregate(find_runs([str(tmp_path)]))
+        aggregate(place(find_results([str(tmp_path)])).rows)
     (tmp_path / "x1" / "summary.json").unlink()
     p = tmp_path / "x0" / "episodes.parquet"
     p.write_bytes(p.read_bytes()[:100])
     with pytest.raises(ReportError, match="cannot be read"):
-        make_report([str(tmp_path)], tmp_path / "out")
+        make_report([str(tmp_path)], tmp_path / "out", **settings)
 
 
 def test_real_world_table_counts_valid_launches():
@@ -102,3 +182,14 @@ def test_real_world_table_counts_valid_launches():
     assert t.loc["Overall", "success_05"] == 50.0 and t.loc["Overall", "success_10"] == 100.0
     assert t.loc["Overall", "contact"] == 75.0 and t.loc["Overall", "alive"] == 75.0
     assert t.loc["Left", "n_total"] == 1 and t.loc["Right", "n_valid"] == 0
+
+
+def test_json_files_never_hold_nan(tmp_path):
+    from robonaldo import jsonio
+    from robonaldo.evaluation import summarize
+
+    summary = summarize(episodes(np.random.default_rng(6), 8))  # no ball direction: direction_cos is NaN
+    assert math.isnan(summary["direction_cos"])
+    path = jsonio.write(tmp_path / "summary.json", {**summary, "rows": [float("inf"), np.float32("nan")]})
+    data = strict_json(path.read_text())
+    assert data["direction_cos"] is None and data["rows"] == [None, None]
