@@ -3,5 +3,5 @@
 defaults:
   - default
   - _self_
-max_iterations: 150
+max_iterations: 200
 save_interval: 50
