@@ -28,7 +28,7 @@ import torch
 
 from robonaldo import jsonio, runs
 from robonaldo.config import Config
-from robonaldo.experiments import chain_key, describe_chain, missing_features
+from robonaldo.experiments import describe_chain, missing_features
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
 
@@ -112,7 +112,7 @@ def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
     if cfg.checkpoint:
         return Path(runs.resolve_reference(cfg.checkpoint, train_root)["checkpoint"])
     if exp.row != "none":
-        return runs.resolve_chain(chain_key(exp.chain), cfg.seed, cfg.motion.name, cfg.train.experiment,
+        return runs.resolve_chain(exp.chain, cfg.seed, cfg.motion.name, cfg.train.experiment,
                                   train_root, f"experiment={exp.row} (chain {describe_chain(exp.chain)})")
     raise EvalError("no checkpoint: pass checkpoint=PATH|RUN_ID (of robonaldo train; see robonaldo runs) "
                     "or experiment=<row>")

@@ -27,6 +27,7 @@ from typing import Optional
 
 from robonaldo import jsonio
 from robonaldo.config import Config
+from robonaldo.experiments import chain_key, describe_chain
 
 RUN_FILE = "run.json"
 
@@ -258,7 +259,7 @@ def resolve_reference(value: str, root: Path) -> dict:
         rid = record["run"] if record else None
         return {"run": rid, "checkpoint": str(path.resolve()), "iteration": checkpoint_iteration(path),
                 "lineage": record}
-    run = get_run(root, value)
+    run = read_run(path, root) if (path / RUN_FILE).is_file() else get_run(root, value)  # a run dir or an id
     if run is None:
         raise LineageError(f"{value} does not exist: it is neither a checkpoint file nor the id of a run under "
                            f"{root} (see `robonaldo runs`)")
@@ -315,17 +316,16 @@ def resolve_resume(cfg: Config, root: Path) -> tuple[dict, list[Run]]:
     return {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint)}, found[:-1]
 
 
-def resolve_chain(chain_key: tuple, seed: int, motion: str, experiment: str, root: Path, what: str) -> Path:
-    """The newest checkpoint of the one training whose lineage chain is ``chain_key`` (``experiments.chain_key``)
-    with this root seed, motion and train.experiment. Refuses when none or several trainings fit."""
-    from robonaldo.experiments import chain_key as key_of
-
-    runs = [r for r in find_runs(root) if key_of(r.chain) == tuple(chain_key) and r.seed == seed
+def resolve_chain(chain: list, seed: int, motion: str, experiment: str, root: Path, what: str) -> Path:
+    """The newest checkpoint of the one training whose lineage chain (stages, methods, ablations) is ``chain``
+    and whose run has this seed, motion and train.experiment. Refuses when none or several trainings fit."""
+    key = chain_key(chain)
+    runs = [r for r in find_runs(root) if chain_key(r.chain) == key and r.seed == seed
             and r.motion == motion and r.experiment.get("train") == experiment and r.newest_checkpoint is not None]
     found = newest_per_training(runs)
     if not found:
         raise LineageError(f"{what} needs a run of seed {seed}, motion {motion}, train.experiment {experiment} "
-                           f"trained as {chain_key}; none under {root}: train it or pass checkpoint=PATH|RUN_ID")
+                           f"trained as {describe_chain(chain)}; none under {root}: train it or pass checkpoint=PATH|RUN_ID")
     if len(found) > 1:
         raise LineageError(f"{what}: {len(found)} runs of seed {seed} fit; pass checkpoint=RUN_ID (or a PATH):\n"
                            + "\n".join(_describe(r) for r in found))

@@ -145,3 +145,11 @@ def test_train_with_another_seed_does_not_resume_the_first(in_tmp):
     assert train("stage=1", "train.max_iterations=1").exit_code == 0
     r = train("stage=1", "seed=5", "resume=true")
     assert r.exit_code == 1 and "resume=true, but" in r.output and "seed 5" in r.output
+
+
+def test_paper_scale_is_the_default_and_quick_is_bounded():
+    from robonaldo.compose import compose_config
+
+    paper, quick = compose_config([]).train, compose_config(["train=quick"]).train
+    assert (paper.max_iterations, paper.save_interval) == (100000, 1000)
+    assert (quick.max_iterations, quick.save_interval) == (200, 50) and quick.runs_root == paper.runs_root
