@@ -15,24 +15,34 @@ defaults:
   - robot: g1
   - scene: soccer
   - experiment: none
+  - train: default            # paper scale; train=quick: a bounded CPU run (conf/train/quick.yaml)
   - _self_
 
 seed: 0
+device: cpu
+logger: wandb                 # wandb (offline unless WANDB_MODE is set) | tensorboard | none
+checkpoint: null              # eval: a checkpoint path or a run id; train with resume=true: the one to continue
+resume: false                 # train: continue a run (the newest of this stage, seed, method, ablation, motion)
+init_from: null               # train: the parent, a checkpoint path or a run id (default: stage.init_from_stage)
 env:
   num_envs: 64                # CPU default; the paper trains 4096 on a GPU
   episode_length_s: 10.0      # paper appendix "Simulation": 10 s (500 steps)
   max_qvel: 1000.0            # rad/s or m/s: above it (or non-finite) the world is unstable and reset
-train:
-  max_iterations: 100000      # appendix "PPO": up to 1e5 iterations per stage
-  save_interval: 1000         # checkpoints every 1e3
-  experiment: robonaldo
 eval:
   episodes: 16384             # section "Setup and metrics": 16,384 held-out episodes
   seed_offset: 1000003        # eval seeds = seed + offset, disjoint from training seeds
   success_thresholds: [0.5, 1.0]
   weak_shot_speed: 3.0        # m/s, failure label "weak shot" (not in the paper)
   direction_delay_steps: 5    # PAiD's ball-direction metric, 5 control steps after contact
-  start_frame: 0              # episodes start at the reference's first frame
+bench:
+  num_envs: 256
+  steps: 100                  # control steps per measurement
+  repeats: 3                  # measurements; the median is reported
+  busy: false                 # also measure the layers with another process spinning on one core
+  scaling: false              # env_step over scaling_worlds x rollout threads x torch threads (scaling_threads)
+  scaling_worlds: [64, 256, 1024]
+  scaling_threads: [1, 2]
+  memory: false               # resident memory per world (two fresh processes)
 report:
   launch_speed: 1.0           # m/s, n_valid of the real-world table: contact with this post-contact speed
   heatmap_bins: [8, 4]        # goal-plane bins (y, z) of the target-conditioned heatmaps
@@ -50,6 +60,6 @@ hydra:
     chdir: false
   run:
     dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}  # microseconds: two runs in one second never share a dir
-  sweep:
-    dir: multirun/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:  # beside single runs, so a sweep's jobs are runs like any other (outputs/train/<date>/<time>/<job>)
+    dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
-import json
 import statistics
 import subprocess
 import sys
@@ -25,6 +24,7 @@ import numpy as np
 import torch
 from mujoco import rollout
 
+from robonaldo import jsonio
 from robonaldo.config import Config
 from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
@@ -115,7 +115,7 @@ def _ppo_times(cfg: Config, n: int) -> dict[str, list[float]]:
 
     env = _make_env(cfg, n)
     with contextlib.redirect_stdout(io.StringIO()):
-        runner = OnPolicyRunner(env, train_cfg_dict(cfg, Path(".")), log_dir=None, device=cfg.device)
+        runner = OnPolicyRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device)
     parts = {"env_step": 0.0, "inference": 0.0, "storage": 0.0, "update": 0.0}
 
     def timed(name, fn):
@@ -160,7 +160,7 @@ def _busy_core():
 def _rss_per_world(cfg: Config, sizes=(64, 512)) -> dict:
     """Peak resident memory of a fresh process that builds the environment and steps it, at two world counts;
     the slope is the memory per world."""
-    code = ("import resource, sys, torch; from robonaldo.tasks import compose_config; from robonaldo.env import SoccerEnv; "
+    code = ("import resource, sys, torch; from robonaldo.compose import compose_config; from robonaldo.env import SoccerEnv; "
             "cfg = compose_config(sys.argv[2:]); env = SoccerEnv(cfg, num_envs=int(sys.argv[1])); "
             "[env.step(torch.zeros(env.num_envs, env.num_actions)) for _ in range(5)]; "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
@@ -233,9 +233,7 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
         result["memory"] = _rss_per_world(cfg)
     _print(result)
     if run_dir is not None:
-        path = Path(run_dir) / "bench.json"
-        path.write_text(json.dumps(result, indent=2))  # MERGE: NaN-free writer
-        print(f"wrote {path}")
+        print(f"wrote {jsonio.write(Path(run_dir) / 'bench.json', result)}")
     return result
 
 

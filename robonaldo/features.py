@@ -9,10 +9,14 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from robonaldo.config import Config
 
+# What the code implements today; a stage, method or ablation is added here when its code lands.
+IMPLEMENTED_STAGES = (1, 2)
+IMPLEMENTED_METHODS = ("robonaldo",)
+IMPLEMENTED_ABLATIONS = ("none",)
 IMPLEMENTED = {
-    "stage": {1, 2},
-    "method": {"robonaldo"},
-    "ablation": {"none"},
+    "stage": set(IMPLEMENTED_STAGES),
+    "method": set(IMPLEMENTED_METHODS),
+    "ablation": set(IMPLEMENTED_ABLATIONS),
     "sim.backend": {"cpu"},
     "motion.after_last_frame": {"hold"},
 }

@@ -16,6 +16,7 @@ from robonaldo.features import NotImplementedFeature
 # key prefixes that the environment does not read, and who does
 READ_ELSEWHERE = {
     "train.max_iterations": "the training loop (robonaldo train)",
+    "train.runs_root": "run lineage: where runs are found (robonaldo train, eval, runs)",
     "stage.init_from_stage": "stage chaining (robonaldo train)",
     "checkpoint": "robonaldo eval / train resume",
     "resume": "robonaldo train",
@@ -121,12 +122,12 @@ def build_and_step(cfg, seen: set) -> None:
             env.step(torch.zeros(2, env.num_actions))
         finally:
             env.close()
-    train_cfg_dict(track(cfg, "", seen), None)
+    train_cfg_dict(track(cfg, "", seen))
 
 
 @pytest.mark.parametrize("group,option", group_options())
 def test_every_group_option_builds_and_every_key_is_read(group, option):
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     cfg = compose_config([f"{group}={option}"])
     if group == "motion" and not motion_available(cfg):

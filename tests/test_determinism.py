@@ -22,7 +22,7 @@ def first_losses(cfg, seed: int, iterations: int = 2) -> list[dict]:
     losses = []
     try:
         with contextlib.redirect_stdout(io.StringIO()):
-            runner = OnPolicyRunner(env, train_cfg_dict(c, None), log_dir=None, device="cpu")
+            runner = OnPolicyRunner(env, train_cfg_dict(c), log_dir=None, device="cpu")
             update = runner.alg.update
             runner.alg.update = lambda: (losses.append(update()), losses[-1])[1]
             runner.learn(iterations)

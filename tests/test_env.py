@@ -16,7 +16,7 @@ def motion(cfg):
 
 def make_env(motion, overrides=(), n=4):
     from robonaldo.env import SoccerEnv
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     return SoccerEnv(compose_config(list(overrides)), num_envs=n, motion=motion)
 
@@ -59,7 +59,7 @@ def test_env_steps_and_observations_match_layout(motion):
 
 def test_effective_weights_apply_stage_weights_and_dt(motion):
     from robonaldo.managers import effective_reward_terms
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     for stage, w_task, w_reg, alpha in (("1", 0.0, 0.0, 1.0), ("2", 0.8, 0.2, 2.0), ("3", 1.0, 0.25, 2.0)):
         cfg = compose_config([f"stage={stage}"])
@@ -83,7 +83,7 @@ class Stub:
 
     def __init__(self, n=3):
         from robonaldo.soccer_state import SoccerState
-        from robonaldo.tasks import compose_config
+        from robonaldo.compose import compose_config
 
         self.cfg = compose_config(["stage=2"])
         self.soccer = SoccerState.zeros(n, "cpu")

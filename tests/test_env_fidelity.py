@@ -27,7 +27,7 @@ def start_at(cfg, frame):
 
 
 def test_reward_scores_the_reference_frame_the_policy_observed(cfg, motion):
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     c = compose_config(["dr=none"])
     env = make_env(c, motion, events=start_at(c, 100))
@@ -48,7 +48,7 @@ def test_reward_scores_the_reference_frame_the_policy_observed(cfg, motion):
 def test_episode_lasts_the_papers_10_s_past_the_clips_end(cfg, motion):
     """Started 5 frames before the clip's end, the episode runs to its 500-step time-out; the reference holds
     the last frame."""
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     c = compose_config(["dr=none"])
     last = motion.num_frames - 1
@@ -66,7 +66,7 @@ def test_episode_lasts_the_papers_10_s_past_the_clips_end(cfg, motion):
 
 
 def test_contact_randomization_is_drawn_per_episode_and_reads_static_friction(cfg, motion):
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     c = compose_config([])
     reset = dict(c.dr.reset)
@@ -99,7 +99,7 @@ def test_torso_com_is_redrawn_per_episode(cfg, motion):
 def test_actor_history_keeps_the_noisy_samples_it_showed(cfg, motion):
     """A history term's sample k at step t+1 is its sample k+1 at step t, noise included (today's noise is not
     redrawn over the whole history)."""
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     env = make_env(compose_config(["dr=none"]), motion)
     try:
@@ -140,7 +140,7 @@ def test_goal_round_resets_after_its_delay_in_training_only():
 
 def test_stage1_ball_sits_at_the_motions_own_ball(cfg, motion):
     """The ball fits the motion: Stage 1 (no spawn range) puts it where the kick foot touches it at the strike."""
-    from robonaldo.tasks import compose_config
+    from robonaldo.compose import compose_config
 
     env = make_env(compose_config(["dr=none"]), motion)
     try:

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
+from robonaldo.cli import app, motion_defaults
 from robonaldo.config import MotionCfg
 from robonaldo.motion import checks
 from robonaldo.motion.fetch import OFFICIAL_SHA256, MotionFetchError, fetch_official_motion
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
-from robonaldo.motion.importer import (conf_defaults, import_csv, import_motion, import_npz, mujoco_from, slerp,
+from robonaldo.motion.importer import (import_csv, import_motion, import_npz, mujoco_from, slerp,
                                        yaw_of)
 from robonaldo.motion.kinematics import motion_from_trajectory
 from robonaldo.motion.paths import resolve_motion_path
@@ -27,7 +27,8 @@ def rot_z(a):
 
 @pytest.fixture(scope="module")
 def official():
-    return import_npz(require(NPZ), "isaaclab")
+    d = motion_defaults()  # what `robonaldo motion import` labels by default
+    return import_npz(require(NPZ), "isaaclab", tau_kick=d["tau_kick"], **d["import"])
 
 
 @pytest.fixture(scope="module")
@@ -94,13 +95,13 @@ def test_official_npz_metadata(official):
     # official-robonaldo-code.md section 8: right-ankle speed peak at frame 265, 6.72 m/s (Isaac Lab's
     # velocities; ours are finite differences of the same poses)
     assert m.strike_frame == 265 and official.peak_foot_speed == pytest.approx(6.72, abs=0.1)
-    assert m.tau_kick == conf_defaults().tau_kick == 240 and m.kick_foot == "right_ankle_roll_link"
+    assert m.tau_kick == motion_defaults()["tau_kick"] == 240 and m.kick_foot == "right_ankle_roll_link"
 
 
 def test_official_npz_soft_limit_violations(official):
     """The official kick leaves the soft ranges of the joint-limit reward (factor 0.9) in 13 frames: waist pitch
     up to 0.504 rad against a soft limit of 0.468; inside the hard ranges."""
-    assert official.soft_limit_factor == conf_defaults().soft_joint_limit_factor == 0.9
+    assert official.soft_limit_factor == motion_defaults()["import"]["soft_limit_factor"] == 0.9
     assert official.soft_limit_frames == 13 and official.soft_limit_worst == "waist_pitch_joint"
     assert official.soft_limit_excess == pytest.approx(0.0362, abs=5e-4)
     assert "soft joint limits (x0.9): 13 frames outside, worst waist_pitch_joint +0.0362 rad" in official.summary()
@@ -113,7 +114,7 @@ def test_official_npz_ball_nominal_touches_the_kick_foot_at_the_strike(official,
     """The imported kick carries its ball: on the floor, touching the right foot's sole at frame 265, ahead of
     it along its travel (conf's (1.0, -0.2) is 0.29 m from the ankle there). Saved and loaded with the file."""
     m = official.motion
-    r = conf_defaults().ball_radius
+    r = motion_defaults()["import"]["ball_radius"]
     assert m.ball_radius == r and m.ball_nominal[2] == pytest.approx(r)
     gap = checks.kick_foot_ball_distance(m, m.ball_nominal) - r
     assert abs(gap[m.strike_frame]) < 0.01 and gap[:m.strike_frame].min() > 0.05
@@ -154,7 +155,8 @@ def test_wrong_order_fails_the_fk_check():
 
 def test_tau_kick_beyond_the_clip_is_unknown(tmp_path, synthetic_motion):
     path = write_official_like(tmp_path / "short.npz", synthetic_motion)
-    assert import_npz(path, tau_kick=None).motion.tau_kick == -1  # 240 >= 20 frames
+    assert import_npz(path, tau_kick=240).motion.tau_kick == -1  # 240 >= 20 frames
+    assert import_npz(path, tau_kick=None).motion.tau_kick == -1  # not labelled
     assert import_npz(path, tau_kick=5).motion.tau_kick == 5
 
 

@@ -15,9 +15,8 @@ from __future__ import annotations
 import os
 from collections import deque
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
-from typing import NamedTuple, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -177,25 +176,6 @@ def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 # --- import -------------------------------------------------------------------------------------------
 
-class ConfDefaults(NamedTuple):
-    """What an import takes from conf where the caller gives nothing."""
-
-    tau_kick: int                   # stage 3 planner tau_kick (paper, for the official motion)
-    kick_foot: str                  # robot.kick_foot
-    soft_joint_limit_factor: float  # robot.soft_joint_limit_factor
-    ball_radius: float              # scene.ball_radius (m)
-
-
-@lru_cache(maxsize=1)
-def conf_defaults() -> ConfDefaults:
-    """The defaults of an import (``ConfDefaults``) from the composed conf; the CLI commands rely on them."""
-    from robonaldo.tasks import compose_config
-
-    cfg = compose_config(["stage=3"])
-    return ConfDefaults(cfg.stage.planner.tau_kick, cfg.robot.kick_foot, cfg.robot.soft_joint_limit_factor,
-                        cfg.scene.ball_radius)
-
-
 @dataclass
 class ImportReport:
     motion: Motion
@@ -226,24 +206,36 @@ class ImportReport:
 
 def motion_from_root_and_joints(root_pos: np.ndarray, root_quat: np.ndarray, joint_pos: np.ndarray, *, source: str,
                                 tau_kick: Optional[int],
+                                kick_foot: Optional[str] = None,
                                 ball_radius: Optional[float] = None) -> tuple[Motion, float, np.ndarray, float]:
-    """Re-orient (start at x = y = 0 facing +x), FK, label strike frame and tau_kick, and place the ball
-    (``checks.set_ball_nominal``, ``ball_radius`` default scene.ball_radius).
-    Returns (motion, removed yaw, removed xy offset, peak kick-foot speed)."""
-    conf = conf_defaults()
-    tau = conf.tau_kick if tau_kick is None else tau_kick
+    """Re-orient (start at x = y = 0 facing +x), FK, label strike frame and tau_kick (None or beyond the
+    clip: unknown, -1), and place the ball (``checks.set_ball_nominal`` for a ``ball_radius`` ball, default the
+    packaged scene's). ``kick_foot`` None: the format's default. The CLI passes conf's stage-3
+    ``planner.tau_kick``, ``robot.kick_foot`` and ``scene.ball_radius``. Returns (motion, removed yaw, removed
+    xy offset, peak kick-foot speed)."""
+    tau = -1 if tau_kick is None else tau_kick
     yaw, origin = float(yaw_of(root_quat[0])), root_pos[0, :2].copy()
+    foot = {} if kick_foot is None else {"kick_foot": kick_foot}
     motion = motion_from_trajectory(reorient_positions(root_pos, yaw, origin), reorient_quats(root_quat, yaw),
-                                    joint_pos, fps=FPS, source=source, kick_foot=conf.kick_foot,
+                                    joint_pos, fps=FPS, source=source, **foot,
                                     tau_kick=tau if 0 <= tau < joint_pos.shape[0] else -1)
     peak, motion.strike_frame = peak_kick_foot_speed(motion)
-    set_ball_nominal(motion, conf.ball_radius if ball_radius is None else ball_radius)
+    set_ball_nominal(motion, packaged_scene().ball_radius if ball_radius is None else ball_radius)
     return motion.validate(source), yaw, origin, peak
 
 
+def packaged_scene():
+    from robonaldo.config import SceneCfg, packaged_group
+
+    return packaged_group("scene", "soccer", SceneCfg)
+
+
 def soft_limit_figures(motion: Motion, factor: Optional[float]) -> dict:
-    """The ``ImportReport`` soft-limit fields for ``factor`` (default robot.soft_joint_limit_factor)."""
-    factor = conf_defaults().soft_joint_limit_factor if factor is None else factor
+    """The ``ImportReport`` soft-limit fields for ``factor`` (default: the packaged robot's
+    soft_joint_limit_factor; the CLI passes conf's)."""
+    from robonaldo.config import default_robot
+
+    factor = default_robot().soft_joint_limit_factor if factor is None else factor
     excess = joint_range_excess(motion, factor=factor)
     worst = int(excess.max(0).argmax())
     return {"soft_limit_factor": float(factor), "soft_limit_frames": int((excess > 0).any(1).sum()),
@@ -251,10 +243,11 @@ def soft_limit_figures(motion: Motion, factor: Optional[float]) -> dict:
 
 
 def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[int] = None,
-               source: Optional[str] = None, tolerance_m: float = FK_TOLERANCE_M,
-               soft_limit_factor: Optional[float] = None, ball_radius: Optional[float] = None) -> ImportReport:
+               kick_foot: Optional[str] = None, source: Optional[str] = None,
+               tolerance_m: float = FK_TOLERANCE_M, soft_limit_factor: Optional[float] = None,
+               ball_radius: Optional[float] = None) -> ImportReport:
     """An official npz: permute, re-orient, FK, and check FK against the file's re-oriented body positions.
-    ``soft_limit_factor``, ``ball_radius``: default robot.soft_joint_limit_factor, scene.ball_radius."""
+    ``soft_limit_factor``, ``ball_radius``: the soft joint ranges reported and the ball placed (see above)."""
     path = Path(path)
     jperm, bperm = mujoco_from(order)
     src = read_official_npz(path)
@@ -262,7 +255,7 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
     root = body_names().index(ROOT_BODY)
     motion, yaw, origin, peak = motion_from_root_and_joints(
         body_pos[:, root], body_quat[:, root], src["joint_pos"][:, jperm], source=source or path.name,
-        tau_kick=tau_kick, ball_radius=ball_radius)
+        tau_kick=tau_kick, kick_foot=kick_foot, ball_radius=ball_radius)
     err = np.linalg.norm(motion.body_pos_w - reorient_positions(body_pos, yaw, origin), axis=-1)
     worst = float(err.max())
     if worst > tolerance_m:
@@ -275,7 +268,7 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
 
 
 def import_csv(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
-               tau_kick: Optional[int] = None, source: Optional[str] = None,
+               tau_kick: Optional[int] = None, kick_foot: Optional[str] = None, source: Optional[str] = None,
                soft_limit_factor: Optional[float] = None, ball_radius: Optional[float] = None) -> ImportReport:
     """A retargeted CSV at ``fps`` (default ``CSV_FPS``): permute joints, resample to 50 Hz, re-orient, FK."""
     path = Path(path)
@@ -283,16 +276,17 @@ def import_csv(path: str | Path, order: str = "isaaclab", fps: Optional[float] =
     root_pos, root_quat, joints = resample(*read_csv(path), fps_in=CSV_FPS if fps is None else fps)
     motion, yaw, _, peak = motion_from_root_and_joints(root_pos, root_quat, joints[:, jperm],
                                                        source=source or path.name, tau_kick=tau_kick,
-                                                       ball_radius=ball_radius)
+                                                       kick_foot=kick_foot, ball_radius=ball_radius)
     return ImportReport(motion, float(np.degrees(yaw)), peak, None, **soft_limit_figures(motion, soft_limit_factor))
 
 
 def import_motion(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
-                  tau_kick: Optional[int] = None, source: Optional[str] = None,
+                  tau_kick: Optional[int] = None, kick_foot: Optional[str] = None, source: Optional[str] = None,
                   soft_limit_factor: Optional[float] = None, ball_radius: Optional[float] = None) -> ImportReport:
     """Dispatch on the suffix: ``.npz`` (official format) or ``.csv`` (``fps``: its frame rate)."""
     path = Path(path)
-    kw = dict(tau_kick=tau_kick, source=source, soft_limit_factor=soft_limit_factor, ball_radius=ball_radius)
+    kw = dict(tau_kick=tau_kick, kick_foot=kick_foot, source=source, soft_limit_factor=soft_limit_factor,
+              ball_radius=ball_radius)
     if path.suffix == ".npz":
         if fps is not None:
             raise MotionFormatError(f"{path}: an npz carries its own fps; --fps is the frame rate of a CSV")

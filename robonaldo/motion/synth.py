@@ -461,23 +461,15 @@ def solve_ik(targets: Targets, stand: StandPose, ik: dict, robot: RobotCfg, fps:
 
 # ---------------------------------------------------------------------------------------------- the clip
 
-def synthesize(params: Optional[dict] = None, *, robot: Optional[RobotCfg] = None, ball=None,
-               ball_radius: Optional[float] = None, tau_kick: Optional[int] = None, seed: int = 0) -> Motion:
-    """The synthesized kick as a ``Motion``. Defaults from the composed config: ``robot`` (default pose,
-    soft joint limit factor, feet, kick foot, anchor), ``ball`` = conf/scene's ``ball_nominal`` (the ball the
-    plan aims at: the sole sweeps through its centre), ``ball_radius`` = conf/scene's (for the motion's own
-    ``ball_nominal``: the ball resting on the floor that the foot touches at the strike frame),
-    ``tau_kick`` = conf/stage/3.yaml's ``planner.tau_kick``. ``seed`` 0 is the nominal (shipped) clip;
-    another seed jitters the run-up footsteps and the strike speed by ``seed_jitter`` for variants."""
+def synthesize(params: Optional[dict] = None, *, robot: RobotCfg, ball, ball_radius: float, tau_kick: int,
+               seed: int = 0) -> Motion:
+    """The synthesized kick as a ``Motion``: ``robot`` (default pose, soft joint limit factor, feet, kick foot,
+    anchor), ``ball`` the ball the plan aims at (the sole sweeps through its centre), ``ball_radius`` for the
+    motion's own ``ball_nominal`` (the ball resting on the floor that the foot touches at the strike frame),
+    ``tau_kick`` labelled. The CLI passes conf's ``robot``, ``scene.ball_nominal``, ``scene.ball_radius`` and
+    conf/stage/3.yaml's ``planner.tau_kick``. ``seed`` 0 is the nominal (shipped) clip; another seed jitters
+    the run-up footsteps and the strike speed by ``seed_jitter`` for variants."""
     p = load_params() if params is None else params
-    if robot is None or ball is None or ball_radius is None or tau_kick is None:
-        from robonaldo.tasks import compose_config
-
-        cfg = compose_config(["stage=3"])
-        robot = cfg.robot if robot is None else robot
-        ball = cfg.scene.ball_nominal if ball is None else ball
-        ball_radius = cfg.scene.ball_radius if ball_radius is None else ball_radius
-        tau_kick = cfg.stage.planner.tau_kick if tau_kick is None else tau_kick
     if seed:
         p = jitter(p, seed)
     kicking = side_index(p["kick"]["side"], "kick.side")
@@ -521,7 +513,8 @@ def jitter(p: dict, seed: int) -> dict:
     return q
 
 
-def synth_command(out: Optional[Path] = None, seed: int = 0) -> tuple[Path, Motion]:
+def synth_command(out: Optional[Path] = None, seed: int = 0, *, robot: RobotCfg, ball, ball_radius: float,
+                  tau_kick: int) -> tuple[Path, Motion]:
     """``robonaldo motion synth``: synthesize and save (default: the packaged ``data/synth_kick.npz``)."""
-    motion = synthesize(seed=seed)
+    motion = synthesize(seed=seed, robot=robot, ball=ball, ball_radius=ball_radius, tau_kick=tau_kick)
     return motion.save(out if out is not None else shipped_path()), motion
