@@ -27,7 +27,7 @@ import pandas as pd
 import torch
 
 from robonaldo import jsonio, runs
-from robonaldo.config import Config
+from robonaldo.config import Config, TermCfg
 from robonaldo.experiments import describe_chain, missing_features
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
@@ -83,8 +83,13 @@ def load_policy(env, cfg: Config, ckpt: Path):
     return runner.get_inference_policy(cfg.device)
 
 
+# what a policy was trained with and is evaluated with: its stage, motion, network, inputs and terminations
+POLICY_GROUPS = ("stage", "motion", "method", "ablation", "robot", "observation", "termination")
+
+
 def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
-    """The user's config with the checkpoint's stage and motion (what the policy was trained on)."""
+    """The user's config with the checkpoint's ``POLICY_GROUPS`` (what the policy was trained on); the regime,
+    episodes, seeds and domain randomization stay the user's."""
     from omegaconf import OmegaConf
 
     if not ckpt.exists():
@@ -92,10 +97,16 @@ def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
     saved = runs.load_infos(ckpt).get("config")
     if saved is None:
         raise EvalError(f"{ckpt} carries no config; it was not written by robonaldo train")
-    base = OmegaConf.structured(Config)
-    stage = OmegaConf.to_object(OmegaConf.merge(base.stage, saved["stage"]))
-    motion = OmegaConf.to_object(OmegaConf.merge(base.motion, saved["motion"]))
-    return dataclasses.replace(cfg, stage=stage, motion=motion)
+    missing = [g for g in POLICY_GROUPS if g not in saved]
+    if missing:
+        raise EvalError(f"{ckpt} records no {missing} config (written by an older robonaldo); retrain it")
+    node = OmegaConf.structured(cfg)
+    for g in POLICY_GROUPS:  # replaced whole: a table keeps exactly the checkpoint's terms
+        if isinstance(getattr(cfg, g), dict):  # a term table (termination)
+            node[g] = {k: OmegaConf.merge(OmegaConf.structured(TermCfg), v) for k, v in saved[g].items()}
+        else:
+            node[g] = OmegaConf.merge(OmegaConf.structured(type(getattr(cfg, g))), saved[g])
+    return OmegaConf.to_object(node)
 
 
 def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:

@@ -93,3 +93,24 @@ def test_summary_is_in_percent_and_means():
     assert s["success_05"] == 50.0 and s["success_10"] == 100.0 and s["alive"] == 50.0
     assert s["shot_error"] == pytest.approx(0.6) and s["peak_speed"] == 11.0
     assert s["direction_cos"] == pytest.approx(0.9) and s["failures"] == {"ok": 1, "fell": 1}
+
+
+def test_eval_takes_the_policy_groups_from_the_checkpoint(tmp_path, cfg):
+    """The network, observation and termination tables a policy was trained with come from its checkpoint, so
+    a checkpoint of another network size or table evaluates without repeating the training overrides."""
+    import dataclasses
+
+    import torch
+
+    from robonaldo.evaluation import checkpoint_config
+    from robonaldo.train import asdict_safe
+
+    ppo = dataclasses.replace(cfg.method.ppo, actor_hidden_dims=[32], critic_hidden_dims=[16])
+    trained = dataclasses.replace(cfg, method=dataclasses.replace(cfg.method, ppo=ppo),
+                                  termination={k: v for k, v in cfg.termination.items() if k != "anchor_orientation"})
+    path = tmp_path / "model_0.pt"
+    torch.save({"infos": {"config": asdict_safe(trained)}}, path)
+    got = checkpoint_config(path, dataclasses.replace(cfg, seed=5))
+    assert got.method.ppo.actor_hidden_dims == [32] and got.method.ppo.critic_hidden_dims == [16]
+    assert sorted(got.termination) == ["anchor_height", "end_effector_height"]
+    assert got.seed == 5 and got.regime == cfg.regime
