@@ -25,6 +25,8 @@ def main() -> None:
     ap.add_argument("--num-envs", type=int, default=256)
     ap.add_argument("--out", type=Path, default=Path("outputs/learning_curve"))
     ap.add_argument("--runs-root", type=Path, default=Path("outputs/train"), help="train.runs_root of the run")
+    ap.add_argument("--baseline", type=Path, default=BASELINE, help="an earlier curve's CSV, plotted beside")
+    ap.add_argument("--eval-episodes", type=int, default=0, help="then evaluate the final checkpoint (free kick)")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -42,38 +44,89 @@ def main() -> None:
         proc.wait(timeout=300)
     if not (run_dir / "progress.jsonl").exists():
         raise SystemExit(f"the run wrote no progress (see {args.out / 'train_stdout.log'}): {run_dir}")
-    write_curve(run_dir / "progress.jsonl", args.out, args.num_envs, args.minutes)
+    summary = write_curve(run_dir / "progress.jsonl", args.out, args.num_envs, args.minutes, args.baseline)
+    if args.eval_episodes:
+        summary["eval"] = evaluate(run_dir, args.out, args.eval_episodes, args.num_envs, args.overrides)
+        (args.out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False))
 
 
-def write_curve(progress: Path, out: Path, num_envs: int, minutes: float) -> None:
+def evaluate(run_dir: Path, out: Path, episodes: int, num_envs: int, overrides: list[str]) -> dict:
+    """``robonaldo eval`` of the run's newest checkpoint in the free-kick regime; its summary.json."""
+    ckpt = max(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    eval_dir = out / "eval"
+    cmd = [sys.executable, "-m", "robonaldo.cli", "eval", f"checkpoint={ckpt}", "regime=free_kick",
+           f"eval.episodes={episodes}", f"env.num_envs={min(num_envs, episodes)}", f"hydra.run.dir={eval_dir}",
+           *[o for o in overrides if o.startswith(("sim.", "method.ppo."))]]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"eval failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
+    result = json.loads((eval_dir / "summary.json").read_text())
+    print(json.dumps({k: result.get(k) for k in ("episodes", "alive", "contact", "shot_error")}, indent=1))
+    return result
+
+
+BASELINE = Path(__file__).resolve().parents[1] / "docs" / "learning_curve_stage1_cpu.csv"
+BASELINE_STEPS_PER_ITERATION = 256 * 24   # the baseline's 256 worlds x 24 steps
+
+
+def write_curve(progress: Path, out: Path, num_envs: int, minutes: float, baseline: Path | None = None,
+                steps_per_env: int = 24) -> dict:
+    """CSV, PNG (episode length, tracking reward per term, action std, learning rate, KL; ``baseline``'s curve
+    beside where it has the column) and summary.json of a run's progress.jsonl."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    rows = [json.loads(l) for l in progress.read_text().splitlines() if l.strip()]
+    rows = [json.loads(line) for line in progress.read_text().splitlines() if line.strip()]
     df = pd.DataFrame(rows).apply(pd.to_numeric)  # null (no episode ended yet) -> NaN
+    df["minutes"] = _elapsed_minutes(df, num_envs * steps_per_env)
     df.to_csv(out / "learning_curve.csv", index=False)
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    ax[0].plot(df.iteration + 1, df.mean_episode_length)
-    ax[0].set(xlabel="PPO iteration", ylabel="mean episode length (steps)", title="Stage 1: episode length")
-    ax[1].plot(df.iteration + 1, df.tracking_reward, color="tab:orange")
-    ax[1].set(xlabel="PPO iteration", ylabel="tracking reward per second (sum of motion terms)",
-              title="Stage 1: tracking reward")
-    for a in ax:
-        a.grid(alpha=0.3)
-    fig.suptitle(f"robonaldo train stage=1 on CPU: {num_envs} worlds, {minutes:g} min budget, "
-                 f"{len(df)} iterations")
+    base = pd.read_csv(baseline) if baseline is not None and baseline.exists() else None
+    if base is not None:
+        base["minutes"] = _elapsed_minutes(base, BASELINE_STEPS_PER_ITERATION)
+    terms = sorted(c for c in df.columns if c.startswith("reward/motion_"))
+    panels = [("mean_episode_length", "mean episode length (steps)"), ("tracking_reward", "tracking reward per s"),
+              (None, "tracking terms per s"), ("action_std", "action std"), ("learning_rate", "learning rate"),
+              ("mean_kl", "mean KL")]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5))
+    for ax, (col, label) in zip(axes.flat, panels):
+        if col is None:
+            for t in terms:
+                ax.plot(df.minutes, df[t].rolling(10, min_periods=1).mean(), label=t.removeprefix("reward/motion_"))
+            ax.legend(fontsize=7)
+        else:
+            ax.plot(df.minutes, df[col], label="this run", lw=1)
+            if base is not None and col in base:
+                ax.plot(base.minutes, base[col], label="before the audit fixes", lw=1, color="0.6")
+                ax.legend(fontsize=8)
+        if col == "learning_rate":
+            ax.axhline(1e-5, ls=":", color="k", lw=0.8)
+            ax.set_yscale("log")
+        ax.set(xlabel="wall-clock minutes", ylabel=label)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"robonaldo train stage=1 on CPU: {num_envs} worlds, {minutes:g} min budget, {len(df)} iterations "
+                 "(dotted: rsl-rl's learning-rate floor 1e-5)")
     fig.tight_layout()
-    fig.savefig(out / "learning_curve.png", dpi=120)
-    first, last = df.head(5).mean(numeric_only=True), df.tail(5).mean(numeric_only=True)
-    summary = {"iterations": len(df), "episode_length_first5": first.mean_episode_length,
-               "episode_length_last5": last.mean_episode_length, "tracking_first5": first.tracking_reward,
-               "tracking_last5": last.tracking_reward, "env_steps_per_s_median": float(df.env_steps_per_s.median())}
-    summary = {k: (None if v != v else v) for k, v in summary.items()}  # NaN is not JSON
+    fig.savefig(out / "learning_curve.png", dpi=110)
+    first, last = df.head(20).mean(numeric_only=True), df.tail(20).mean(numeric_only=True)
+    summary = {"iterations": len(df), "minutes": float(df.minutes.iloc[-1]),
+               "episode_length_first20": first.mean_episode_length, "episode_length_last20": last.mean_episode_length,
+               "tracking_first20": first.tracking_reward, "tracking_last20": last.tracking_reward,
+               "learning_rate_last20": last.get("learning_rate"), "mean_kl_last20": last.get("mean_kl"),
+               "action_std_last20": last.action_std, "env_steps_per_s_median": float(df.env_steps_per_s.median())}
+    summary = {k: (None if v is None or v != v else float(v)) for k, v in summary.items()}  # NaN is not JSON
     (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False))
     print(json.dumps(summary, indent=2))
+    return summary
+
+
+def _elapsed_minutes(df, steps_per_iteration: int):
+    """Wall-clock minutes at each iteration: the recorded ``elapsed_s``, else summed from env steps per second."""
+    if "elapsed_s" in df:
+        return df.elapsed_s / 60.0
+    return (steps_per_iteration / df.env_steps_per_s).cumsum() / 60.0
 
 
 if __name__ == "__main__":

@@ -57,6 +57,7 @@ class ProgressLogger(Logger):
     def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, **kwargs):
         super().__init__(*args, **kwargs)
         self.tracking_keys = [f"/Episode_Reward/{name}" for name in tracking_terms]
+        self.kl_means: list[torch.Tensor] = []   # filled by the runner during the update
         self.steps_per_iteration = steps_per_iteration
         self.history: list[dict] = []
         self.start = time.time()
@@ -79,13 +80,19 @@ class ProgressLogger(Logger):
         tracking = sum(mean(key) for key in self.tracking_keys)
         ep_len = float(torch.tensor(list(self.lenbuffer)).mean()) if self.lenbuffer else math.nan
         left = (time.time() - self.start) / max(it - kw["start_it"] + 1, 1) * (total - it - 1)
+        kl = float(torch.stack(self.kl_means).mean()) if self.kl_means else math.nan
+        self.kl_means.clear()
+        losses = {f"loss_{k}": float(v) for k, v in kw["loss_dict"].items()}
+        terms = {k.removeprefix("/Episode_Reward/"): mean(k) for k in sorted({k for e in episodes for k in e})
+                 if k.startswith("/Episode_Reward/")}
         row = {"iteration": it, "env_steps_per_s": self.steps_per_iteration / (kw["collect_time"] + kw["learn_time"]),
                "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("/Metrics/contact_rate"),
-               "action_std": float(kw["action_std"].detach().mean())}
+               "action_std": float(kw["action_std"].detach().mean()), "learning_rate": float(kw["learning_rate"]),
+               "mean_kl": kl, "elapsed_s": time.time() - self.start, **losses, **{f"reward/{k}": v for k, v in terms.items()}}
         self.history.append(row)
         print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} env steps/s | ep len {_fmt(ep_len, '.1f')} | "
               f"tracking {_fmt(tracking, '.3f')} | contact {_fmt(row['contact_rate'], '.2f')} | "
-              f"left {left / 60:.1f} min", flush=True)
+              f"lr {row['learning_rate']:.1e} | kl {_fmt(kl, '.4f')} | left {left / 60:.1f} min", flush=True)
         if self.log_dir:
             with open(Path(self.log_dir) / "rsl_rl.log", "a") as f:
                 f.write(block.getvalue())
@@ -104,6 +111,7 @@ class RoboNaldoRunner(OnPolicyRunner):
                  tracking_terms: list[str]):
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
         self.infos = infos
+        self._record_kl()
         self.logger = ProgressLogger(
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
@@ -112,6 +120,18 @@ class RoboNaldoRunner(OnPolicyRunner):
 
     def save(self, path: str, infos: dict | None = None) -> None:
         super().save(path, {**self.infos, **(infos or {})})
+
+    def _record_kl(self) -> None:
+        """The mean KL of each minibatch that PPO's adaptive learning rate sees (rsl-rl does not report it)."""
+        actor = self.alg.actor
+        kl_of = actor.get_kl_divergence
+
+        def recorded(*args, **kwargs):
+            kl = kl_of(*args, **kwargs)
+            self.logger.kl_means.append(kl.detach().mean())
+            return kl
+
+        actor.get_kl_divergence = recorded
 
 
 class Interrupted(Exception):
