@@ -10,6 +10,7 @@ rollout threads and torch threads (``bench.scaling``), and resident memory per w
 from __future__ import annotations
 
 import contextlib
+import os
 import dataclasses
 import io
 import statistics
@@ -185,7 +186,7 @@ def _scaling(cfg: Config) -> list[dict]:
                 times = _env_times(c, n, steps)
                 out.append({"num_envs": n, "rollout_threads": nthread, "torch_threads": tthreads,
                             **_row(times, n * steps, cfg.sim.decimation)})
-    torch.set_num_threads(cfg.sim.torch_threads)
+    torch.set_num_threads(cfg.sim.torch_threads if cfg.sim.torch_threads > 0 else (os.cpu_count() or 1))
     return out
 
 
@@ -238,8 +239,6 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
 
 
 def make_backend_threads(cfg: Config) -> int:
-    import os
-
     return cfg.sim.nthread if cfg.sim.nthread > 0 else (os.cpu_count() or 1)
 
 

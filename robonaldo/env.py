@@ -10,6 +10,7 @@ advance the reference -> interval events -> resets -> observations. All state is
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Callable
 
@@ -84,8 +85,8 @@ class SoccerEnv:
         self.evaluation = evaluation
         self.num_envs = n = num_envs or cfg.env.num_envs
         self.device = torch.device(device or cfg.device)
-        if self.device.type == "cpu" and cfg.sim.torch_threads > 0:
-            torch.set_num_threads(cfg.sim.torch_threads)
+        if self.device.type == "cpu":
+            torch.set_num_threads(cfg.sim.torch_threads if cfg.sim.torch_threads > 0 else (os.cpu_count() or 1))
         self.gen = torch.Generator(device=self.device).manual_seed(cfg.seed)
         torch.manual_seed(cfg.seed)
         self.scene = build_scene(cfg.robot, cfg.scene, cfg.sim)

@@ -45,7 +45,7 @@ class Motion:
     source: str = ""
     strike_frame: int = -1
     tau_kick: int = -1
-    kick_foot: str = "right_ankle_roll_link"
+    kick_foot: str = field(default_factory=lambda: _default_kick_foot())
     ball_nominal: Optional[np.ndarray] = None  # [3] m, motion frame; None: not derived yet
     ball_radius: Optional[float] = None        # m, the ball ``ball_nominal`` was derived for
     ball_nominal_derived: bool = False         # True: the file had no ball_nominal, it was derived on load
@@ -125,7 +125,7 @@ class Motion:
                 "source": str(z["source"]) if "source" in z.files else "",
                 "strike_frame": int(z["strike_frame"]) if "strike_frame" in z.files else -1,
                 "tau_kick": int(z["tau_kick"]) if "tau_kick" in z.files else -1,
-                "kick_foot": str(z["kick_foot"]) if "kick_foot" in z.files else "right_ankle_roll_link",
+                "kick_foot": str(z["kick_foot"]) if "kick_foot" in z.files else _default_kick_foot(),
             }
             stored = "ball_nominal" in z.files and "ball_radius" in z.files
             if stored:
@@ -166,3 +166,10 @@ def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
     if np.abs(norms - 1.0).max() > 1e-3:
         frame = int(np.argwhere(np.abs(norms - 1.0) > 1e-3)[0][0])
         raise MotionFormatError(f"{where}: body_quat_w is not unit-norm (first at frame {frame}); quaternions are wxyz")
+
+
+def _default_kick_foot() -> str:
+    """The packaged robot's kick foot (conf/robot/g1.yaml), for motions that do not name one."""
+    from robonaldo.config import default_robot
+
+    return default_robot().kick_foot

@@ -20,6 +20,7 @@ from typing import Optional
 
 import numpy as np
 
+from robonaldo.config import default_robot
 from robonaldo.motion.checks import joint_range_excess, peak_kick_foot_speed, set_ball_nominal
 from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, validate_arrays
 from robonaldo.motion.kinematics import motion_from_trajectory, quat_conj, quat_mul
@@ -29,7 +30,6 @@ ORDERS = ("isaaclab", "mujoco")
 CSV_COLUMNS = 3 + 4 + len(joint_names())
 FK_TOLERANCE_M = 0.01  # FK vs file body positions; a wrong joint order gives decimetres
 CSV_FPS = 30.0  # default input rate of a retargeted CSV (csv_to_npz, beyondmimic-in-mjlab section 10)
-ROOT_BODY = "pelvis"
 
 
 # --- orders -------------------------------------------------------------------------------------------
@@ -233,8 +233,6 @@ def packaged_scene():
 def soft_limit_figures(motion: Motion, factor: Optional[float]) -> dict:
     """The ``ImportReport`` soft-limit fields for ``factor`` (default: the packaged robot's
     soft_joint_limit_factor; the CLI passes conf's)."""
-    from robonaldo.config import default_robot
-
     factor = default_robot().soft_joint_limit_factor if factor is None else factor
     excess = joint_range_excess(motion, factor=factor)
     worst = int(excess.max(0).argmax())
@@ -252,7 +250,7 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
     jperm, bperm = mujoco_from(order)
     src = read_official_npz(path)
     body_pos, body_quat = src["body_pos_w"][:, bperm], src["body_quat_w"][:, bperm]
-    root = body_names().index(ROOT_BODY)
+    root = body_names().index(default_robot().root_body)
     motion, yaw, origin, peak = motion_from_root_and_joints(
         body_pos[:, root], body_quat[:, root], src["joint_pos"][:, jperm], source=source or path.name,
         tau_kick=tau_kick, kick_foot=kick_foot, ball_radius=ball_radius)

@@ -62,8 +62,11 @@ def angular_velocity_fd(quat: np.ndarray, dt: float) -> np.ndarray:
 
 def motion_from_trajectory(root_pos: np.ndarray, root_quat: np.ndarray, joint_pos: np.ndarray, *,
                            fps: float = FPS, source: str = "", strike_frame: int = -1, tau_kick: int = -1,
-                           kick_foot: str = "right_ankle_roll_link") -> Motion:
-    """Root pose [T,3]/[T,4] (wxyz) and MuJoCo-order joint angles [T,29] -> a full ``Motion``."""
+                           kick_foot: str | None = None) -> Motion:
+    """Root pose [T,3]/[T,4] (wxyz) and MuJoCo-order joint angles [T,29] -> a full ``Motion`` (``kick_foot``
+    None: the packaged robot's)."""
+    from robonaldo.config import default_robot
+
     m = g1_model()
     d = mujoco.MjData(m)
     dt = 1.0 / fps
@@ -89,5 +92,6 @@ def motion_from_trajectory(root_pos: np.ndarray, root_quat: np.ndarray, joint_po
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, b, vel, 0)
             out["body_ang_vel_w"][t, i], out["body_lin_vel_w"][t, i] = vel[:3], vel[3:]
     return Motion(joint_pos=joint_pos, joint_vel=joint_vel, fps=fps, source=source, strike_frame=strike_frame,
-                  tau_kick=tau_kick, kick_foot=kick_foot, joint_names=joint_names(), body_names=body_names(),
+                  tau_kick=tau_kick, kick_foot=kick_foot or default_robot().kick_foot,
+                  joint_names=joint_names(), body_names=body_names(),
                   **out).validate(source or "trajectory")
