@@ -93,16 +93,31 @@ def _make_env(cfg: Config, n: int):
     return SoccerEnv(cfg, num_envs=n)
 
 
-def _env_times(cfg: Config, n: int, steps: int) -> list[float]:
-    """``steps`` full environment steps with zero actions (observations, rewards, terminations, resets)."""
+def _env_times(cfg: Config, n: int, steps: int, physics: list | None = None) -> list[float]:
+    """``steps`` full environment steps with zero actions (observations, rewards, terminations, resets).
+    ``physics``: filled with the seconds spent in the backend's step during each repeat."""
     env = _make_env(cfg, n)
     actions = torch.zeros(n, env.num_actions)
+    inside = [0.0]
+    step = env.backend.step
+
+    def timed_step(ctrl):
+        t0 = time.perf_counter()
+        step(ctrl)
+        inside[0] += time.perf_counter() - t0
+
+    env.backend.step = timed_step
 
     def run():
+        inside[0] = 0.0
         for _ in range(steps):
             env.step(actions)
+        if physics is not None:
+            physics.append(inside[0])
 
     run()
+    if physics is not None:
+        physics.clear()
     times = _times(run, cfg.bench.repeats)
     env.close()
     return times
@@ -161,17 +176,17 @@ def _busy_core():
 def _rss_per_world(cfg: Config, sizes=(64, 512)) -> dict:
     """Peak resident memory of a fresh process that builds the environment and steps it, at two world counts;
     the slope is the memory per world."""
-    code = ("import resource, sys, torch; from robonaldo.compose import compose_config; from robonaldo.env import SoccerEnv; "
+    code = ("import re, sys, torch; from robonaldo.compose import compose_config; from robonaldo.env import SoccerEnv; "
             "cfg = compose_config(sys.argv[2:]); env = SoccerEnv(cfg, num_envs=int(sys.argv[1])); "
             "[env.step(torch.zeros(env.num_envs, env.num_actions)) for _ in range(5)]; "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+            "print(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1))")
     overrides = [f"seed={cfg.seed}", f"motion={cfg.motion.name}"]
     rss = {}
     for n in sizes:
         r = subprocess.run([sys.executable, "-c", code, str(n), *overrides], capture_output=True, text=True, timeout=600)
         if r.returncode != 0:
             return {"error": r.stderr[-500:]}
-        rss[n] = int(r.stdout.strip().splitlines()[-1]) / 1024.0  # MiB (Linux ru_maxrss is in KiB)
+        rss[n] = int(r.stdout.strip().splitlines()[-1]) / 1024.0  # MiB: the process's own peak (VmHWM, KiB)
     lo, hi = sizes
     return {"rss_mib": rss, "mib_per_world": (rss[hi] - rss[lo]) / (hi - lo)}
 
@@ -198,7 +213,11 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
         t_raw, t_backend = _raw_and_backend(cfg, n, steps)
         rows["raw_rollout" + suffix] = _row(t_raw, n * steps, k)
         rows["backend_step" + suffix] = _row(t_backend, n * steps, k)
-        rows["env_step" + suffix] = _row(_env_times(cfg, n, steps), n * steps, k)
+        physics: list[float] = []
+        env_times = _env_times(cfg, n, steps, physics)
+        rows["env_step" + suffix] = _row(env_times, n * steps, k)
+        # the env's own physics differs from the backend row's (robots fall, worlds reset): its share of the step
+        rows["env_step" + suffix]["physics_share"] = statistics.median(p / t for p, t in zip(physics, env_times))
 
     layers()
     ppo = _ppo_times(cfg, n)
@@ -217,7 +236,9 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
     ratios = {"backend_step / raw_rollout": rows["backend_step"]["env_steps_per_s"] / raw,
               "env_step / backend_step": rows["env_step"]["env_steps_per_s"] / rows["backend_step"]["env_steps_per_s"],
               "inference / ppo_iteration": breakdown["inference"]["share_of_iteration"]}
+    ratios["env_step: physics share of the step"] = rows["env_step"]["physics_share"]
     if cfg.bench.busy:
+        ratios["env_step: physics share of the step (busy core)"] = rows["env_step (busy core)"]["physics_share"]
         ratios["env_step / backend_step (busy core)"] = (rows["env_step (busy core)"]["env_steps_per_s"]
                                                         / rows["backend_step (busy core)"]["env_steps_per_s"])
     result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": make_backend_threads(cfg),

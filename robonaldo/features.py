@@ -40,7 +40,23 @@ def missing_features(cfg: "Config") -> list[str]:
         missing.append("stage.w_motion_loco (Stage-3 locomotion mode)")
     if not cfg.method.use_reference:
         missing.append("method.use_reference=false (observations without the reference cue)")
-    return missing
+    return missing + experiment_mismatch(cfg)
+
+
+def experiment_mismatch(cfg: "Config") -> list[str]:
+    """What an ``experiment=<row>`` needs that the code lacks, or that the composed config does not carry: the
+    config must train or evaluate one step of the row's chain (its stage, method and ablation)."""
+    from robonaldo.experiments import chain_key, describe_chain, missing_features as chain_missing
+
+    exp = cfg.experiment
+    if exp.row == "none":
+        return []
+    out = [f"experiment={exp.row} needs {m}" for m in chain_missing(exp.chain)]
+    step = (cfg.stage.id, cfg.method.name, cfg.ablation.name)
+    if not out and step not in chain_key(exp.chain):
+        out.append(f"experiment={exp.row} is {describe_chain(exp.chain)}, but this config is stage {step[0]} with "
+                   f"method {step[1]} and ablation {step[2]}")
+    return out
 
 
 def require_implemented(cfg: "Config") -> None:

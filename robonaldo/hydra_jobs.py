@@ -34,8 +34,9 @@ def bench_job(cfg: DictConfig) -> None:
 
 
 def train_job(cfg: DictConfig) -> None:
+    from robonaldo.features import NotImplementedFeature
     from robonaldo.runs import CheckpointMismatch, LineageError
-    from robonaldo.train import NotImplementedFeature, train
+    from robonaldo.train import train
 
     config = typed(cfg)
     try:
@@ -47,12 +48,13 @@ def train_job(cfg: DictConfig) -> None:
 
 def eval_job(cfg: DictConfig) -> None:
     from robonaldo.evaluation import EvalError, run_eval
+    from robonaldo.features import NotImplementedFeature
     from robonaldo.motion.format import MotionFormatError
     from robonaldo.runs import CheckpointMismatch, LineageError
 
     config = typed(cfg)
     try:
         run_eval(config, run_dir())
-    except (EvalError, CheckpointMismatch, LineageError, MotionFormatError) as e:
+    except (EvalError, CheckpointMismatch, LineageError, MotionFormatError, NotImplementedFeature) as e:
         print(f"robonaldo eval: {e}", file=sys.stderr)
         raise SystemExit(1) from None

@@ -22,11 +22,7 @@ from rsl_rl.utils.logger import Logger
 
 from robonaldo import jsonio, runs
 from robonaldo.config import Config
-from robonaldo.experiments import missing_features
-
-
-class NotImplementedFeature(RuntimeError):
-    """The config asks for a stage, method or ablation the code does not implement."""
+from robonaldo.features import require_implemented
 
 
 def train_cfg_dict(cfg: Config) -> dict:
@@ -138,18 +134,11 @@ class Interrupted(Exception):
     pass
 
 
-def check_implemented(cfg: Config) -> None:
-    missing = missing_features([{"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name}])
-    if missing:
-        raise NotImplementedFeature(f"{', '.join(missing)} is not implemented yet; training it would train "
-                                    "something else under its name (implemented: robonaldo.experiments)")
-
-
 def train(cfg: Config, run_dir: Path) -> Path:
     """Train one stage in ``run_dir``; returns the final checkpoint path."""
     from robonaldo.env import SoccerEnv
 
-    check_implemented(cfg)
+    require_implemented(cfg)  # before anything is resolved or written
     started = time.time()
     root = Path(cfg.train.runs_root)
     rid = runs.run_id(run_dir, root)

@@ -144,6 +144,43 @@ def test_every_group_option_builds_and_every_key_is_read(group, option):
     assert not unread, f"{group}={option}: config keys that nothing reads: {unread}"
 
 
+def experiment_rows() -> list[str]:
+    root = resources.files("robonaldo.conf").joinpath("experiment")
+    return sorted(f.name[:-5] for f in root.iterdir() if f.name.endswith(".yaml") and f.name != "none.yaml")
+
+
+@pytest.mark.parametrize("row", experiment_rows())
+def test_every_experiment_row_builds_its_last_stage_or_is_refused_by_name(row):
+    """An implemented row's last chain step builds and every key is read; any other row is refused, naming
+    the stage, method or ablation it needs (never trained as RoboNaldo under its name)."""
+    from robonaldo.compose import compose_config
+    from robonaldo.experiments import missing_features
+
+    cfg = compose_config([f"experiment={row}"])
+    last = cfg.experiment.chain[-1]
+    seen: set = interpolated()
+    missing = missing_features(cfg.experiment.chain)
+    if missing:
+        with pytest.raises(NotImplementedFeature) as e:
+            build_and_step(cfg, seen)
+        assert all(m in str(e.value) for m in missing)
+        return
+    cfg = compose_config([f"experiment={row}", f"stage={last.stage}"])
+    build_and_step(cfg, seen)
+    unread = [p for p in leaves(cfg) if p not in seen and not any(p.startswith(k) for k in READ_ELSEWHERE)]
+    assert not unread, f"experiment={row}: config keys that nothing reads: {unread}"
+
+
+def test_an_experiment_the_config_does_not_carry_is_refused(cfg):
+    from robonaldo.compose import compose_config
+    from robonaldo.env import SoccerEnv
+
+    with pytest.raises(NotImplementedFeature, match="experiment=stage0_to_2 is S2, but this config is stage 1"):
+        SoccerEnv(compose_config(["experiment=stage0_to_2", "stage=1"]), num_envs=1)
+    with pytest.raises(NotImplementedFeature, match="experiment=amp_free_kick needs method amp"):
+        SoccerEnv(compose_config(["experiment=amp_free_kick", "stage=2"]), num_envs=1)
+
+
 def test_a_configured_but_unbuilt_feature_is_refused_by_name(cfg):
     from robonaldo.env import SoccerEnv
 

@@ -138,7 +138,7 @@ def test_stage2_from_scratch_and_unimplemented_stage(in_tmp):
     rec = newest(run_records(in_tmp), stage=2)
     assert rec["parent"] is None and [c["stage"] for c in rec["chain"]] == [2]
     r = train("stage=3")
-    assert r.exit_code == 1 and "stage 3 is not implemented yet" in r.output
+    assert r.exit_code == 1 and "not implemented yet: stage=3" in r.output and "stage.planner" in r.output
 
 
 def test_train_with_another_seed_does_not_resume_the_first(in_tmp):
