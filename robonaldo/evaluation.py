@@ -72,13 +72,11 @@ def summarize(df: pd.DataFrame) -> dict:
 
 
 def load_policy(env, cfg: Config, ckpt: Path):
-    from rsl_rl.runners import OnPolicyRunner
-
-    from robonaldo.train import train_cfg_dict
+    from robonaldo.train import RoboNaldoRunner, train_cfg_dict
 
     runs.check_compatible(runs.load_infos(ckpt), runs.checkpoint_signature(cfg, env), ckpt)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the networks
-        runner = OnPolicyRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device)
+        runner = RoboNaldoRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device)
         runner.load(str(ckpt))
     return runner.get_inference_policy(cfg.device)
 
@@ -161,7 +159,7 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
         env.close()
     rec = {k: np.concatenate(v) for k, v in records.items()}
     df = episode_table(rec, cfg)
-    df.to_parquet(run_dir / "episodes.parquet", index=False)
+    jsonio.write_bytes(run_dir / "episodes.parquet", df.to_parquet(index=False))  # atomic
     # lineage: what the checkpoint is (its chain from the root), which places the result in report's rows
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
                "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage, **summarize(df)}

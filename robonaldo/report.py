@@ -10,6 +10,7 @@ lineages); the episodes of several eval seeds of one checkpoint are pooled into 
 from __future__ import annotations
 
 import glob
+import io
 import json
 import re
 import shutil
@@ -278,7 +279,9 @@ def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path
     fig.suptitle(f"{title}: {len(episodes)} episodes")
     paths = [out_base.with_suffix(".png"), out_base.with_suffix(".pdf")]
     for p in paths:
-        fig.savefig(p, dpi=130)
+        buf = io.BytesIO()
+        fig.savefig(buf, dpi=130, format=p.suffix[1:])
+        jsonio.write_bytes(p, buf.getvalue())
     plt.close(fig)
     return paths
 
@@ -365,10 +368,10 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     placement = place(results)
     agg = aggregate(placement.groups)
     tex_table, missing = table1(agg)
-    (out / "table1.tex").write_text(tex_table)
-    agg.to_csv(out / "table1.csv")
+    jsonio.write_text(out / "table1.tex", tex_table)
+    jsonio.write_text(out / "table1.csv", agg.to_csv())
     comp = comparison(agg)
-    comp.to_csv(out / "paper_comparison.csv", index=False)
+    jsonio.write_text(out / "paper_comparison.csv", comp.to_csv(index=False))
     figures = []
     for name, group in placement.groups.items():
         eps = pd.concat([load_episodes(r) for r in group], ignore_index=True)
@@ -379,7 +382,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     else:
         eps = pd.concat([load_episodes(r) for r in results], ignore_index=True)
         rw = real_world_table(eps, settings.launch_speed, target_area[0])
-    rw.to_csv(out / "real_world_format.csv")
+    jsonio.write_text(out / "real_world_format.csv", rw.to_csv())
     rw_cols = {"n_total": r"$n_\text{total}$", "n_valid": r"$n_\text{valid}$", "success_05": r"0.5m suc. (\%)",
                "success_10": r"1.0m suc. (\%)", "shot_error": "Shot err. (m)", "speed": r"$v_\text{ball}$ (m/s)",
                "contact": r"Contact (\%)", "alive": r"Alive (\%)"}
@@ -390,7 +393,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
         hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
     doc = PREAMBLE + tex_table + "\n" + comp_tex.replace("_", r"\_") + "\n" + rw_tex.replace("±", r"$\pm$") + "\n" \
         + related + "\n\\end{document}\n"
-    (out / "report.tex").write_text(doc)
+    jsonio.write_text(out / "report.tex", doc)
     compiled = compile_pdf(out / "report.tex")
     with_results = [r.row for r in table_rows() if r.row in placement.rows]
     result = {"runs": len(results), "rows_with_results": with_results, "rows_missing": missing,

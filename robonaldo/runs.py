@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -38,6 +39,10 @@ class CheckpointMismatch(RuntimeError):
 
 class LineageError(RuntimeError):
     """No run, or more than one, fits what was asked (``init_from_stage``, ``resume``, an experiment row)."""
+
+
+class UnsafeCheckpoint(RuntimeError):
+    """A checkpoint that cannot be read as tensors and plain data: torn, altered, or carrying pickled code."""
 
 
 # --- checkpoints ---------------------------------------------------------------------------------------
@@ -61,11 +66,64 @@ def check_compatible(infos: dict | None, signature: dict, path: Path) -> None:
                                  "use a checkpoint of this config or change the overrides")
 
 
-def load_infos(path: Path) -> dict:
-    """The ``infos`` a checkpoint was saved with (config, signature, lineage)."""
+HASH_SUFFIX = ".sha256"
+
+
+def save_checkpoint(obj: dict, path: Path) -> Path:
+    """Write a checkpoint atomically: to a temporary file in the same folder, flushed to disk, then renamed; its
+    sha256 is recorded beside it (``<path>.sha256``, also atomic). A kill leaves the previous checkpoints intact
+    and at worst a temporary file or a checkpoint without its hash (which resolution skips)."""
     import torch
 
-    return torch.load(path, weights_only=False, map_location="cpu").get("infos") or {}
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.partial")
+    try:
+        with open(tmp, "wb") as f:
+            torch.save(obj, f)
+            f.flush()
+            os.fsync(f.fileno())
+        digest = jsonio.sha256_of(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    jsonio.write_text(path.with_name(path.name + HASH_SUFFIX), digest + "\n")
+    return path
+
+
+def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
+    """Read a checkpoint as tensors and plain data only (``weights_only=True``): loading never runs code.
+    A file that needs pickled objects, or that is torn, is refused (``UnsafeCheckpoint``)."""
+    import pickle
+
+    import torch
+
+    try:
+        return torch.load(path, weights_only=True, map_location=map_location)
+    except pickle.UnpicklingError as e:
+        raise UnsafeCheckpoint(f"{path} holds more than tensors and plain data (it needs pickled objects: "
+                               f"{str(e).splitlines()[0][:200]}); refusing to load it, since that could run code. "
+                               "Checkpoints of robonaldo train hold only tensors and plain data") from None
+    except (RuntimeError, EOFError, OSError) as e:
+        raise UnsafeCheckpoint(f"{path} cannot be read ({type(e).__name__}: {str(e).splitlines()[0][:200]}): "
+                               "a torn or damaged file") from None
+
+
+def checkpoint_problem(path: Path) -> Optional[str]:
+    """Why ``path`` is not a usable checkpoint (no recorded hash, hash mismatch), or None when it is. Loading
+    itself is checked by ``load_checkpoint`` when it is used."""
+    path = Path(path)
+    record = path.with_name(path.name + HASH_SUFFIX)
+    if not record.is_file():
+        return "no recorded sha256 (a write that did not finish, or a file from elsewhere)"
+    expected = record.read_text().strip()
+    if jsonio.sha256_of(path) != expected:
+        return "its sha256 does not match the recorded one (torn or altered)"
+    return None
+
+
+def load_infos(path: Path) -> dict:
+    """The ``infos`` a checkpoint was saved with (config, signature, lineage), read safely."""
+    return load_checkpoint(path).get("infos") or {}
 
 
 def checkpoint_lineage(path: Path) -> dict | None:
@@ -81,6 +139,15 @@ def checkpoint_iteration(path: Path) -> int:
 def checkpoints(run_dir: Path) -> list[Path]:
     """The run's checkpoints, oldest iteration first."""
     return sorted(Path(run_dir).glob("model_*.pt"), key=checkpoint_iteration)
+
+
+def good_checkpoints(run_dir: Path) -> tuple[list[Path], list[tuple[Path, str]]]:
+    """The run's checkpoints whose recorded hash matches, oldest first, and the skipped ones with the reason."""
+    good, skipped = [], []
+    for ckpt in checkpoints(run_dir):
+        problem = checkpoint_problem(ckpt)
+        (skipped.append((ckpt, problem)) if problem else good.append(ckpt))
+    return good, skipped
 
 
 # --- run records ---------------------------------------------------------------------------------------
@@ -148,7 +215,12 @@ class Run:
 
     @property
     def checkpoints(self) -> list[Path]:
-        return checkpoints(self.dir)
+        """The usable checkpoints (recorded hash matches), oldest first."""
+        return good_checkpoints(self.dir)[0]
+
+    @property
+    def skipped_checkpoints(self) -> list[tuple[Path, str]]:
+        return good_checkpoints(self.dir)[1]
 
     @property
     def newest_checkpoint(self) -> Optional[Path]:
@@ -250,9 +322,16 @@ def _what(stage: int, cfg: Config) -> str:
             f"motion {cfg.motion.name}, train.experiment {cfg.train.experiment}")
 
 
+def describe_skipped(ref: dict) -> str:
+    """The checkpoints a resolution passed over, and why (empty when none)."""
+    skipped = ref.get("skipped") or []
+    return "".join(f"\n  skipped {Path(p).resolve()}: {why}" for p, why in skipped)
+
+
 def resolve_reference(value: str, root: Path) -> dict:
-    """``init_from=`` / ``checkpoint=``: a checkpoint path, or a run id (its newest checkpoint). Returns
-    ``{run, checkpoint, iteration, lineage}`` (``lineage`` None for a checkpoint without a record)."""
+    """``init_from=`` / ``checkpoint=``: a checkpoint path, or a run id (its newest usable checkpoint). Returns
+    ``{run, checkpoint, iteration, lineage, skipped}`` (``lineage`` None for a checkpoint without a record;
+    ``skipped``: newer checkpoints whose recorded hash did not match, with the reason)."""
     path = Path(value)
     if path.is_file():
         record = checkpoint_lineage(path)
@@ -266,7 +345,7 @@ def resolve_reference(value: str, root: Path) -> dict:
     ckpt = run.newest_checkpoint
     if ckpt is None:
         raise LineageError(f"run {run.id} has no checkpoint yet")
-    return {**run.reference(ckpt), "lineage": checkpoint_lineage(ckpt)}
+    return {**run.reference(ckpt), "lineage": checkpoint_lineage(ckpt), "skipped": run.skipped_checkpoints}
 
 
 def resolve_parent(cfg: Config, root: Path) -> Optional[dict]:
@@ -295,7 +374,7 @@ def resolve_parent(cfg: Config, root: Path) -> Optional[dict]:
             f"stage {cfg.stage.id} starts from a {_what(parent_stage, cfg)}, and {len(found)} fit; pass "
             "init_from=RUN_ID (or a checkpoint PATH) to choose:\n" + "\n".join(_describe(r) for r in found))
     run = found[0]
-    return {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint)}
+    return {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint), "skipped": run.skipped_checkpoints}
 
 
 def resolve_resume(cfg: Config, root: Path) -> tuple[dict, list[Run]]:
@@ -313,7 +392,8 @@ def resolve_resume(cfg: Config, root: Path) -> tuple[dict, list[Run]]:
     if not found:
         raise LineageError(f"resume=true, but {root} has no {_what(cfg.stage.id, cfg)} with a checkpoint")
     run = found[-1]
-    return {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint)}, found[:-1]
+    ref = {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint), "skipped": run.skipped_checkpoints}
+    return ref, found[:-1]
 
 
 def resolve_chain(chain: list, seed: int, motion: str, experiment: str, root: Path, what: str) -> Path:

@@ -100,22 +100,34 @@ def _fmt(x: float, spec: str) -> str:
 
 
 class RoboNaldoRunner(OnPolicyRunner):
-    """rsl-rl's on-policy runner whose every checkpoint carries ``infos`` (config signature, config, lineage)
-    and whose progress is one line per iteration (``ProgressLogger``)."""
+    """rsl-rl's on-policy runner whose every checkpoint carries ``infos`` (config signature, config, lineage),
+    is written atomically with its hash and read back as tensors and plain data only (``runs.save_checkpoint``,
+    ``runs.load_checkpoint``), and whose progress is one line per iteration (``ProgressLogger``)."""
 
-    def __init__(self, env, train_cfg: dict, log_dir: Optional[str], device: str, *, infos: dict,
-                 tracking_terms: list[str]):
+    def __init__(self, env, train_cfg: dict, log_dir: Optional[str], device: str, *, infos: dict | None = None,
+                 tracking_terms: tuple[str, ...] = ()):
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
-        self.infos = infos
+        self.infos = infos or {}
         self._record_kl()
         self.logger = ProgressLogger(
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
-            gpu_global_rank=self.gpu_global_rank, device=self.device, tracking_terms=tracking_terms,
+            gpu_global_rank=self.gpu_global_rank, device=self.device, tracking_terms=list(tracking_terms),
             steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"])
 
     def save(self, path: str, infos: dict | None = None) -> None:
-        super().save(path, {**self.infos, **(infos or {})})
+        saved = self.alg.save()
+        saved["iter"] = self.current_learning_iteration
+        saved["infos"] = {**self.infos, **(infos or {})}
+        runs.save_checkpoint(saved, Path(path))
+        self.logger.save_model(path, self.current_learning_iteration)
+
+    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
+             map_location: str | None = None) -> dict:
+        loaded = runs.load_checkpoint(Path(path), map_location or "cpu")
+        if self.alg.load(loaded, load_cfg, strict):
+            self.current_learning_iteration = loaded["iter"]
+        return loaded["infos"]
 
     def _record_kl(self) -> None:
         """The mean KL of each minibatch that PPO's adaptive learning rate sees (rsl-rl does not report it)."""
@@ -150,7 +162,7 @@ def train(cfg: Config, run_dir: Path) -> Path:
     os.environ.setdefault("WANDB_DIR", str(run_dir))
     torch.manual_seed(cfg.seed)
     env = SoccerEnv(cfg, device=cfg.device)
-    (run_dir / "reward_weights.txt").write_text(env.rewards.table() + "\n")
+    jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")
     jsonio.write(run_dir / "active_terms.json", env.active_terms())
     signature = runs.checkpoint_signature(cfg, env)
     record = runs.lineage(cfg, rid, parent=parent, resumed=resumed)
@@ -167,12 +179,12 @@ def train(cfg: Config, run_dir: Path) -> Path:
         runner.current_learning_iteration += 1
         print(f"resumed from {resumed['checkpoint']} (run {resumed['run']}) at iteration "
               f"{runner.current_learning_iteration}" + (f"; other candidates, older: {', '.join(r.id for r in others)}"
-                                                        if others else ""))
+                                                        if others else "") + runs.describe_skipped(resumed))
     elif parent is not None:
         runs.check_compatible(runs.load_infos(Path(parent["checkpoint"])), signature, parent["checkpoint"])
         runner.load(parent["checkpoint"], load_cfg={"actor": True, "critic": True, "optimizer": False,
                                                     "iteration": False}, strict=True)
-        print(f"initialised from {parent['checkpoint']} (run {parent['run']})")
+        print(f"initialised from {parent['checkpoint']} (run {parent['run']})" + runs.describe_skipped(parent))
     else:
         print("initialised from a random policy")
     runs.write_run(run_dir, record)
