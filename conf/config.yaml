@@ -29,7 +29,7 @@ env:
   episode_length_s: 10.0      # paper appendix "Simulation": 10 s (500 steps)
   max_qvel: 1000.0            # rad/s or m/s: above it (or non-finite) the world is unstable and reset
 eval:
-  episodes: 16384             # section "Setup and metrics": 16,384 held-out episodes
+  episodes: 16384             # section "Setup and metrics": 16,384 held-out episodes, in batches of one per world
   seed_offset: 1000003        # eval seeds = seed + offset, disjoint from training seeds
   success_thresholds: [0.5, 1.0]
   weak_shot_speed: 3.0        # m/s, failure label "weak shot" (not in the paper)

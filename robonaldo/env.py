@@ -274,10 +274,17 @@ class SoccerEnv:
         self._update_reference()
         self.ctrl = self.target_hist[0].clone()
 
+    def reset_all(self, seed: int) -> TensorDict:
+        """Reseed and reset every world (a new evaluation batch starts from the same state on any run)."""
+        self.gen.manual_seed(seed)
+        self._reset(self.all_ids)
+        self._obs = self._compute_obs(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        return self._obs
+
     def episode_records(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
         """What the evaluator needs of finished episodes (read before their reset)."""
         s = self.soccer
-        return {"contacted": s.contacted[ids].clone(), "min_dist_post": s.min_dist_post[ids].clone(),
+        return {"world": ids.clone(), "contacted": s.contacted[ids].clone(), "min_dist_post": s.min_dist_post[ids].clone(),
                 "min_dist_all": s.min_dist_all[ids].clone(), "peak_speed": s.peak_speed_any[ids].clone(),
                 "peak_speed_post": s.peak_speed[ids].clone(), "fell": self.terminated[ids].clone(),
                 "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),

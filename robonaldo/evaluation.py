@@ -128,6 +128,11 @@ def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
 
 
 def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> dict:
+    """Evaluate in batches of one episode per world: each batch reseeds (``seed`` + batch index) and resets every
+    world, and takes each world's first episode, so every episode is an independent draw from the regime (not the
+    shortest ones first) and a batch gives the same episodes on any run. Each batch is written as it ends
+    (``episodes/part-<batch>.parquet``); ``resume=true`` continues the newest unfinished eval of the same
+    checkpoint, regime, seed and size, losing at most the batch in progress."""
     from rich.progress import Progress
 
     from robonaldo.env import SoccerEnv
@@ -138,31 +143,81 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     cfg = dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
     target = cfg.eval.episodes
     n = min(cfg.env.num_envs, target)
+    spec = {"checkpoint": str(ckpt.resolve()), "checkpoint_sha256": jsonio.sha256_of(ckpt), "regime": cfg.regime.name,
+            "seed": cfg.seed, "episodes": target, "num_envs": n}
+    parts = run_dir / "episodes"
+    parts.mkdir(parents=True, exist_ok=True)
+    done = resume_batches(spec, run_dir, parts) if cfg.resume else 0
+    batches = -(-target // n)
     env = SoccerEnv(cfg, num_envs=n, device=cfg.device, evaluation=True)
     try:
         policy = load_policy(env, cfg, ckpt)
-        records: dict[str, list] = {}
-        collected = 0
-        obs = env.get_observations()
         with Progress(transient=False) as bar, torch.inference_mode():
-            task = bar.add_task(f"eval {cfg.regime.name}", total=target)
-            while collected < target:
-                obs, _, _, extras = env.step(policy(obs))
-                eps = extras.get("episodes")
-                if eps:
-                    take = min(target - collected, int(eps["contacted"].numel()))
-                    for k, v in eps.items():
-                        records.setdefault(k, []).append(v[:take].cpu().numpy())
-                    collected += take
-                    bar.update(task, advance=take)
+            task = bar.add_task(f"eval {cfg.regime.name}", total=target, completed=min(done * n, target))
+            for b in range(done, batches):
+                want = min(n, target - b * n)
+                rec = _batch(env, policy, cfg.seed + b, want)
+                jsonio.write_bytes(parts / f"part-{b:05d}.parquet", episode_table(rec, cfg).to_parquet(index=False))
+                jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": b + 1, "batches": batches,
+                                                    "updated": runs.now()})
+                bar.update(task, advance=want)
     finally:
         env.close()
-    rec = {k: np.concatenate(v) for k, v in records.items()}
-    df = episode_table(rec, cfg)
+    df = pd.concat([pd.read_parquet(p) for p in sorted(parts.glob("part-*.parquet"))], ignore_index=True)
     jsonio.write_bytes(run_dir / "episodes.parquet", df.to_parquet(index=False))  # atomic
     # lineage: what the checkpoint is (its chain from the root), which places the result in report's rows
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
                "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
     print(json.dumps(jsonio.finite_or_none({k: summary[k] for k in ("episodes", *METRICS)}), indent=1))
+    print(f"wrote {run_dir / 'summary.json'} and {run_dir / 'episodes.parquet'}")
     return summary
+
+
+EVAL_STATE = "eval_state.json"
+
+
+def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
+    """The first episode of each of the first ``want`` worlds after a reseeded reset of all worlds."""
+    obs = env.reset_all(seed)
+    taken = torch.zeros(env.num_envs, dtype=torch.bool)
+    taken[want:] = True
+    records: dict[str, list] = {}
+    while not taken.all():
+        obs, _, _, extras = env.step(policy(obs))
+        eps = extras.get("episodes")
+        if eps:
+            world = eps["world"].cpu()
+            keep = ~taken[world]
+            taken[world[keep]] = True
+            for k, v in eps.items():
+                records.setdefault(k, []).append(v.cpu()[keep].numpy())
+    rec = {k: np.concatenate(v) for k, v in records.items()}
+    order = np.argsort(rec.pop("world"), kind="stable")  # world order: the same table however steps interleave
+    return {k: v[order] for k, v in rec.items()}
+
+
+def resume_batches(spec: dict, run_dir: Path, parts: Path) -> int:
+    """Copy the finished batches of the newest unfinished eval with this ``spec`` (beside ``run_dir``) and
+    return how many there are; 0 when there is none."""
+    import shutil
+
+    candidates = []
+    for state_file in run_dir.parent.parent.rglob(EVAL_STATE):
+        if state_file.parent == run_dir:
+            continue
+        try:
+            state = json.loads(state_file.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        same = all(state.get(k) == v for k, v in spec.items())
+        if same and state.get("batches_done", 0) < state.get("batches", 0):
+            candidates.append((state.get("updated", ""), state_file.parent, state["batches_done"]))
+    if not candidates:
+        print("resume=true: no unfinished eval of this checkpoint, regime, seed and size; starting afresh")
+        return 0
+    _, prev, done = max(candidates)
+    for b in range(done):
+        shutil.copy2(prev / "episodes" / f"part-{b:05d}.parquet", parts / f"part-{b:05d}.parquet")
+    print(f"resume=true: continuing {prev} after {done} finished batches")
+    return done

@@ -130,3 +130,43 @@ def test_eval_errors(workdir, monkeypatch):
     assert r.exit_code == 1 and "is evaluated in regime free_kick" in r.output
     r = runner.invoke(app, ["eval", "checkpoint=/nope.pt"])
     assert r.exit_code == 1 and "does not exist" in r.output
+
+
+def test_a_killed_eval_resumes_and_gives_the_uninterrupted_summary(tmp_path, monkeypatch):
+    """Batches are written as they end; a run killed after its first batch continues with resume=true and the
+    summary equals that of an uninterrupted run (CPU, same seed)."""
+    import json
+
+    import robonaldo.evaluation as ev
+
+    monkeypatch.chdir(tmp_path)
+    tiny = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.max_iterations=1", "logger=tensorboard",
+            "sim.nthread=2", "method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]"]
+    assert runner.invoke(app, ["train", "stage=1", *tiny]).exit_code == 0
+    ckpt = sorted((tmp_path / "outputs" / "train").glob("*/*/model_*.pt"))[-1]
+    args = ["eval", f"checkpoint={ckpt}", "eval.episodes=10", "env.num_envs=4", "sim.nthread=2",
+            "method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]"]
+    r = runner.invoke(app, args)
+    assert r.exit_code == 0, r.output
+    full = sorted((tmp_path / "outputs" / "eval").glob("*/*/summary.json"))[-1]
+
+    batch = ev._batch
+    calls = []
+
+    def killed_after_one(*a, **kw):
+        if calls:
+            raise KeyboardInterrupt  # the kill, after the first batch was written
+        calls.append(1)
+        return batch(*a, **kw)
+
+    monkeypatch.setattr(ev, "_batch", killed_after_one)
+    r = runner.invoke(app, args)
+    assert r.exit_code != 0
+    monkeypatch.setattr(ev, "_batch", batch)
+    r = runner.invoke(app, [*args, "resume=true"])
+    assert r.exit_code == 0, r.output
+    assert "after 1 finished batches" in r.output
+    resumed = sorted((tmp_path / "outputs" / "eval").glob("*/*/summary.json"))[-1]
+    a, b = json.loads(full.read_text()), json.loads(resumed.read_text())
+    assert a["episodes"] == b["episodes"] == 10
+    assert {k: v for k, v in a.items() if k != "checkpoint"} == {k: v for k, v in b.items() if k != "checkpoint"}
