@@ -125,13 +125,12 @@ def _env_times(cfg: Config, n: int, steps: int, physics: list | None = None) -> 
 
 def _ppo_times(cfg: Config, n: int) -> dict[str, list[float]]:
     """One rsl-rl iteration per repeat, split into env steps, policy inference, storage and the update."""
-    from rsl_rl.runners import OnPolicyRunner
-
-    from robonaldo.train import train_cfg_dict
+    from robonaldo.train import RoboNaldoRunner, train_cfg_dict
 
     env = _make_env(cfg, n)
     with contextlib.redirect_stdout(io.StringIO()):
-        runner = OnPolicyRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device)
+        runner = RoboNaldoRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device,
+                                 update_threads=cfg.train.update_threads)
     parts = {"env_step": 0.0, "inference": 0.0, "storage": 0.0, "update": 0.0}
 
     def timed(name, fn):

@@ -105,10 +105,12 @@ class RoboNaldoRunner(OnPolicyRunner):
     ``runs.load_checkpoint``), and whose progress is one line per iteration (``ProgressLogger``)."""
 
     def __init__(self, env, train_cfg: dict, log_dir: Optional[str], device: str, *, infos: dict | None = None,
-                 tracking_terms: tuple[str, ...] = ()):
+                 tracking_terms: tuple[str, ...] = (), update_threads: int = 0):
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
         self.infos = infos or {}
         self._record_kl()
+        if torch.device(device).type == "cpu":
+            self._update_with_threads(update_threads if update_threads > 0 else (os.cpu_count() or 1))
         self.logger = ProgressLogger(
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
@@ -128,6 +130,21 @@ class RoboNaldoRunner(OnPolicyRunner):
         if self.alg.load(loaded, load_cfg, strict):
             self.current_learning_iteration = loaded["iter"]
         return loaded["infos"]
+
+    def _update_with_threads(self, threads: int) -> None:
+        """The PPO update runs with ``threads`` torch threads (big matmuls, the rollout pool idle); the env steps
+        and inference keep theirs (``sim.torch_threads``)."""
+        update = self.alg.update
+
+        def threaded_update(*args, **kwargs):
+            before = torch.get_num_threads()
+            torch.set_num_threads(threads)
+            try:
+                return update(*args, **kwargs)
+            finally:
+                torch.set_num_threads(before)
+
+        self.alg.update = threaded_update
 
     def _record_kl(self) -> None:
         """The mean KL of each minibatch that PPO's adaptive learning rate sees (rsl-rl does not report it)."""
@@ -169,7 +186,8 @@ def train(cfg: Config, run_dir: Path) -> Path:
     infos = {"signature": signature, "config": asdict_safe(cfg), "lineage": record}
     tracking = [t.name for t in env.rewards.terms if t.group == "motion"]
     # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
-    runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir), cfg.device, infos=infos, tracking_terms=tracking)
+    runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir), cfg.device, infos=infos, tracking_terms=tracking,
+                             update_threads=cfg.train.update_threads)
 
     print(f"run {rid} ({run_dir}): stage {cfg.stage.id}, seed {cfg.seed}, method {cfg.method.name}, "
           f"ablation {cfg.ablation.name}, motion {cfg.motion.name}", flush=True)

@@ -5,10 +5,10 @@ backend: cpu
 timestep: 0.005
 decimation: 4
 nthread: 0                # rollout threads; 0: one per core
-# torch intra-op threads on the CPU path; 0: one per core. robonaldo bench on the 2-core machine, 256 worlds: a
-# PPO iteration takes 2.19 s with 2 threads vs 3.50 s with 1 (the update runs while the rollout pool idles);
-# the env step alone is the same within noise (bench.scaling).
-torch_threads: 0
+# torch intra-op threads of the environment step and the policy's inference on the CPU (0: one per core). 1: the
+# per-step ops are small, and a second thread makes each one wait milliseconds for a core once another process
+# loads the machine (bench.scaling; the PPO update has its own train.update_threads).
+torch_threads: 1
 integrator: implicitfast
 cone: pyramidal
 solver: newton

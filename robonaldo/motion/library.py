@@ -36,7 +36,8 @@ class MotionLibrary:
         self.cfg, self.device = cfg, torch.device(device)
         self.tracked_bodies, self.anchor_body = list(tracked_bodies), anchor_body
         self.num_frames = motion.num_frames
-        tensor = lambda a: torch.as_tensor(a, dtype=torch.float32, device=self.device)  # noqa: E731
+        # contiguous: a numpy fancy-indexed array arrives transposed, and indexing that layout is ~1000x slower
+        tensor = lambda a: torch.as_tensor(a, dtype=torch.float32, device=self.device).contiguous()  # noqa: E731
         ids = [motion.body_names.index(b) for b in tracked_bodies]
         anchor = motion.body_names.index(anchor_body)
         self._data = {k: tensor(getattr(motion, k)) for k in ("joint_pos", "joint_vel")}
