@@ -7,7 +7,6 @@ import os
 from pathlib import Path
 
 import pytest
-import torch
 
 from robonaldo import runs
 
@@ -23,7 +22,7 @@ def make_run(root: Path, rid: str, created: str, stage=1, seed=0, parent=None, r
            "resumed_from": resumed_from, "chain": chain or [step]}
     (d / "run.json").write_text(json.dumps(rec))
     for it in iterations:
-        torch.save({"infos": {"lineage": rec}}, d / f"model_{it}.pt")
+        runs.save_checkpoint({"infos": {"lineage": rec}}, d / f"model_{it}.pt")
     return rec
 
 
