@@ -256,7 +256,7 @@ class TrainCfg:
     save_interval: int = MISSING      # iterations between checkpoints (and one at the end)
     experiment: str = MISSING         # project name of the logger; runs of another name are never chained
     runs_root: str = MISSING          # where training runs live; a run's id is its dir relative to it
-    update_threads: int = MISSING     # torch threads of the PPO update on the CPU (0: one per core)
+    update_threads: int = MISSING     # torch threads of the PPO update and inference on the CPU (0: one per core)
 
 
 @dataclass

@@ -99,6 +99,18 @@ def _fmt(x: float, spec: str) -> str:
     return "-" if x != x else format(x, spec)
 
 
+def _with_threads(fn, threads: int):
+    def threaded(*args, **kwargs):
+        before = torch.get_num_threads()
+        torch.set_num_threads(threads)
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            torch.set_num_threads(before)
+
+    return threaded
+
+
 class RoboNaldoRunner(OnPolicyRunner):
     """rsl-rl's on-policy runner whose every checkpoint carries ``infos`` (config signature, config, lineage),
     is written atomically with its hash and read back as tensors and plain data only (``runs.save_checkpoint``,
@@ -132,19 +144,10 @@ class RoboNaldoRunner(OnPolicyRunner):
         return loaded["infos"]
 
     def _update_with_threads(self, threads: int) -> None:
-        """The PPO update runs with ``threads`` torch threads (big matmuls, the rollout pool idle); the env steps
-        and inference keep theirs (``sim.torch_threads``)."""
-        update = self.alg.update
-
-        def threaded_update(*args, **kwargs):
-            before = torch.get_num_threads()
-            torch.set_num_threads(threads)
-            try:
-                return update(*args, **kwargs)
-            finally:
-                torch.set_num_threads(before)
-
-        self.alg.update = threaded_update
+        """The PPO update and the policy's inference run with ``threads`` torch threads (matmuls, while the
+        rollout pool idles); the env step keeps its own (``sim.torch_threads``)."""
+        for name in ("update", "act"):
+            setattr(self.alg, name, _with_threads(getattr(self.alg, name), threads))
 
     def _record_kl(self) -> None:
         """The mean KL of each minibatch that PPO's adaptive learning rate sees (rsl-rl does not report it)."""

@@ -5,9 +5,9 @@ backend: cpu
 timestep: 0.005
 decimation: 4
 nthread: 0                # rollout threads; 0: one per core
-# torch intra-op threads of the environment step and the policy's inference on the CPU (0: one per core). 1: the
+# torch intra-op threads of the environment step on the CPU (0: one per core). 1: the
 # per-step ops are small, and a second thread makes each one wait milliseconds for a core once another process
-# loads the machine (bench.scaling; the PPO update has its own train.update_threads).
+# loads the machine (bench.scaling; the PPO update and inference have train.update_threads).
 torch_threads: 1
 integrator: implicitfast
 cone: pyramidal
