@@ -10,7 +10,6 @@ rollout threads and torch threads (``bench.scaling``), and resident memory per w
 from __future__ import annotations
 
 import contextlib
-import os
 import dataclasses
 import io
 import statistics
@@ -26,7 +25,7 @@ import torch
 from mujoco import rollout
 
 from robonaldo import jsonio
-from robonaldo.config import Config
+from robonaldo.config import Config, per_core
 from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
 
@@ -182,7 +181,8 @@ def _rss_per_world(cfg: Config, sizes=(64, 512)) -> dict:
     overrides = [f"seed={cfg.seed}", f"motion={cfg.motion.name}"]
     rss = {}
     for n in sizes:
-        r = subprocess.run([sys.executable, "-c", code, str(n), *overrides], capture_output=True, text=True, timeout=600)
+        r = subprocess.run([sys.executable, "-c", code, str(n), *overrides], capture_output=True, text=True,
+                           timeout=600)
         if r.returncode != 0:
             return {"error": r.stderr[-500:]}
         rss[n] = int(r.stdout.strip().splitlines()[-1]) / 1024.0  # MiB: the process's own peak (VmHWM, KiB)
@@ -200,7 +200,7 @@ def _scaling(cfg: Config) -> list[dict]:
                 times = _env_times(c, n, steps)
                 out.append({"num_envs": n, "rollout_threads": nthread, "torch_threads": tthreads,
                             **_row(times, n * steps, cfg.sim.decimation)})
-    torch.set_num_threads(cfg.sim.torch_threads if cfg.sim.torch_threads > 0 else (os.cpu_count() or 1))
+    torch.set_num_threads(per_core(cfg.sim.torch_threads))
     return out
 
 
@@ -240,7 +240,7 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
         ratios["env_step: physics share of the step (busy core)"] = rows["env_step (busy core)"]["physics_share"]
         ratios["env_step / backend_step (busy core)"] = (rows["env_step (busy core)"]["env_steps_per_s"]
                                                         / rows["backend_step (busy core)"]["env_steps_per_s"])
-    result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": make_backend_threads(cfg),
+    result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": per_core(cfg.sim.nthread),
               "torch_threads": torch.get_num_threads(), "repeats": cfg.bench.repeats, "timestep": cfg.sim.timestep,
               "solver": cfg.sim.solver, "mujoco": mujoco.__version__, "torch": torch.__version__, "rows": rows,
               "ppo_breakdown": breakdown, "ratios": ratios,
@@ -256,10 +256,6 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
     if run_dir is not None:
         print(f"wrote {jsonio.write(Path(run_dir) / 'bench.json', result)}")
     return result
-
-
-def make_backend_threads(cfg: Config) -> int:
-    return cfg.sim.nthread if cfg.sim.nthread > 0 else (os.cpu_count() or 1)
 
 
 def _print(result: dict) -> None:

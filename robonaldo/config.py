@@ -428,3 +428,16 @@ def packaged_group(group: str, option: str, schema: type):
 def default_robot() -> "RobotCfg":
     """The packaged robot (conf/robot/g1.yaml)."""
     return packaged_group("robot", "g1", RobotCfg)
+
+
+def default_scene() -> "SceneCfg":
+    """The packaged scene (conf/scene/soccer.yaml)."""
+    return packaged_group("scene", "soccer", SceneCfg)
+
+
+def per_core(threads: int) -> int:
+    """A thread count of conf (``sim.nthread``, ``sim.torch_threads``, ``train.update_threads``): 0 means one
+    per core."""
+    import os
+
+    return threads if threads > 0 else (os.cpu_count() or 1)

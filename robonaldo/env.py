@@ -10,7 +10,6 @@ advance the reference -> interval events -> resets -> observations. All state is
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from typing import Callable
 
@@ -18,7 +17,7 @@ import torch
 from tensordict import TensorDict
 
 from robonaldo import terminations
-from robonaldo.config import Config
+from robonaldo.config import Config, per_core
 from robonaldo.events import max_delay_steps
 from robonaldo.features import require_implemented
 from robonaldo.managers import EventManager, ObservationManager, RewardManager, TerminationManager
@@ -86,7 +85,7 @@ class SoccerEnv:
         self.num_envs = n = num_envs or cfg.env.num_envs
         self.device = torch.device(device or cfg.device)
         if self.device.type == "cpu":
-            torch.set_num_threads(cfg.sim.torch_threads if cfg.sim.torch_threads > 0 else (os.cpu_count() or 1))
+            torch.set_num_threads(per_core(cfg.sim.torch_threads))
         self.gen = torch.Generator(device=self.device).manual_seed(cfg.seed)
         torch.manual_seed(cfg.seed)
         self.scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
@@ -104,7 +103,6 @@ class SoccerEnv:
         lay = self.layout
         self.motion = MotionLibrary(motion, cfg.motion, lay.tracked_bodies, lay.anchor_body, device=self.device,
                                     dt=self.step_dt)
-        self.motion_strike_frame = motion.strike_frame
         self.anchor_idx, self.root_idx = lay.tracked_index(lay.anchor_body), lay.tracked_index(lay.root_body)
         self.feet_idx, self.ee_idx = lay.tracked_indices(lay.feet_bodies), lay.tracked_indices(lay.ee_bodies)
         self.kick_idx = lay.tracked_index(lay.kick_foot)
@@ -191,10 +189,6 @@ class SoccerEnv:
         """PD torque of the position actuators, clipped to the effort limits."""
         tau = self.kp * (self.ctrl - self.joint_pos) - self.kd * self.joint_vel
         return torch.maximum(torch.minimum(tau, self.effort), -self.effort)
-
-    @property
-    def reward_terms(self):
-        return self.rewards.terms
 
     # -- VecEnv ------------------------------------------------------------------------------------------
     def get_observations(self) -> TensorDict:
@@ -284,7 +278,8 @@ class SoccerEnv:
     def episode_records(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
         """What the evaluator needs of finished episodes (read before their reset)."""
         s = self.soccer
-        return {"world": ids.clone(), "contacted": s.contacted[ids].clone(), "min_dist_post": s.min_dist_post[ids].clone(),
+        return {"world": ids.clone(), "contacted": s.contacted[ids].clone(),
+                "min_dist_post": s.min_dist_post[ids].clone(),
                 "min_dist_all": s.min_dist_all[ids].clone(), "peak_speed": s.peak_speed_any[ids].clone(),
                 "peak_speed_post": s.peak_speed[ids].clone(), "fell": self.terminated[ids].clone(),
                 "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),

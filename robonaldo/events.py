@@ -46,7 +46,7 @@ def fixed_start_frame(env: "SoccerEnv", n: int, frame: int) -> torch.Tensor:
 
 def frames_before_strike(env: "SoccerEnv", n: int, lead_s: float) -> torch.Tensor:
     """Start ``lead_s`` before the reference's strike frame (frame 0 for a motion without one)."""
-    strike = env.motion_strike_frame
+    strike = env.motion.strike_frame
     frame = max(strike - int(round(lead_s / env.step_dt)), 0) if strike >= 0 else 0
     return fixed_start_frame(env, n, frame)
 
@@ -97,7 +97,7 @@ def regime_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, square: float, s
     v = uniform(env, (n,), speed[0], speed[1])
     heading = math.pi + sym(env, (n,), math.radians(incoming_half_angle_deg))
     direction = torch.stack([torch.cos(heading), torch.sin(heading), torch.zeros_like(heading)], -1)
-    strike = max(env.motion_strike_frame, 0)
+    strike = max(env.motion.strike_frame, 0)
     t_arrive = (strike - frames).clamp(min=0).float() * env.step_dt + sym(env, (n,), arrival_jitter_s)
     ball = aim - direction * (v * t_arrive.clamp(min=0.0))[:, None]
     ball[:, 2] = env.ball_radius
@@ -154,8 +154,9 @@ def randomize_actuator_delay(env: "SoccerEnv", ids: torch.Tensor, steps) -> None
 
 def max_delay_steps(dr_reset: dict) -> int:
     """The longest command delay the reset table can draw (sizes the command history)."""
-    term = dr_reset.get("randomize_actuator_delay")
-    return int(term.params["steps"][1]) if term is not None else 0
+    delays = [t.params["steps"][1] for k, t in dr_reset.items()
+              if (t.fn or k) == randomize_actuator_delay.__name__]
+    return int(max(delays, default=0))
 
 
 # -- interval randomizations -----------------------------------------------------------------------------------------

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from importlib import resources
 
-from robonaldo.config import ChainStepCfg, ExperimentCfg
+from robonaldo.config import ExperimentCfg
 from robonaldo.features import IMPLEMENTED_ABLATIONS, IMPLEMENTED_METHODS, IMPLEMENTED_STAGES
 
 ChainKey = tuple[tuple[int, str, str], ...]

@@ -62,6 +62,6 @@ def experiment_mismatch(cfg: "Config") -> list[str]:
 def require_implemented(cfg: "Config") -> None:
     missing = missing_features(cfg)
     if missing:
+        built = ", ".join(f"{k} in {sorted(v)}" for k, v in IMPLEMENTED.items())
         raise NotImplementedFeature("configured but not implemented yet: " + "; ".join(missing)
-                                    + ". Nothing was run; choose an implemented config (stage=1|2, method=robonaldo, "
-                                      "ablation=none)")
+                                    + f". Nothing was run; implemented: {built}")

@@ -153,8 +153,10 @@ class ObservationManager:
 
     def __init__(self, env: "SoccerEnv", cfg: "ObservationCfg"):
         self.env, self.h = env, cfg.history
-        make = lambda table, rows: [ObservationTerm(k, bind(observations, table, k, t.fn, t.params, leading=1),  # noqa: E731
-                                                    t.history, t.noise) for k, t in rows.items()]
+        def make(table: str, rows: dict) -> list[ObservationTerm]:
+            return [ObservationTerm(k, bind(observations, table, k, t.fn, t.params, leading=1), t.history, t.noise)
+                    for k, t in rows.items()]
+
         self.actor = make("observation.actor", cfg.actor)
         self.critic_extra = make("observation.critic_extra", cfg.critic_extra)
         for t in self.actor + self.critic_extra:

@@ -21,7 +21,7 @@ from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
 from robonaldo import jsonio, runs
-from robonaldo.config import Config
+from robonaldo.config import Config, per_core
 from robonaldo.features import require_implemented
 
 
@@ -122,7 +122,7 @@ class RoboNaldoRunner(OnPolicyRunner):
         self.infos = infos or {}
         self._record_kl()
         if torch.device(device).type == "cpu":
-            self._update_with_threads(update_threads if update_threads > 0 else (os.cpu_count() or 1))
+            self._update_with_threads(per_core(update_threads))
         self.logger = ProgressLogger(
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,

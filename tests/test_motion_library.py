@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 import torch
 
-import dataclasses
-
 from robonaldo.config import MotionCfg, packaged_group
 
 

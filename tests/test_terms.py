@@ -439,7 +439,7 @@ def test_goal_area_target_bounds():
 
 
 def _regime_env(strike=50):
-    return _event_env(ball_nominal=t([1.0, -0.2, R_BALL]), ball_radius=R_BALL, motion_strike_frame=strike,
+    return _event_env(ball_nominal=t([1.0, -0.2, R_BALL]), ball_radius=R_BALL, motion=NS(strike_frame=strike),
                       step_dt=0.02)
 
 
@@ -482,7 +482,8 @@ def test_regime_ball_incoming_directions_stay_within_the_half_angle():
 
 def test_frames_before_strike():
     def frames(strike, lead_s):
-        return events.frames_before_strike(_event_env(motion_strike_frame=strike, step_dt=0.02), 3, lead_s=lead_s)
+        return events.frames_before_strike(_event_env(motion=NS(strike_frame=strike), step_dt=0.02), 3,
+                                           lead_s=lead_s)
 
     assert frames(100, 1.1).tolist() == [45, 45, 45]   # 1.1 s = 55 steps before frame 100
     assert frames(100, 0.5).tolist() == [75, 75, 75]

@@ -368,7 +368,7 @@ class MotionChecks:
             f"peak foot speed   {s.peak_speed:.2f} m/s at {at(s.peak_speed_frame)}",
             f"closest approach  {100 * s.closest_approach:.1f} cm at frame {s.closest_approach_frame},"
             f" {100 * s.strike_distance:.1f} cm at strike",
-            f"                  (ball centre to kick-foot sole surface;",
+            "                  (ball centre to kick-foot sole surface;",
             f"                  {'ball_nominal' if s.ball_source == 'motion' else 'ball at'} "
             f"{', '.join(f'{v:.3f}' for v in s.ball_pos)})",
             f"CoM margin        {100 * s.com_margin:+.1f} cm at frame {s.com_margin_frame}",

@@ -134,11 +134,11 @@ class Motion:
         validate_arrays(arrays, str(path))
         motion = cls(**arrays, **meta).validate(str(path))
         if not stored:  # a file from before the field: derive it for the scene schema's ball
-            from robonaldo.config import SceneCfg, packaged_group
+            from robonaldo.config import default_scene
             from robonaldo.motion.checks import set_ball_nominal
 
             try:
-                set_ball_nominal(motion, packaged_group("scene", "soccer", SceneCfg).ball_radius)
+                set_ball_nominal(motion, default_scene().ball_radius)
                 motion.ball_nominal_derived = True
             except ValueError:  # a kick foot without sole capsules: no ball (MotionLibrary.ball_nominal says so)
                 motion.ball_nominal, motion.ball_radius = None, None

@@ -20,7 +20,7 @@ from typing import Optional
 
 import numpy as np
 
-from robonaldo.config import default_robot
+from robonaldo.config import default_robot, default_scene
 from robonaldo.motion.checks import joint_range_excess, peak_kick_foot_speed, set_ball_nominal
 from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, validate_arrays
 from robonaldo.motion.kinematics import motion_from_trajectory, quat_conj, quat_mul
@@ -220,14 +220,8 @@ def motion_from_root_and_joints(root_pos: np.ndarray, root_quat: np.ndarray, joi
                                     joint_pos, fps=FPS, source=source, **foot,
                                     tau_kick=tau if 0 <= tau < joint_pos.shape[0] else -1)
     peak, motion.strike_frame = peak_kick_foot_speed(motion)
-    set_ball_nominal(motion, packaged_scene().ball_radius if ball_radius is None else ball_radius)
+    set_ball_nominal(motion, default_scene().ball_radius if ball_radius is None else ball_radius)
     return motion.validate(source), yaw, origin, peak
-
-
-def packaged_scene():
-    from robonaldo.config import SceneCfg, packaged_group
-
-    return packaged_group("scene", "soccer", SceneCfg)
 
 
 def soft_limit_figures(motion: Motion, factor: Optional[float]) -> dict:

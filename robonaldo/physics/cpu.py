@@ -12,13 +12,14 @@ are those MuJoCo computes at the start of the last substep (one substep stale), 
 from __future__ import annotations
 
 import copy
-import os
 from typing import Sequence
 
 import mujoco
 import numpy as np
 import torch
 from mujoco import rollout
+
+from robonaldo.config import per_core
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -32,7 +33,7 @@ class CpuRolloutBackend:
         self.decimation = decimation
         self.device = torch.device("cpu")
         self.nq, self.nv, self.nu, self.nsensordata = model.nq, model.nv, model.nu, model.nsensordata
-        self.nthread = nthread if nthread > 0 else (os.cpu_count() or 1)
+        self.nthread = per_core(nthread)
         self.nstate = mujoco.mj_stateSize(model, _FULL)
         self._models: list[mujoco.MjModel] = [model] * num_worlds
         self._per_world = False
