@@ -8,6 +8,7 @@ defaults:
   - events: default
   - dr: default
   - ablation: none
+  - controller: heuristic     # Stage 3's high-level controller (heuristic | scripted)
   - method: robonaldo
   - regime: free_kick
   - sim: cpu
@@ -46,6 +47,8 @@ bench:
 report:
   launch_speed: 1.0           # m/s, n_valid of the real-world table: contact with this post-contact speed
   heatmap_bins: [8, 4]        # goal-plane bins (y, z) of the target-conditioned heatmaps
+  # appendix Figure "Target-conditioned shooting heatmaps": Stage 2 free-kick, Stage 3 free-kick, Stage 3 moving
+  heatmap_rows: [stage2_free_kick, stage3_free_kick, stage3_moving]
   # Paper Table "Comparison of different humanoid soccer systems": Point-acc, Speed, Moving, Ego, Out
   related_work:
     STOFT: [false, false, false, false, false]

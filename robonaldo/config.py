@@ -67,6 +67,9 @@ class PlannerCfg:
     tau_kick: int = MISSING
     window: int = MISSING
     p_offset: List[float] = MISSING
+    max_step: float = MISSING          # m, the cap of |p~_b - p_anc| in p_des
+    loco_frame: int = MISSING          # the frame the clock holds while locomoting
+    t_stab: int = MISSING              # control steps of post-kick stabilization
 
 
 @dataclass
@@ -78,7 +81,8 @@ class StageCfg:
     w_motion: float = MISSING
     w_task: float = MISSING
     w_reg: float = MISSING
-    w_motion_loco: Optional[float] = None
+    w_motion_loco: Optional[float] = None     # Stage 3: w_motion in locomotion mode
+    w_loco: float = MISSING                   # the locomotion terms (reward.loco), with the planner interface
     sigma_alpha: float = MISSING
     reward_scales: Dict[str, float] = field(default_factory=dict)   # per-term "(1.0/x)" scales of this stage
     ball_spawn_xy: float = MISSING
@@ -89,6 +93,7 @@ class StageCfg:
     init_from_stage: Optional[int] = None
     proximity_relaxation: Optional[ProximityRelaxationCfg] = None
     planner: Optional[PlannerCfg] = None
+    ball: TermCfg = field(default_factory=TermCfg)   # the training ball sampler (events.ball) of this stage
 
 
 @dataclass
@@ -99,6 +104,7 @@ class RewardCfg:
     motion: Dict[str, RewardTermCfg] = field(default_factory=dict)
     task: Dict[str, RewardTermCfg] = field(default_factory=dict)
     reg: Dict[str, RewardTermCfg] = field(default_factory=dict)
+    loco: Dict[str, RewardTermCfg] = field(default_factory=dict)   # Stage 3's locomotion terms (x stage.w_loco)
     goal_burst_steps: int = MISSING
     goal_reset_delay_steps: int = MISSING
     feet_min_contact_s: float = MISSING
@@ -136,7 +142,28 @@ class DrCfg:
 
 @dataclass
 class AblationCfg:
+    """A Table-1 ablation: what it removes from the method, and the stages it applies to."""
+
     name: str = MISSING
+    stages: List[int] = MISSING
+    removes: List[str] = field(default_factory=list)
+
+
+@dataclass
+class ScriptSegmentCfg:
+    until_step: int = MISSING      # the segment lasts until this episode step
+    forward: float = MISSING       # m, desired anchor ahead of the anchor (its heading frame)
+    lateral: float = MISSING       # m, to its left
+    yaw: float = MISSING           # rad, desired heading relative to the anchor's
+
+
+@dataclass
+class ControllerCfg:
+    """The high-level controller of the Stage-3 interface (robonaldo.planner)."""
+
+    name: str = MISSING
+    segments: List[ScriptSegmentCfg] = field(default_factory=list)   # scripted
+    trigger_step: int = -1                                            # scripted: the episode step of the kick trigger
 
 
 @dataclass
@@ -311,6 +338,7 @@ class ReportCfg:
 
     launch_speed: float = MISSING            # m/s: a real-world-style "valid launch" needs this post-contact speed
     heatmap_bins: List[int] = MISSING        # goal-plane bins along y and z
+    heatmap_rows: List[str] = MISSING        # Table-1 rows of the appendix heatmap figure, top to bottom
     related_work: Dict[str, List[bool]] = MISSING  # paper Table "Comparison ..." rows
 
 
@@ -333,6 +361,7 @@ class Config:
     reward: RewardCfg = field(default_factory=RewardCfg)
     dr: DrCfg = field(default_factory=DrCfg)
     ablation: AblationCfg = field(default_factory=AblationCfg)
+    controller: ControllerCfg = field(default_factory=ControllerCfg)
     method: MethodCfg = field(default_factory=MethodCfg)
     regime: RegimeCfg = field(default_factory=RegimeCfg)
     sim: SimCfg = field(default_factory=SimCfg)

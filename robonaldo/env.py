@@ -21,6 +21,7 @@ from robonaldo.config import Config, per_core
 from robonaldo.events import max_delay_steps
 from robonaldo.features import require_implemented
 from robonaldo.managers import EventManager, ObservationManager, RewardManager, TerminationManager
+from robonaldo.modes import KickModes, planner_active
 from robonaldo.physics import make_backend
 from robonaldo.scene import actuator_params, build_scene, default_joint_pos, joint_names
 from robonaldo.soccer_state import SoccerState
@@ -139,6 +140,9 @@ class SoccerEnv:
         self.stalled = torch.zeros(n, dtype=torch.bool, device=self.device)
         self.feet_contact = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
         self.contact_time = torch.zeros(n, 2, **f32)
+        self.air_time = torch.zeros(n, 2, **f32)
+        self.last_air_time = torch.zeros(n, 2, **f32)
+        self.first_contact = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
         self.short_contact_liftoff = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
         self.instabilities = torch.zeros((), dtype=torch.long, device=self.device)
         self.round_reset_delay = 0 if evaluation else cfg.reward.goal_reset_delay_steps
@@ -146,8 +150,10 @@ class SoccerEnv:
         self.rewards = RewardManager(cfg, self.step_dt, n, self.device)
         self.terminations = TerminationManager(cfg.termination, n, self.device)
         self.events = EventManager(self, cfg, evaluation)
+        self.modes = KickModes(self, evaluation) if planner_active(cfg) else None   # Stage 3's interface
         self._read_state()
         self._reset(self.all_ids)
+        self._plan()
         self.observations = ObservationManager(self, cfg.observation)
         self.actor_layout, self.critic_layout = self.observations.actor_layout, self.observations.critic_layout
         self._obs = self._compute_obs(torch.ones(n, dtype=torch.bool, device=self.device))
@@ -175,14 +181,34 @@ class SoccerEnv:
         liftoff = self.feet_contact & ~contact
         self.short_contact_liftoff = liftoff & (self.contact_time < self.cfg.reward.feet_min_contact_s)
         self.contact_time = torch.where(contact, self.contact_time + self.step_dt, torch.zeros_like(self.contact_time))
+        self.first_contact = contact & ~self.feet_contact
+        self.last_air_time = torch.where(self.first_contact, self.air_time, torch.zeros_like(self.air_time))
+        self.air_time = torch.where(contact, torch.zeros_like(self.air_time), self.air_time + self.step_dt)
         self.feet_contact = contact
 
     def _update_reference(self) -> None:
-        """The reference at ``frame``, re-anchored on the robot's current anchor pose when first needed."""
+        """The reference at ``frame``, re-anchored on the robot's current anchor pose when first needed. In Stage 3
+        it is first placed on the robot (``KickModes.place``)."""
         lib, f, robot = self.motion, self.frame.clone(), self.robot
-        self.ref = Reference(lib.body_pos_w(f), lib.body_quat_w(f), lib.body_lin_vel_w(f), lib.body_ang_vel_w(f),
-                             self.anchor_idx, lib.joint_pos(f), lib.joint_vel(f),
+        pos, quat, lin, ang = lib.body_pos_w(f), lib.body_quat_w(f), lib.body_lin_vel_w(f), lib.body_ang_vel_w(f)
+        if self.modes is not None:
+            (pos, quat), lin, ang = self.modes.place(pos, quat), self.modes.rotate(lin), self.modes.rotate(ang)
+        self.ref = Reference(pos, quat, lin, ang, self.anchor_idx, lib.joint_pos(f), lib.joint_vel(f),
                              lambda: lib.relative_body_poses(f, robot.anchor_pos_w, robot.anchor_quat_w))
+
+    def _plan(self) -> None:
+        """Stage 3: the high-level controller's command and triggers for the next observation."""
+        if self.modes is not None:
+            self.modes.plan(self)
+            self._update_reference()
+
+    @property
+    def anchor_cue(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """What the policy's anchor cue shows (world pose): the reference anchor, or in Stage 3 the high-level
+        command (paper Table "Policy observation vector", dagger)."""
+        if self.modes is not None:
+            return self.modes.command.pos_w, self.modes.command.quat_w
+        return self.ref.anchor_pos_w, self.ref.anchor_quat_w
 
     @property
     def joint_torque(self) -> torch.Tensor:
@@ -224,7 +250,11 @@ class SoccerEnv:
         self.motion.update()
 
         # the policy observes the next frame; after the clip's last frame the reference holds it
-        self.frame = (self.frame + 1).clamp(max=self.motion.num_frames - 1)
+        if self.modes is not None:
+            self.modes.record_failures(self.terminated & ~unstable)
+            self.frame = self.modes.advance(self)
+        else:
+            self.frame = (self.frame + 1).clamp(max=self.motion.num_frames - 1)
         self.events.interval(self)
         dones = self.terminated | time_out
         self.extras = {"time_outs": time_out, "log": {"/Metrics/instabilities_total": self.instabilities}}
@@ -234,15 +264,16 @@ class SoccerEnv:
                 self.extras["episodes"] = self.episode_records(done_ids)
             self._log_episodes(done_ids)
             self._reset(done_ids)
-        else:
+        elif self.modes is None:
             self._update_reference()
+        self._plan()
         self._obs = self._compute_obs(dones)
         return self._obs, reward, dones, self.extras
 
     # -- resets ------------------------------------------------------------------------------------------
     def _reset(self, ids: torch.Tensor) -> None:
         n, ev = ids.numel(), self.events.sampler
-        frames = ev["start_frame"](self, n)
+        frames = ev["start_frame"](self, n) if self.modes is None else self.modes.start_frames(n, self.device)
         qpos, qvel = ev["robot_state"](self, frames)
         ball, ball_vel = ev["ball"](self, n, frames)
         full_q = torch.zeros(n, self.backend.nq, dtype=torch.float32, device=self.device)
@@ -261,6 +292,9 @@ class SoccerEnv:
             buf[ids] = 0.0
         self.target_hist[:, ids] = qpos[None, :, 7:]
         self.contact_time[ids] = 0.0
+        self.air_time[ids] = 0.0
+        if self.modes is not None:
+            self.modes.reset(self, ids)
         self.rewards.reset(ids)
         self._read_state()  # pure reads: the other worlds' contact timers are not advanced again
         self.feet_contact[ids] = False
@@ -272,6 +306,7 @@ class SoccerEnv:
         """Reseed and reset every world (a new evaluation batch starts from the same state on any run)."""
         self.gen.manual_seed(seed)
         self._reset(self.all_ids)
+        self._plan()
         self._obs = self._compute_obs(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
         return self._obs
 
@@ -284,7 +319,9 @@ class SoccerEnv:
                 "peak_speed_post": s.peak_speed[ids].clone(), "fell": self.terminated[ids].clone(),
                 "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),
                 "target": self.target_pos[ids].clone(), "direction_cos": s.direction_cos[ids].clone(),
-                "length": self.episode_length_buf[ids].clone()}
+                "length": self.episode_length_buf[ids].clone(),
+                "trigger_step": (self.modes.trigger_step[ids].clone() if self.modes is not None
+                                 else torch.full_like(ids, -1))}
 
     def _log_episodes(self, ids: torch.Tensor) -> None:
         log = self.extras["log"]

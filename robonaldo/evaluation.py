@@ -54,7 +54,7 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
         "target_x": rec["target"][:, 0], "target_y": rec["target"][:, 1], "target_z": rec["target"][:, 2],
         "crossed": crossed, "cross_y": np.where(crossed, cross[:, 1], np.nan),
         "cross_z": np.where(crossed, cross[:, 2], np.nan), "direction_cos": rec["direction_cos"],
-        "length_steps": rec["length"],
+        "length_steps": rec["length"], "trigger_step": rec.get("trigger_step", np.full(len(contacted), -1)),   # Stage 3's kick trigger (-1: none)
     })
 
 

@@ -88,17 +88,22 @@ def stage_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, spawn_xy: float, 
 
 
 def regime_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, square: float, speed, incoming_half_angle_deg: float,
-                arrival_jitter_s: float):
-    """Evaluation ball (paper "Setup and metrics"): aimed at a random point of a ``square`` around the nominal
-    ball, launched at U(speed) from within +-incoming_half_angle of -x, arriving at the reference's strike time
-    (+- jitter). A zero speed gives the free kick's stationary ball at the aim point."""
+                arrival_jitter_s: float, arrival_s: float | None = None):
+    """A launched ball (paper "Setup and metrics"; Stage 3's training ball): aimed at a random point of a
+    ``square`` around the nominal ball, launched at U(speed) from within +-incoming_half_angle of -x, arriving
+    ``arrival_s`` after the episode start (None: at the reference's strike time from ``frames``), +- jitter.
+    A zero speed gives the free kick's stationary ball at the aim point."""
     aim = env.ball_nominal.repeat(n, 1)
     aim[:, :2] += sym(env, (n, 2), square / 2)
     v = uniform(env, (n,), speed[0], speed[1])
     heading = math.pi + sym(env, (n,), math.radians(incoming_half_angle_deg))
     direction = torch.stack([torch.cos(heading), torch.sin(heading), torch.zeros_like(heading)], -1)
     strike = max(env.motion.strike_frame, 0)
-    t_arrive = (strike - frames).clamp(min=0).float() * env.step_dt + sym(env, (n,), arrival_jitter_s)
+    if arrival_s is None:
+        t_arrive = (strike - frames).clamp(min=0).float() * env.step_dt
+    else:
+        t_arrive = torch.full((n,), float(arrival_s), device=env.device)
+    t_arrive = t_arrive + sym(env, (n,), arrival_jitter_s)
     ball = aim - direction * (v * t_arrive.clamp(min=0.0))[:, None]
     ball[:, 2] = env.ball_radius
     return ball, direction * v[:, None]

@@ -10,9 +10,9 @@ if TYPE_CHECKING:
     from robonaldo.config import Config
 
 # What the code implements today; a stage, method or ablation is added here when its code lands.
-IMPLEMENTED_STAGES = (1, 2)
+IMPLEMENTED_STAGES = (1, 2, 3)
 IMPLEMENTED_METHODS = ("robonaldo",)
-IMPLEMENTED_ABLATIONS = ("none",)
+IMPLEMENTED_ABLATIONS = ("none", "no_planner", "no_stabilization", "no_adaptive_sampling")
 IMPLEMENTED = {
     "stage": set(IMPLEMENTED_STAGES),
     "method": set(IMPLEMENTED_METHODS),
@@ -31,13 +31,6 @@ def missing_features(cfg: "Config") -> list[str]:
     values = {"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name,
               "sim.backend": cfg.sim.backend, "motion.after_last_frame": cfg.motion.after_last_frame}
     missing = [f"{k}={v} (implemented: {sorted(IMPLEMENTED[k])})" for k, v in values.items() if v not in IMPLEMENTED[k]]
-    st = cfg.stage
-    if st.planner is not None and st.planner.enabled:
-        missing.append("stage.planner (the Stage-3 heuristic planner)")
-    if st.proximity_relaxation is not None and st.proximity_relaxation.enabled:
-        missing.append("stage.proximity_relaxation (Eq. prox_relax)")
-    if st.w_motion_loco is not None:
-        missing.append("stage.w_motion_loco (Stage-3 locomotion mode)")
     if not cfg.method.use_reference:
         missing.append("method.use_reference=false (observations without the reference cue)")
     return missing + experiment_mismatch(cfg)
@@ -59,9 +52,30 @@ def experiment_mismatch(cfg: "Config") -> list[str]:
     return out
 
 
+class InvalidCombination(ValueError):
+    pass
+
+
+def combination_problems(cfg: "Config") -> list[str]:
+    """Config groups that do not go together: an ablation given to a stage it does not apply to, or one that
+    removes what the method does not have."""
+    from robonaldo.modes import REMOVABLE
+
+    ab, out = cfg.ablation, []
+    if cfg.stage.id not in ab.stages:
+        out.append(f"ablation={ab.name} applies to stage {' or '.join(map(str, ab.stages))}, not stage={cfg.stage.id}")
+    unknown = sorted(set(ab.removes) - set(REMOVABLE))
+    if unknown:
+        out.append(f"ablation={ab.name} removes {unknown}; what an ablation may remove: {list(REMOVABLE)}")
+    return out
+
+
 def require_implemented(cfg: "Config") -> None:
     missing = missing_features(cfg)
     if missing:
         built = ", ".join(f"{k} in {sorted(v)}" for k, v in IMPLEMENTED.items())
         raise NotImplementedFeature("configured but not implemented yet: " + "; ".join(missing)
                                     + f". Nothing was run; implemented: {built}")
+    problems = combination_problems(cfg)
+    if problems:
+        raise InvalidCombination("; ".join(problems) + ". Nothing was run")

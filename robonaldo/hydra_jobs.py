@@ -34,28 +34,28 @@ def bench_job(cfg: DictConfig) -> None:
 
 
 def train_job(cfg: DictConfig) -> None:
-    from robonaldo.features import NotImplementedFeature
+    from robonaldo.features import InvalidCombination, NotImplementedFeature
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
     from robonaldo.train import train
 
     config = typed(cfg)
     try:
         train(config, run_dir())
-    except (CheckpointMismatch, LineageError, NotImplementedFeature, UnsafeCheckpoint) as e:
+    except (CheckpointMismatch, InvalidCombination, LineageError, NotImplementedFeature, UnsafeCheckpoint) as e:
         print(f"robonaldo train: {e}", file=sys.stderr)
         raise SystemExit(1) from None
 
 
 def eval_job(cfg: DictConfig) -> None:
     from robonaldo.evaluation import EvalError, run_eval
-    from robonaldo.features import NotImplementedFeature
+    from robonaldo.features import InvalidCombination, NotImplementedFeature
     from robonaldo.motion.format import MotionFormatError
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
 
     config = typed(cfg)
     try:
         run_eval(config, run_dir())
-    except (EvalError, CheckpointMismatch, LineageError, MotionFormatError, NotImplementedFeature,
+    except (EvalError, CheckpointMismatch, InvalidCombination, LineageError, MotionFormatError, NotImplementedFeature,
             UnsafeCheckpoint) as e:
         print(f"robonaldo eval: {e}", file=sys.stderr)
         raise SystemExit(1) from None

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import torch
 
 from robonaldo import events, observations, rewards, terminations
+from robonaldo.modes import planner_active
 
 if TYPE_CHECKING:
     from robonaldo.config import Config, ObservationCfg
@@ -74,10 +75,13 @@ class RewardTerm:
 def effective_reward_terms(cfg: "Config", dt: float) -> list[RewardTerm]:
     """The active reward terms with their effective weights (Table "Three-stage curriculum"):
     weight x stage.w_<group> (except ``always_active`` terms) x stage.reward_scales[name] (x dt); kernel sigmas
-    divided by stage.sigma_alpha (Table "Reward terms": sigma = sigma_0 / alpha). Zero-weight terms drop out."""
+    divided by stage.sigma_alpha (Table "Reward terms": sigma = sigma_0 / alpha). Zero-weight terms drop out.
+    The locomotion group tracks the Stage-3 command, so it is off without the planner interface."""
     stage, rcfg = cfg.stage, cfg.reward
     scale = dt if rcfg.scale_by_dt else 1.0
-    group_w = {"motion": stage.w_motion, "task": stage.w_task, "reg": stage.w_reg}
+    w_loco = stage.w_loco
+    group_w = {"motion": stage.w_motion, "task": stage.w_task, "reg": stage.w_reg,
+               "loco": w_loco if planner_active(cfg) else 0.0}
     known = {n for g in group_w for n in getattr(rcfg, g)}
     unknown = sorted(set(stage.reward_scales) - known)
     if unknown:
@@ -96,7 +100,9 @@ def effective_reward_terms(cfg: "Config", dt: float) -> list[RewardTerm]:
 
 
 class RewardManager:
-    """Evaluates the active terms as one [terms, N] batch: one NaN guard, one weighted sum."""
+    """Evaluates the active terms as one [terms, N] batch: one NaN guard, one weighted sum. In Stage 3 the motion
+    rows are multiplied by the proximity relaxation g_i(d_ball) (Eq. prox_relax) and, in locomotion mode, by
+    w_motion_loco / w_motion."""
 
     def __init__(self, cfg: "Config", dt: float, num_envs: int, device: torch.device):
         self.terms = effective_reward_terms(cfg, dt)
@@ -104,12 +110,30 @@ class RewardManager:
         self.weights = torch.tensor([t.weight for t in self.terms], dtype=torch.float32, device=device)
         self.sums = torch.zeros(len(self.terms), num_envs, device=device)
         self.episode_sums = {t.name: self.sums[i] for i, t in enumerate(self.terms)}   # views, per term
+        st = cfg.stage
+        motion = [t.group == "motion" for t in self.terms]
+        self.motion_rows = torch.tensor(motion, dtype=torch.bool, device=device)[:, None]
+        self.relax = st.proximity_relaxation if st.proximity_relaxation is not None and \
+            st.proximity_relaxation.enabled else None
+        if self.relax is not None:
+            unknown = sorted(set(self.relax.mu) - set(cfg.reward.motion))
+            if unknown:
+                raise TermTableError(f"stage.proximity_relaxation.mu names {unknown}; valid: {sorted(cfg.reward.motion)}")
+            self.mu = torch.tensor([self.relax.mu.get(t.name, 1.0) if m else 1.0 for t, m in zip(self.terms, motion)],
+                                   dtype=torch.float32, device=device)[:, None]
+        w_loco = st.w_motion_loco
+        self.loco_factor = w_loco / st.w_motion if planner_active(cfg) and w_loco is not None else None
 
     def compute(self, env: "SoccerEnv") -> torch.Tensor:
         if not self.terms:
             return torch.zeros(env.num_envs, device=env.device)
         values = torch.stack([t.fn(env).float() for t in self.terms])
         values = torch.nan_to_num(values, nan=0.0, posinf=0.0, neginf=0.0) * self.weights[:, None]
+        if self.relax is not None:
+            values = values * rewards.proximity_relaxation(rewards.kick_ankle_ball_distance(env)[None], self.mu,
+                                                           self.relax.d_near, self.relax.d_far)
+        if self.loco_factor is not None:
+            values = torch.where(self.motion_rows & env.modes.locomoting[None], values * self.loco_factor, values)
         self.sums += values
         return values.sum(0)
 

@@ -25,13 +25,14 @@ def ref_joint_vel(env: "SoccerEnv") -> torch.Tensor:
 
 
 def anchor_pos_b(env: "SoccerEnv") -> torch.Tensor:
-    """Reference anchor (torso) position in the robot anchor frame."""
-    return quat_apply_inverse(env.robot.anchor_quat_w, env.ref.anchor_pos_w - env.robot.anchor_pos_w)
+    """The anchor cue's position in the robot anchor frame: the reference anchor (torso), or in Stage 3 the
+    locomotion command's desired anchor (``env.anchor_cue``)."""
+    return quat_apply_inverse(env.robot.anchor_quat_w, env.anchor_cue[0] - env.robot.anchor_pos_w)
 
 
 def anchor_ori_b(env: "SoccerEnv") -> torch.Tensor:
-    """6-D rotation of q_rob^-1 q_ref (first two columns, row-major)."""
-    return rot6d(quat_mul(quat_conj(env.robot.anchor_quat_w), env.ref.anchor_quat_w))
+    """6-D rotation of q_rob^-1 q_cue (first two columns, row-major); q_cue as ``anchor_pos_b``."""
+    return rot6d(quat_mul(quat_conj(env.robot.anchor_quat_w), env.anchor_cue[1]))
 
 
 def base_ang_vel(env: "SoccerEnv") -> torch.Tensor:

@@ -242,23 +242,26 @@ def comparison(agg: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path,
-             area: tuple[float, float]) -> list[Path]:
-    """Target-conditioned heatmaps over the goal plane: shot error, peak speed, 1.0 m and 0.5 m success."""
-    import matplotlib
+HEATMAP_PANELS = [("shot_error", "shot error (m)", "viridis_r", None),
+                  ("peak_speed", "peak ball speed (m/s)", "magma", None),
+                  ("success_10", "1.0 m success (%)", "Greens", (0, 100)),
+                  ("success_05", "0.5 m success (%)", "Greens", (0, 100))]
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
+def _heatmap_row(fig, axes, episodes: pd.DataFrame | None, bins: list[int], area: tuple[float, float]) -> None:
+    """One row of the four target-conditioned panels; ``episodes`` None: the row is marked as without results."""
     ny, nz = bins
     w, h = area
     ey, ez = np.linspace(-w / 2, w / 2, ny + 1), np.linspace(0.0, h, nz + 1)
-    iy = np.clip(np.digitize(episodes.target_y, ey) - 1, 0, ny - 1)
-    iz = np.clip(np.digitize(episodes.target_z, ez) - 1, 0, nz - 1)
-    panels = [("shot_error", "shot error (m)", "viridis_r", None), ("peak_speed", "peak ball speed (m/s)", "magma", None),
-              ("success_10", "1.0 m success (%)", "Greens", (0, 100)), ("success_05", "0.5 m success (%)", "Greens", (0, 100))]
-    fig, axes = plt.subplots(1, 4, figsize=(18, 3.4), constrained_layout=True)
-    for ax, (col, name, cmap, lim) in zip(axes, panels):
+    if episodes is not None:
+        iy = np.clip(np.digitize(episodes.target_y, ey) - 1, 0, ny - 1)
+        iz = np.clip(np.digitize(episodes.target_z, ez) - 1, 0, nz - 1)
+    for ax, (col, name, cmap, lim) in zip(axes, HEATMAP_PANELS):
+        ax.set(title=name, xlabel="target y (m), robot's left <- -> right", ylabel="target z (m)")
+        if episodes is None:
+            ax.text(0.5, 0.5, "no results", ha="center", va="center", transform=ax.transAxes, color="0.4")
+            ax.set(xlim=(w / 2, -w / 2), ylim=(0, h))
+            continue
         grid = np.full((nz, ny), np.nan)
         vals = episodes[col].astype(float) * (100.0 if col.startswith("success") else 1.0)
         for a in range(ny):
@@ -274,14 +277,53 @@ def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path
                     r, g, bl, _ = im.cmap(im.norm(grid[b, a]))
                     ax.text(w / 2 - (a + 0.5) * w / ny, (b + 0.5) * h / nz, f"{grid[b, a]:.1f}", ha="center",
                             va="center", fontsize=7, color="black" if 0.3 * r + 0.6 * g + 0.1 * bl > 0.5 else "white")
-        ax.set(title=name, xlabel="target y (m), robot's left <- -> right", ylabel="target z (m)")
         fig.colorbar(im, ax=ax, shrink=0.85)
-    fig.suptitle(f"{title}: {len(episodes)} episodes")
+
+
+def _save_figure(fig, out_base: Path) -> list[Path]:
     paths = [out_base.with_suffix(".png"), out_base.with_suffix(".pdf")]
     for p in paths:
         buf = io.BytesIO()
         fig.savefig(buf, dpi=130, format=p.suffix[1:])
         jsonio.write_bytes(p, buf.getvalue())
+    return paths
+
+
+def heatmaps(episodes: pd.DataFrame, bins: list[int], title: str, out_base: Path,
+             area: tuple[float, float]) -> list[Path]:
+    """Target-conditioned heatmaps over the goal plane: shot error, peak speed, 1.0 m and 0.5 m success."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 4, figsize=(18, 3.4), constrained_layout=True)
+    _heatmap_row(fig, axes, episodes, bins, area)
+    fig.suptitle(f"{title}: {len(episodes)} episodes")
+    paths = _save_figure(fig, out_base)
+    plt.close(fig)
+    return paths
+
+
+def paper_heatmaps(episodes: dict[str, pd.DataFrame], rows: list[str], bins: list[int], out_base: Path,
+                   area: tuple[float, float]) -> list[Path]:
+    """Appendix Figure "Target-conditioned shooting heatmaps" in its layout: one row per Table-1 row of ``rows``
+    (Stage 2 free-kick, Stage 3 free-kick, Stage 3 moving), four metrics each; a row without results says so."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = {r.row: r.label for r in table_rows()}
+    fig, axes = plt.subplots(len(rows), 4, figsize=(18, 3.2 * len(rows)), constrained_layout=True, squeeze=False)
+    for row, ax_row in zip(rows, axes):
+        eps = episodes.get(row)
+        _heatmap_row(fig, ax_row, eps, bins, area)
+        label = re.sub(r"\\method\{\}", "RoboNaldo", labels.get(row, row)).replace("~", " ")
+        ax_row[0].annotate(f"{label}\n({row}, {0 if eps is None else len(eps)} episodes)", xy=(-0.35, 0.5),
+                           xycoords="axes fraction", rotation=90, ha="center", va="center", fontsize=10)
+    fig.suptitle("Target-conditioned shooting heatmaps")
+    paths = _save_figure(fig, out_base)
     plt.close(fig)
     return paths
 
@@ -372,11 +414,15 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     jsonio.write_text(out / "table1.csv", agg.to_csv())
     comp = comparison(agg)
     jsonio.write_text(out / "paper_comparison.csv", comp.to_csv(index=False))
-    figures = []
+    figures, by_row = [], {}
     for name, group in placement.groups.items():
         eps = pd.concat([load_episodes(r) for r in group], ignore_index=True)
         base = name if name in placement.rows else "unmatched_" + _slug(name)
+        if name in placement.rows:
+            by_row[name] = eps
         figures += heatmaps(eps, list(settings.heatmap_bins), name, out / f"heatmaps_{base}", tuple(target_area))
+    figures += paper_heatmaps(by_row, list(settings.heatmap_rows), list(settings.heatmap_bins), out / "heatmaps_paper",
+                              tuple(target_area))
     if trials_csv is not None:
         rw = real_world_table(read_trials_csv(trials_csv), settings.launch_speed, target_area[0])
     else:

@@ -59,6 +59,16 @@ def motion_feet_lin_vel(env: "SoccerEnv", sigma: float) -> torch.Tensor:
     return torch.exp(-err / sigma**2)
 
 
+def proximity_relaxation(d: torch.Tensor, mu: torch.Tensor, d_near: float, d_far: float) -> torch.Tensor:
+    """Eq. prox_relax: g_i(d) = mu_i + (1 - mu_i) clamp((d - d_near) / (d_far - d_near), 0, 1) (broadcasts)."""
+    return mu + (1.0 - mu) * ((d - d_near) / (d_far - d_near)).clamp(0.0, 1.0)
+
+
+def kick_ankle_ball_distance(env: "SoccerEnv") -> torch.Tensor:
+    """d_ball of Eq. prox_relax: the kick ankle's distance to the ball centre [N]."""
+    return (env.kick_foot_pos - env.ball_pos).norm(dim=-1)
+
+
 # -- task (x w_task) ------------------------------------------------------------------------------------------
 
 def error_ball_to_target(env: "SoccerEnv", sigma: float) -> torch.Tensor:
@@ -182,3 +192,36 @@ def undesired_contacts(env: "SoccerEnv") -> torch.Tensor:
 def feet_contact_time(env: "SoccerEnv") -> torch.Tensor:
     """Feet that lift off after a contact shorter than ``feet_min_contact_s`` (official form)."""
     return env.short_contact_liftoff.float().sum(-1)
+
+
+# -- Stage-3 locomotion (x w_loco, locomotion mode only) --------------------------------------------------------
+
+def _command_xy(env: "SoccerEnv") -> torch.Tensor:
+    """The observed command's horizontal displacement from the anchor [N, 2] (zero without the planner)."""
+    if env.modes is None:
+        return torch.zeros(env.num_envs, 2, device=env.device)
+    return env.modes.command.pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]
+
+
+def _locomoting(env: "SoccerEnv") -> torch.Tensor:
+    if env.modes is None:
+        return torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+    return env.modes.locomoting
+
+
+def velocity_tracking(env: "SoccerEnv", sigma: float, gain: float, max_dist: float) -> torch.Tensor:
+    """exp(-|v_root,xy - v*|^2 / sigma^2), v* = gain min(|dp|, max_dist) dp / |dp| with dp the command's
+    displacement (goal-directed velocity), in locomotion mode."""
+    dp = _command_xy(env)
+    dist = dp.norm(dim=-1, keepdim=True)
+    v_star = gain * dist.clamp(max=max_dist) * dp / dist.clamp(min=1e-6)
+    err = (env.robot.body_lin_vel_w[:, env.root_idx, :2] - v_star).square().sum(-1)
+    return torch.where(_locomoting(env), torch.exp(-err / sigma**2), torch.zeros_like(err))
+
+
+def feet_air_time(env: "SoccerEnv", threshold: float, min_command: float) -> torch.Tensor:
+    """Sum over feet of (t_air - threshold) at each foot's first contact (gait quality), in locomotion mode while
+    the command asks to move more than ``min_command`` m."""
+    r = ((env.last_air_time - threshold) * env.first_contact).sum(-1)
+    moving = _command_xy(env).norm(dim=-1) > min_command
+    return torch.where(_locomoting(env) & moving, r, torch.zeros_like(r))

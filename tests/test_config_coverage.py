@@ -29,8 +29,9 @@ READ_ELSEWHERE = {
     "stage.name": "a label for people (run tables)",
     "regime.name": "the evaluation summary's label (robonaldo eval)",
     "robot.name": "the checkpoint signature (robonaldo train)",
+    "controller.": "the Stage-3 high-level controller (robonaldo.planner), read with the planner interface on",
 }
-NOT_BUILT = {"3": ["stage=3", "stage.planner", "stage.proximity_relaxation", "stage.w_motion_loco"]}
+NOT_BUILT: dict[str, list[str]] = {}   # stage options that are refused by name (none since Stage 3 landed)
 
 
 class Tracked:
@@ -112,6 +113,13 @@ def interpolated() -> set[str]:
     return out
 
 
+def unread_keys(cfg, seen: set) -> list[str]:
+    """Leaves nothing read: not seen, not under a node another key interpolates (``${stage.ball}``), not read
+    elsewhere."""
+    return [p for p in leaves(cfg) if p not in seen and not any(p.startswith(k + ".") for k in seen)
+            and not any(p.startswith(k) for k in READ_ELSEWHERE)]
+
+
 def build_and_step(cfg, seen: set) -> None:
     from robonaldo.env import SoccerEnv
     from robonaldo.train import train_cfg_dict
@@ -130,7 +138,15 @@ def build_and_step(cfg, seen: set) -> None:
 def test_every_group_option_builds_and_every_key_is_read(group, option):
     from robonaldo.compose import compose_config
 
-    cfg = compose_config([f"{group}={option}"])
+    # a controller drives Stage 3's interface: build it there
+    cfg = compose_config([f"{group}={option}"] + (["stage=3"] if group == "controller" else []))
+    if cfg.stage.id not in cfg.ablation.stages:   # an ablation of another stage: refused by name, then built there
+        from robonaldo.env import SoccerEnv
+        from robonaldo.features import InvalidCombination
+
+        with pytest.raises(InvalidCombination, match=f"ablation={option} applies to stage"):
+            SoccerEnv(cfg, num_envs=1)
+        cfg = compose_config([f"{group}={option}", f"stage={cfg.ablation.stages[0]}"])
     if group == "motion" and not motion_available(cfg):
         pytest.skip(f"motion={option} needs `robonaldo motion fetch` (not in this cache)")
     seen: set = interpolated()
@@ -141,7 +157,7 @@ def test_every_group_option_builds_and_every_key_is_read(group, option):
             assert feature in str(e.value)
         return
     build_and_step(cfg, seen)
-    unread = [p for p in leaves(cfg) if p not in seen and not any(p.startswith(k) for k in READ_ELSEWHERE)]
+    unread = unread_keys(cfg, seen)
     assert not unread, f"{group}={option}: config keys that nothing reads: {unread}"
 
 
@@ -166,9 +182,9 @@ def test_every_experiment_row_builds_its_last_stage_or_is_refused_by_name(row):
             build_and_step(cfg, seen)
         assert all(m in str(e.value) for m in missing)
         return
-    cfg = compose_config([f"experiment={row}", f"stage={last.stage}"])
+    cfg = compose_config([f"experiment={row}", f"stage={last.stage}", f"ablation={last.ablation}"])
     build_and_step(cfg, seen)
-    unread = [p for p in leaves(cfg) if p not in seen and not any(p.startswith(k) for k in READ_ELSEWHERE)]
+    unread = unread_keys(cfg, seen)
     assert not unread, f"experiment={row}: config keys that nothing reads: {unread}"
 
 
@@ -185,9 +201,8 @@ def test_an_experiment_the_config_does_not_carry_is_refused(cfg):
 def test_a_configured_but_unbuilt_feature_is_refused_by_name(cfg):
     from robonaldo.env import SoccerEnv
 
-    planner = dataclasses.replace(cfg.stage, planner=None, proximity_relaxation=None)
-    off = dataclasses.replace(cfg, stage=dataclasses.replace(planner, id=3))
-    with pytest.raises(NotImplementedFeature, match=r"stage=3 \(implemented: \[1, 2\]\)"):
+    off = dataclasses.replace(cfg, stage=dataclasses.replace(cfg.stage, id=4))
+    with pytest.raises(NotImplementedFeature, match=r"stage=4 \(implemented: \[1, 2, 3\]\)"):
         SoccerEnv(off, num_envs=1)
     no_ref = dataclasses.replace(cfg, method=dataclasses.replace(cfg.method, use_reference=False))
     with pytest.raises(NotImplementedFeature, match="method.use_reference=false"):

@@ -291,7 +291,7 @@ def test_anchor_pos_b_is_in_the_robot_anchor_frame():
     robot = NS(anchor_pos_w=t([[1.0, 1.0, 0.8], [1.0, 1.0, 0.8], [0.0, 0.0, 0.8]]),
                anchor_quat_w=t([q_axis("z", 90.0), IDENT, q_axis("x", 90.0)]))
     ref = NS(anchor_pos_w=t([[2.0, 1.0, 0.8], [2.0, 1.0, 0.8], [0.0, 0.0, 1.8]]))
-    close(observations.anchor_pos_b(NS(robot=robot, ref=ref)), [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    close(observations.anchor_pos_b(NS(robot=robot, anchor_cue=(ref.anchor_pos_w, None))), [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 # rot6d (rotations.rot6d): the first two columns of R, row-major [R00, R01, R10, R11, R20, R21]
@@ -305,21 +305,21 @@ def test_anchor_ori_b_is_the_rotation_from_the_robot_to_the_reference():
     # world 2: robot yawed +90 from the reference
     robot = NS(anchor_quat_w=t([q_axis("z", 30.0), IDENT, q_axis("z", 90.0)]))
     ref = NS(anchor_quat_w=t([q_axis("z", 30.0), q_axis("z", 90.0), IDENT]))
-    close(observations.anchor_ori_b(NS(robot=robot, ref=ref)), [ROT6D_IDENT, ROT6D_YAW_P90, ROT6D_YAW_M90])
+    close(observations.anchor_ori_b(NS(robot=robot, anchor_cue=(None, ref.anchor_quat_w))), [ROT6D_IDENT, ROT6D_YAW_P90, ROT6D_YAW_M90])
 
 
 def test_anchor_ori_b_pitch_uses_the_row_major_two_column_layout():
     # Ry(+90) = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]] -> [R00, R01, R10, R11, R20, R21] = [0, 0, 0, 1, -1, 0]
     robot = NS(anchor_quat_w=t([IDENT]))
     ref = NS(anchor_quat_w=t([q_axis("y", 90.0)]))
-    close(observations.anchor_ori_b(NS(robot=robot, ref=ref)), [[0.0, 0.0, 0.0, 1.0, -1.0, 0.0]])
+    close(observations.anchor_ori_b(NS(robot=robot, anchor_cue=(None, ref.anchor_quat_w))), [[0.0, 0.0, 0.0, 1.0, -1.0, 0.0]])
 
 
 def test_anchor_ori_b_with_rotations_that_do_not_commute():
     # robot yawed +90, reference = Rz(+90) Rx(+90): q_rob^-1 q_ref = Rx(+90) (q_ref q_rob^-1 would be Ry(+90))
     robot = NS(anchor_quat_w=t([q_axis("z", 90.0)]))
     ref = NS(anchor_quat_w=t([[0.5, 0.5, 0.5, 0.5]]))
-    close(observations.anchor_ori_b(NS(robot=robot, ref=ref)), [[1.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
+    close(observations.anchor_ori_b(NS(robot=robot, anchor_cue=(None, ref.anchor_quat_w))), [[1.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
 
 
 def _framed_env():
@@ -546,7 +546,8 @@ TESTED = {
               "motion_body_ang_vel", "motion_feet_lin_vel", "error_ball_to_target", "predicted_error_ball_to_target",
               "goal_reward_burst", "robot_ball_contact", "contact_orientation", "ankle_ball_distance",
               "torso_ball_distance", "ball_velocity", "alive", "action_rate", "action_smoothness", "feet_slip",
-              "no_fly", "joint_velocity", "joint_torque", "joint_limit", "undesired_contacts", "feet_contact_time"},
+              "no_fly", "joint_velocity", "joint_torque", "joint_limit", "undesired_contacts", "feet_contact_time",
+              "proximity_relaxation", "kick_ankle_ball_distance", "velocity_tracking", "feet_air_time"},
     observations: {"ref_joint_pos", "ref_joint_vel", "anchor_pos_b", "anchor_ori_b", "base_ang_vel", "joint_pos_rel",
                    "joint_vel", "last_action", "ball_pos_b", "target_pos_b", "body_pos_b", "body_ori_b",
                    "body_lin_vel_b", "body_ang_vel_b", "base_lin_vel"},
@@ -560,4 +561,46 @@ def test_every_term_has_a_hand_computed_test(module):
     assert terms - TESTED[module] == set(), f"terms without a hand-computed test in {__file__}"
     assert TESTED[module] - terms == set(), "tested terms that no longer exist"
     if module is rewards:
-        assert len(terms) == 25
+        assert len(terms) == 29
+
+
+# -- Stage 3: proximity relaxation and the locomotion terms ----------------------------------------------------------
+
+def test_proximity_relaxation_at_the_window_edges():
+    # Eq. prox_relax with mu = 0.2, d_near = 0.35, d_far = 1.0: g = mu below d_near, 1 beyond d_far, linear between
+    d = t([0.0, 0.35, 0.675, 1.0, 2.0])
+    close(rewards.proximity_relaxation(d, t(0.2), 0.35, 1.0), [0.2, 0.2, 0.6, 1.0, 1.0])
+    # one row per term (mu [T, 1]) against every world's distance [1, N]
+    g = rewards.proximity_relaxation(t([[0.35, 0.675]]), t([[0.05], [1.0]]), 0.35, 1.0)
+    close(g, [[0.05, 0.525], [1.0, 1.0]])
+
+
+def test_kick_ankle_ball_distance_is_centre_to_centre():
+    env = NS(kick_foot_pos=t([[0.3, 0.4, 0.115]]), ball_pos=t([[0.0, 0.0, 0.115]]))
+    close(rewards.kick_ankle_ball_distance(env), [0.5])
+
+
+def _loco_env(mode, command_xy, root_vel_xy, anchor_xy=(0.0, 0.0)):
+    n = len(mode)
+    anchor = t([[*anchor_xy, 0.8]] * n)
+    robot = NS(anchor_pos_w=anchor, body_lin_vel_w=t([[[vx, vy, 0.0]] for vx, vy in root_vel_xy]))
+    command = NS(pos_w=t([[x, y, 0.8] for x, y in command_xy]))
+    return NS(num_envs=n, device="cpu", robot=robot, root_idx=0,
+              modes=NS(command=command, locomoting=t([m == 0 for m in mode], torch.bool)))
+
+
+def test_velocity_tracking_is_goal_directed_and_capped_in_locomotion_only():
+    # v* = 0.7 min(|dp|, 1) dp/|dp|: world 0 command 0.5 m ahead -> v* = (0.35, 0), robot at (0.35, 0): exp(0) = 1
+    # world 1: command 3 m to the left -> v* = (0, 0.7); robot still -> exp(-0.49 / 0.25)
+    # world 2: same as world 0 but kicking -> 0
+    env = _loco_env([0, 0, 1], [(0.5, 0.0), (0.0, 3.0), (0.5, 0.0)], [(0.35, 0.0), (0.0, 0.0), (0.35, 0.0)])
+    close(rewards.velocity_tracking(env, sigma=0.5, gain=0.7, max_dist=1.0), [1.0, math.exp(-0.49 / 0.25), 0.0])
+
+
+def test_feet_air_time_rewards_landings_after_long_swings_while_asked_to_move():
+    # world 0: left foot lands after 0.4 s in the air -> 0.4 - 0.15; world 1: lands after 0.1 s -> -0.05;
+    # world 2: lands after 0.4 s but the command is to stand (2 mm) -> 0; world 3: kicking -> 0
+    env = _loco_env([0, 0, 0, 2], [(0.5, 0.0), (0.5, 0.0), (0.002, 0.0), (0.5, 0.0)], [(0.0, 0.0)] * 4)
+    env.last_air_time = t([[0.4, 0.0], [0.1, 0.0], [0.4, 0.0], [0.4, 0.0]])
+    env.first_contact = t([[True, False], [True, False], [True, False], [True, False]], torch.bool)
+    close(rewards.feet_air_time(env, threshold=0.15, min_command=0.01), [0.25, -0.05, 0.0, 0.0])

@@ -131,14 +131,15 @@ def test_several_candidates_refuse_and_init_from_a_run_id_chooses(in_tmp):
     assert r.exit_code == 1 and "neither a checkpoint file nor the id of a run" in r.output
 
 
-def test_stage2_from_scratch_and_unimplemented_stage(in_tmp):
+def test_stage2_from_scratch_and_an_ablation_of_another_stage(in_tmp):
     r = train("stage=2", "stage.init_from_stage=null", "train.max_iterations=1")
     assert r.exit_code == 0, r.output
     assert "initialised from a random policy" in r.output
     rec = newest(run_records(in_tmp), stage=2)
     assert rec["parent"] is None and [c["stage"] for c in rec["chain"]] == [2]
-    r = train("stage=3")
-    assert r.exit_code == 1 and "not implemented yet: stage=3" in r.output and "stage.planner" in r.output
+    r = train("stage=1", "ablation=no_planner")
+    assert r.exit_code == 1 and "ablation=no_planner applies to stage 3, not stage=1. Nothing was run" in r.output
+    assert "Traceback" not in r.output
 
 
 def test_train_with_another_seed_does_not_resume_the_first(in_tmp):

@@ -6,6 +6,6 @@ robot_state:
   fn: reference_state_init
   params: {pos_xy: 0.05, pos_z: 0.01, roll_pitch: 0.1, yaw: 0.2, lin_vel: [0.5, 0.5, 0.2],
            ang_vel: [0.52, 0.52, 0.78], joint_pos: 0.1}
-# Ball around the motion's nominal ball with the stage's range and speed (Table "Three-stage curriculum").
-ball: {fn: stage_ball, params: {spawn_xy: "${stage.ball_spawn_xy}", speed_xy: "${stage.ball_speed_xy}"}}
+# The stage's ball (Table "Three-stage curriculum"), sampled as conf/stage says.
+ball: ${stage.ball}
 target: {fn: goal_area_target}               # uniform on the goal plane's target area (scene.target_area)

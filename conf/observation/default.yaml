@@ -8,6 +8,8 @@ critic_dim: 760
 actor:
   ref_joint_pos: {}
   ref_joint_vel: {}
+  # The anchor cue (3 + 6); in Stage 3 it shows the 9-dim locomotion command instead (the table's dagger): the
+  # desired anchor position and heading in the anchor frame.
   anchor_pos_b:  {noise: 0.05}
   anchor_ori_b:  {noise: 0.05}
   base_ang_vel:  {history: true, noise: 0.2}

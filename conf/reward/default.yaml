@@ -41,3 +41,11 @@ reg:
 goal_burst_steps: 10
 goal_reset_delay_steps: 100
 feet_min_contact_s: 0.25   # s, feet_contact_time penalises lift-off after a shorter contact (official code)
+# Stage 3's locomotion terms (x stage.w_loco; Sec. "Soccer shooting task reward": "Stage 3 additionally activates
+# velocity-tracking and feet air-time locomotion terms"), active in locomotion mode only. The paper gives neither
+# form nor weight; these are the official code's cmd_velocity_tracking and feet_air_time (its section 2).
+loco:
+  # exp(-|v_root,xy - v*|^2 / sigma^2), v* = gain min(|p_des,xy - p_anc,xy|, max_dist) towards p_des
+  velocity_tracking: {weight: 1.0, params: {sigma: 0.5, gain: 0.7, max_dist: 1.0}}
+  # sum over feet of (t_air - threshold) at first contact, while the command asks to move (> min_command m)
+  feet_air_time:     {weight: 50.0, params: {threshold: 0.15, min_command: 0.01}}

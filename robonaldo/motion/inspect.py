@@ -74,6 +74,15 @@ def render_film(motion: Motion, ball_pos, frames: list[int], robot_cfg, scene_cf
                 size: tuple[int, int] = FILM_SIZE) -> list[np.ndarray]:
     """RGB images [H, W, 3] of ``frames`` in the soccer scene of ``robot_cfg``/``scene_cfg``/``sim_cfg``, the
     ball at ``ball_pos``, a camera following the pelvis from the right (kicking) side of the start heading."""
+    states = [(np.concatenate([motion.body_pos_w[f, 0], motion.body_quat_w[f, 0], motion.joint_pos[f]]), ball_pos)
+              for f in frames]
+    return render_states(states, checks.start_heading(motion), robot_cfg, scene_cfg, sim_cfg, size)
+
+
+def render_states(states, heading: float, robot_cfg, scene_cfg, sim_cfg,
+                  size: tuple[int, int] = FILM_SIZE) -> list[np.ndarray]:
+    """RGB images of robot states ``(qpos [7 + 29], ball position [3])``, the camera following the pelvis from the
+    right (kicking) side of ``heading`` (rad)."""
     import mujoco
 
     from robonaldo.scene import build_scene
@@ -94,17 +103,15 @@ def render_film(motion: Motion, ball_pos, frames: list[int], robot_cfg, scene_cf
         opt, cam = mujoco.MjvOption(), mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.azimuth, cam.elevation, cam.distance = CAMERA
-        heading = checks.start_heading(motion)
         cam.azimuth += np.degrees(heading)
         ahead = LOOK_AHEAD * np.array([np.cos(heading), np.sin(heading)])
         viewport = mujoco.MjrRect(0, 0, width, height)
         images = []
-        for f in frames:
-            data.qpos[scene.robot_qpos] = np.concatenate(
-                [motion.body_pos_w[f, 0], motion.body_quat_w[f, 0], motion.joint_pos[f]])
+        for qpos, ball_pos in states:
+            data.qpos[scene.robot_qpos] = qpos
             data.qpos[scene.ball_qpos] = [*ball_pos, 1.0, 0.0, 0.0, 0.0]
             mujoco.mj_kinematics(model, data)
-            cam.lookat[:] = [*(motion.body_pos_w[f, 0, :2] + ahead), 0.45]
+            cam.lookat[:] = [*(np.asarray(qpos[:2]) + ahead), 0.45]
             mujoco.mjv_updateScene(model, data, opt, None, cam, mujoco.mjtCatBit.mjCAT_ALL, scn)
             mujoco.mjr_render(viewport, scn, con)
             rgb = np.empty((height, width, 3), dtype=np.uint8)
