@@ -317,8 +317,14 @@ def newest_per_training(runs: list[Run]) -> list[Run]:
     return sorted(best.values(), key=lambda r: r.created)
 
 
+def ablation_at(stage: int, cfg: Config) -> str:
+    """The ablation a run of ``stage`` in this config's chain has: the config's where it applies (a Stage-3
+    ablation continues a Stage-2 run of the full method), else none."""
+    return cfg.ablation.name if stage in cfg.ablation.stages else "none"
+
+
 def _what(stage: int, cfg: Config) -> str:
-    return (f"stage-{stage} run of seed {cfg.seed}, method {cfg.method.name}, ablation {cfg.ablation.name}, "
+    return (f"stage-{stage} run of seed {cfg.seed}, method {cfg.method.name}, ablation {ablation_at(stage, cfg)}, "
             f"motion {cfg.motion.name}, train.experiment {cfg.train.experiment}")
 
 
@@ -362,7 +368,7 @@ def resolve_parent(cfg: Config, root: Path) -> Optional[dict]:
     if parent_stage is None:
         return None
     found = newest_per_training(matching(find_runs(root), stage=parent_stage, seed=cfg.seed, method=cfg.method.name,
-                                         ablation=cfg.ablation.name, motion=cfg.motion.name,
+                                         ablation=ablation_at(parent_stage, cfg), motion=cfg.motion.name,
                                          experiment=cfg.train.experiment))
     if not found:
         raise LineageError(

@@ -142,12 +142,15 @@ def test_report_writes_tex_heatmaps_and_compiles(tmp_path, settings):
     for s in range(2):
         fake_result(runs, f"a{s}", (1, 2), "free_kick", rng, training=f"seed{s}")
         fake_result(runs, f"b{s}", (1, 2), "moving", rng, training=f"seed{s}")
+        fake_result(runs, f"c{s}", (1, 2, 3), "moving", rng, training=f"seed{s}")
     out = tmp_path / "rep"
     result = make_report([str(runs / "**")], out, **settings)
-    assert result["rows_with_results"] == ["stage2_free_kick", "stage2_zero_shot_moving"]
+    assert result["rows_with_results"] == ["stage2_free_kick", "stage2_zero_shot_moving", "stage3_moving"]
     assert result["unmatched"] == []
+    # the appendix heatmap figure in the paper's layout (Stage 2 free-kick, Stage 3 free-kick, Stage 3 moving)
+    assert str(out / "heatmaps_paper.png") in result["figures"]
     for f in ("table1.tex", "report.tex", "paper_comparison.csv", "heatmaps_stage2_free_kick.png",
-              "heatmaps_stage2_free_kick.pdf", "real_world_format.csv"):
+              "heatmaps_stage2_free_kick.pdf", "heatmaps_paper.png", "heatmaps_paper.pdf", "real_world_format.csv"):
         assert (out / f).exists(), f
     comp = pd.read_csv(out / "paper_comparison.csv")
     row = comp[(comp.row == "stage2_free_kick") & (comp.metric == "shot_error")].iloc[0]

@@ -154,3 +154,16 @@ def test_paper_scale_is_the_default_and_quick_is_bounded():
     paper, quick = compose_config([]).train, compose_config(["train=quick"]).train
     assert (paper.max_iterations, paper.save_interval) == (100000, 1000)
     assert (quick.max_iterations, quick.save_interval) == (200, 50) and quick.runs_root == paper.runs_root
+
+
+def test_a_stage3_ablation_continues_the_full_methods_stage2_run(in_tmp):
+    """stage=3 ablation=no_planner (the paper's usage) starts from the Stage-2 run of the full method and records
+    the row's chain S1 -> S2 -> S3 (no_planner)."""
+    assert train("stage=1").exit_code == 0
+    assert train("stage=2").exit_code == 0
+    r = train("stage=3", "ablation=no_planner")
+    assert r.exit_code == 0, r.output
+    recs = run_records(in_tmp)
+    s2, s3 = newest(recs, stage=2), newest(recs, stage=3)
+    assert s3["parent"]["run"] == s2["run"]
+    assert [(c["stage"], c["ablation"]) for c in s3["chain"]] == [(1, "none"), (2, "none"), (3, "no_planner")]
