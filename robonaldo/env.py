@@ -333,6 +333,8 @@ class SoccerEnv:
         log["/Metrics/contact_rate"] = self.soccer.contacted[ids].float().mean()
         log["/Metrics/success_rate"] = self.soccer.success[ids].float().mean()
         log["/Metrics/termination_rate"] = self.terminated[ids].float().mean()
+        if self.modes is not None:
+            log["/Metrics/kick_trigger_rate"] = (self.modes.trigger_step[ids] >= 0).float().mean()
         for k, v in self.motion.metrics().items():
             log[f"/Motion/{k}"] = v
 

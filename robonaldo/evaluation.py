@@ -166,8 +166,11 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     df = pd.concat([pd.read_parquet(p) for p in sorted(parts.glob("part-*.parquet"))], ignore_index=True)
     jsonio.write_bytes(run_dir / "episodes.parquet", df.to_parquet(index=False))  # atomic
     # lineage: what the checkpoint is (its chain from the root), which places the result in report's rows
+    from robonaldo.modes import planner_active
+
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
-               "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage, **summarize(df)}
+               "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage,
+               "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
     print(json.dumps(jsonio.finite_or_none({k: summary[k] for k in ("episodes", *METRICS)}), indent=1))
     print(f"wrote {run_dir / 'summary.json'} and {run_dir / 'episodes.parquet'}")

@@ -111,6 +111,9 @@ def find_results(patterns: list[str]) -> list[Result]:
     return results
 
 
+TABLE_CONTROLLER = "heuristic"   # the paper evaluates its Stage-3 policies with the heuristic planner
+
+
 def place(results: list[Result], rows: list[ExperimentCfg] | None = None) -> Placement:
     """A result enters a row only when its checkpoint's chain (stages, methods, ablations) and its regime are
     exactly the row's; the others are grouped by chain and regime as results that fit no row."""
@@ -123,7 +126,13 @@ def place(results: list[Result], rows: list[ExperimentCfg] | None = None) -> Pla
             out.unmatched.setdefault(name, []).append(r)
             continue
         row = row_of(r.chain, r.regime, rows)
-        if row is not None:
+        controller = r.summary.get("controller")
+        if row is not None and controller not in (None, TABLE_CONTROLLER):
+            name = f"{describe_chain(r.chain)} / {r.regime} / controller {controller}"
+            out.why[name] = (f"evaluated with controller={controller}; Table 1's Stage-3 rows are driven by the "
+                             f"{TABLE_CONTROLLER} planner")
+            out.unmatched.setdefault(name, []).append(r)
+        elif row is not None:
             out.rows.setdefault(row.row, []).append(r)
         else:
             name = f"{describe_chain(r.chain)} / {r.regime}"

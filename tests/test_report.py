@@ -32,7 +32,7 @@ def episodes(rng, n=64, shot_error=None) -> pd.DataFrame:
 
 
 def fake_result(root: Path, name: str, stages, regime: str, rng, training="t0", checkpoint=None, eval_seed=0,
-                extra_cfg=None, df=None, lineage=True) -> Path:
+                extra_cfg=None, df=None, lineage=True, controller=None) -> Path:
     """An eval run dir as robonaldo eval writes it: episodes.parquet, summary.json, .hydra/config.yaml."""
     d = root / name
     (d / ".hydra").mkdir(parents=True)
@@ -40,7 +40,7 @@ def fake_result(root: Path, name: str, stages, regime: str, rng, training="t0", 
     df.to_parquet(d / "episodes.parquet")
     lin = {"run": f"{training}/s{stages[-1]}", "chain": chain(*stages, training=training)} if lineage else None
     summary = {"checkpoint": checkpoint or f"{training}/s{stages[-1]}/model_9.pt", "regime": regime,
-               "stage": stages[-1], "seed": eval_seed, "experiment": "none", "lineage": lin,
+               "stage": stages[-1], "seed": eval_seed, "experiment": "none", "lineage": lin, "controller": controller,
                **{m: float(df[m].mean() * (100 if m in ("success_05", "success_10", "contact", "alive") else 1))
                   for m in METRICS}}
     (d / "summary.json").write_text(json.dumps(summary))
@@ -109,6 +109,16 @@ def test_eval_seeds_are_pooled_and_the_std_is_over_training_seeds(tmp_path):
     tex, _ = table1(agg)
     line = next(x for x in tex.splitlines() if x.startswith(r"\quad \method{} stage~2"))
     assert line.rstrip(" \\").endswith("& 2") and "std over training seeds" in tex
+
+
+def test_a_stage3_result_of_another_controller_is_not_the_papers_row(tmp_path):
+    rng = np.random.default_rng(6)
+    fake_result(tmp_path, "planner", (1, 2, 3), "moving", rng, training="A", controller="heuristic")
+    fake_result(tmp_path, "script", (1, 2, 3), "moving", rng, training="B", controller="scripted")
+    p = place(find_results([str(tmp_path)]))
+    assert [r.path.name for r in p.rows["stage3_moving"]] == ["planner"]
+    (name, why), = p.why.items()
+    assert "controller=scripted" in why and "heuristic" in why
 
 
 def test_two_checkpoints_of_one_training_are_refused(tmp_path):
