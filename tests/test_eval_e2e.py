@@ -170,3 +170,26 @@ def test_a_killed_eval_resumes_and_gives_the_uninterrupted_summary(tmp_path, mon
     a, b = json.loads(full.read_text()), json.loads(resumed.read_text())
     assert a["episodes"] == b["episodes"] == 10
     assert {k: v for k, v in a.items() if k != "checkpoint"} == {k: v for k, v in b.items() if k != "checkpoint"}
+
+
+def test_stage3_rows_train_evaluate_and_report_by_lineage(tmp_path, monkeypatch):
+    """A pipeline check, not a result: S1 -> S2 -> S3 and S3 (no_planner) trained tiny, evaluated through their
+    Table-1 rows (the planner drives the Stage-3 policy), then reported into those rows."""
+    small = ("method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]", "env.num_envs=2")
+    _train(tmp_path, "stage=1", *small)
+    _train(tmp_path, "stage=2", *small)
+    s3 = _train(tmp_path, "stage=3", *small)
+    assert [c["stage"] for c in s3["chain"]] == [1, 2, 3]
+    _train(tmp_path, "stage=3", "ablation=no_planner", *small)
+    monkeypatch.chdir(tmp_path)
+    for row in ("stage3_moving", "stage2_to_3_no_planner"):
+        r = runner.invoke(app, ["eval", f"experiment={row}", "eval.episodes=2", "env.num_envs=2", "sim.nthread=2"])
+        assert r.exit_code == 0, r.output
+    summaries = {strict_json(p.read_text())["lineage"]["chain"][-1]["ablation"]: strict_json(p.read_text())
+                 for p in (tmp_path / "outputs" / "eval").rglob("summary.json")}
+    assert summaries["none"]["controller"] == "heuristic" and summaries["no_planner"]["controller"] is None
+    r = runner.invoke(app, ["report", str(tmp_path / "outputs" / "eval"), "--out", str(tmp_path / "rep")])
+    assert r.exit_code == 0, r.output
+    rep = strict_json((tmp_path / "rep" / "report.json").read_text())
+    assert rep["rows_with_results"] == ["stage3_moving", "stage2_to_3_no_planner"] and rep["unmatched"] == []
+    assert (tmp_path / "rep" / "heatmaps_paper.png").exists()
