@@ -44,6 +44,14 @@ bench:
   scaling_worlds: [64, 256, 1024]
   scaling_threads: [1, 2]
   memory: false               # resident memory per world (two fresh processes)
+play:                         # robonaldo play: evaluation episodes rendered (or in the viewer)
+  video: null                 # out.mp4 (pip install 'robonaldo[video]') or out.gif
+  viewer: false
+  episodes: 1
+  size: [480, 640]            # height, width (pixels)
+  camera: [20.0, -20.0, 6.0]  # azimuth (deg, from +x), elevation (deg), distance (m): behind the robot, facing the goal
+  trail_steps: 25             # control steps of ball trail
+  trail_radius: 0.03          # m
 report:
   launch_speed: 1.0           # m/s, n_valid of the real-world table: contact with this post-contact speed
   heatmap_bins: [8, 4]        # goal-plane bins (y, z) of the target-conditioned heatmaps
@@ -61,6 +69,9 @@ report:
 hydra:
   job:
     chdir: false
+  job_logging:
+    loggers:
+      OpenGL: {level: WARNING}  # PyOpenGL announces at INFO that OpenGL_accelerate is missing
   run:
     dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}  # microseconds: two runs in one second never share a dir
   sweep:  # beside single runs, so a sweep's jobs are runs like any other (outputs/train/<date>/<time>/<job>)

@@ -89,6 +89,21 @@ _experiment_command("bench", "bench_job",
                     "Overrides: bench.num_envs=256 bench.steps=100 sim.nthread=2")
 
 
+@app.command(context_settings=HYDRA_STYLE)
+def play(ctx: typer.Context,
+         video: Annotated[Optional[str], typer.Option(help="Write a video: out.mp4 (the video extra) or out.gif.")] = None,
+         viewer: Annotated[bool, typer.Option("--viewer", help="Show MuJoCo's passive viewer (needs a display).")] = False,
+         episodes: Annotated[int, typer.Option(help="Evaluation episodes to play.")] = 1):
+    """Watch a policy: checkpoint=PATH|RUN_ID or experiment=<row> (and regime=...), rendered offscreen with the ball,
+    its trail and the target (MUJOCO_GL=egl on a headless machine), or in the viewer; prints each episode's metrics."""
+    from robonaldo import hydra_jobs
+
+    extra = [f"play.episodes={episodes}"] + (["play.viewer=true"] if viewer else [])
+    if video is not None:
+        extra.append(f"play.video='{video}'")
+    run_hydra(hydra_jobs.play_job, hydra_argv("play", [*ctx.args, *extra]))
+
+
 def fail(command: str, message: object, code: int = 1) -> None:
     """Print ``robonaldo <command>: <message>`` in red on stderr and exit (no traceback)."""
     typer.secho(f"robonaldo {command}: {message}", err=True, fg="red")

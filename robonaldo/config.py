@@ -298,6 +298,19 @@ class EvalCfg:
 
 
 @dataclass
+class PlayCfg:
+    """``robonaldo play`` (not from the paper)."""
+
+    video: Optional[str] = MISSING     # .mp4 (the video extra) or .gif; null: no video
+    viewer: bool = MISSING             # MuJoCo's passive viewer (needs a display)
+    episodes: int = MISSING
+    size: List[int] = MISSING          # frame height, width (pixels)
+    camera: List[float] = MISSING      # azimuth (deg, from +x), elevation (deg), distance (m)
+    trail_steps: int = MISSING         # control steps of ball trail
+    trail_radius: float = MISSING      # m
+
+
+@dataclass
 class ChainStepCfg:
     """One trained stage of a lineage, from the root: what the run was trained as."""
 
@@ -370,6 +383,7 @@ class Config:
     scene: SceneCfg = field(default_factory=SceneCfg)
     experiment: ExperimentCfg = field(default_factory=ExperimentCfg)
     report: ReportCfg = field(default_factory=ReportCfg)
+    play: PlayCfg = field(default_factory=PlayCfg)
 
 
 def register() -> None:

@@ -46,6 +46,23 @@ def train_job(cfg: DictConfig) -> None:
         raise SystemExit(1) from None
 
 
+def play_job(cfg: DictConfig) -> None:
+    from robonaldo.evaluation import EvalError
+    from robonaldo.features import InvalidCombination, NotImplementedFeature
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.play import PlayError, play
+    from robonaldo.render import RenderUnavailable
+    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
+
+    config = typed(cfg)
+    try:
+        play(config, run_dir())
+    except (EvalError, PlayError, RenderUnavailable, CheckpointMismatch, InvalidCombination, LineageError,
+            MotionFormatError, NotImplementedFeature, UnsafeCheckpoint) as e:
+        print(f"robonaldo play: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
+
+
 def eval_job(cfg: DictConfig) -> None:
     from robonaldo.evaluation import EvalError, run_eval
     from robonaldo.features import InvalidCombination, NotImplementedFeature

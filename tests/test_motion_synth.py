@@ -306,12 +306,13 @@ def test_inspect_writes_png_and_json(tmp_path, shipped):
 
 
 def test_inspect_without_opengl_still_writes_the_plots(tmp_path, shipped, monkeypatch, capsys, cfg):
+    from robonaldo import render
     from robonaldo.motion import inspect
 
     def no_gl(width, height):
-        raise inspect.RenderUnavailable("no OpenGL backend for offscreen rendering (test)")
+        raise render.RenderUnavailable("no OpenGL backend for offscreen rendering (test)")
 
-    monkeypatch.setattr(inspect, "gl_context", no_gl)
+    monkeypatch.setattr(render, "gl_context", no_gl)
     summary, report = inspect.inspect_file(shipped.save(tmp_path / "kick.npz"), tmp_path / "k.png",
                                            robot_cfg=cfg.robot, scene_cfg=cfg.scene, sim_cfg=cfg.sim)
     assert (tmp_path / "k.png").stat().st_size > 50_000 and (tmp_path / "k.json").exists()

@@ -4,16 +4,13 @@ Writes ``<stem>_inspect.png`` (leg joints, foot tracks side and top view, kick-f
 margin, joint-speed use, and ~8 frames rendered offscreen in the project's soccer scene) and a JSON summary
 beside it. The figures come from ``motion.checks``.
 
-Rendering needs an OpenGL backend. MuJoCo picks it from ``MUJOCO_GL`` when ``mujoco`` is first imported,
-which in this package is before any inspect code runs, so the context is made explicitly here: the one
-``MUJOCO_GL`` names if it is set, else EGL, OSMesa, then GLFW (checked: setting ``MUJOCO_GL`` after
-``import mujoco`` has no effect). Without any backend the plots are still written, with a printed note.
+Rendering (``robonaldo.render``) needs an OpenGL backend; without one the plots are still written, with a
+printed note.
 """
 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Optional
 
@@ -21,6 +18,7 @@ import numpy as np
 
 from robonaldo.motion import checks
 from robonaldo.motion.format import Motion
+from robonaldo.render import Renderer, RenderUnavailable
 
 FILM_FRAMES = 8
 FILM_OFFSETS_S = (0.0, -0.12, 0.14, -0.6, -1.6, 1.0)  # from the strike: strike, backswing, follow-through,
@@ -30,33 +28,6 @@ CAMERA = (105.0, -10.0, 2.6)  # azimuth (from the start heading), elevation (deg
                               # right (kicking) side, a bit in front
 LOOK_AHEAD = 0.25             # m: the camera follows a point this far ahead of the pelvis (start heading)
 LEG_JOINTS = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
-
-
-class RenderUnavailable(RuntimeError):
-    """No OpenGL backend could make an offscreen context."""
-
-
-def gl_context(width: int, height: int):
-    """An offscreen OpenGL context (made current) from the first backend that works."""
-    import mujoco
-
-    chosen = os.environ.get("MUJOCO_GL", "").lower().strip()
-    order = [chosen] if chosen else ["egl", "osmesa", "glfw"]
-    errors = []
-    for backend in order:
-        try:
-            if backend == "egl":
-                from mujoco.egl import GLContext
-            elif backend == "osmesa":
-                from mujoco.osmesa import GLContext
-            else:
-                GLContext = mujoco.GLContext
-            ctx = GLContext(width, height)
-            ctx.make_current()
-            return ctx
-        except Exception as e:  # noqa: BLE001 - any backend failure: try the next one
-            errors.append(f"{backend or 'default'}: {type(e).__name__}: {e}")
-    raise RenderUnavailable("no OpenGL backend for offscreen rendering (" + "; ".join(errors) + ")")
 
 
 def film_frames(motion: Motion, count: int = FILM_FRAMES) -> list[int]:
@@ -83,44 +54,10 @@ def render_states(states, heading: float, robot_cfg, scene_cfg, sim_cfg,
                   size: tuple[int, int] = FILM_SIZE) -> list[np.ndarray]:
     """RGB images of robot states ``(qpos [7 + 29], ball position [3])``, the camera following the pelvis from the
     right (kicking) side of ``heading`` (rad)."""
-    import mujoco
-
-    from robonaldo.scene import build_scene
-
-    scene = build_scene(robot_cfg, scene_cfg, sim_cfg)
-    scene.spec.add_texture(name="inspect_sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                           builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.62, 0.76, 0.92],
-                           rgb2=[0.12, 0.16, 0.24], width=256, height=1536)
-    model = scene.spec.compile()  # the same layout, with a sky for the pictures
-    height, width = size
-    model.vis.global_.offwidth, model.vis.global_.offheight = max(width, 640), max(height, 480)
-    ctx = gl_context(model.vis.global_.offwidth, model.vis.global_.offheight)
-    try:
-        data = mujoco.MjData(model)
-        con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, con)
-        scn = mujoco.MjvScene(model, maxgeom=2000)
-        opt, cam = mujoco.MjvOption(), mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.azimuth, cam.elevation, cam.distance = CAMERA
-        cam.azimuth += np.degrees(heading)
-        ahead = LOOK_AHEAD * np.array([np.cos(heading), np.sin(heading)])
-        viewport = mujoco.MjrRect(0, 0, width, height)
-        images = []
-        for qpos, ball_pos in states:
-            data.qpos[scene.robot_qpos] = qpos
-            data.qpos[scene.ball_qpos] = [*ball_pos, 1.0, 0.0, 0.0, 0.0]
-            mujoco.mj_kinematics(model, data)
-            cam.lookat[:] = [*(np.asarray(qpos[:2]) + ahead), 0.45]
-            mujoco.mjv_updateScene(model, data, opt, None, cam, mujoco.mjtCatBit.mjCAT_ALL, scn)
-            mujoco.mjr_render(viewport, scn, con)
-            rgb = np.empty((height, width, 3), dtype=np.uint8)
-            mujoco.mjr_readPixels(rgb, None, viewport, con)
-            images.append(np.flipud(rgb))
-        con.free()
-        return images
-    finally:
-        ctx.free()
+    azimuth, elevation, distance = CAMERA
+    ahead = LOOK_AHEAD * np.array([np.cos(heading), np.sin(heading)])
+    with Renderer(robot_cfg, scene_cfg, sim_cfg, size, (azimuth + np.degrees(heading), elevation, distance)) as r:
+        return [r.frame(qpos, ball, [*(np.asarray(qpos[:2]) + ahead), 0.45]) for qpos, ball in states]
 
 
 def _events(ax, motion: Motion) -> None:

@@ -1,0 +1,57 @@
+"""``robonaldo play``: an evaluation episode of a tiny checkpoint rendered into a video, and its refusals."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from robonaldo.cli import app
+from robonaldo.play import PlayError, check_video_path, write_video
+
+runner = CliRunner()
+TINY = ["env.num_envs=2", "method.ppo.num_steps_per_env=4", "train.max_iterations=1", "logger=tensorboard",
+        "method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]"]
+
+
+def test_a_gif_is_written_atomically_and_bad_paths_are_refused_before_any_work(tmp_path):
+    frames = [np.full((8, 10, 3), i * 20, dtype=np.uint8) for i in range(5)]
+    path = write_video(frames, tmp_path / "v.gif", 50.0)
+    from PIL import Image
+
+    with Image.open(path) as im:
+        assert im.n_frames == 5 and im.size == (10, 8)
+    assert not list(tmp_path.glob(".*tmp*"))
+    with pytest.raises(PlayError, match="write .mp4 or .gif"):
+        check_video_path(tmp_path / "v.avi")
+
+
+def test_play_refuses_a_viewer_without_a_display_and_nothing_to_show(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    r = runner.invoke(app, ["play", "checkpoint=x.pt", "--viewer"])
+    assert r.exit_code == 1 and "--viewer needs a display" in r.output and "--video out.mp4" in r.output
+    r = runner.invoke(app, ["play", "checkpoint=x.pt"])
+    assert r.exit_code == 1 and "say what to show" in r.output
+
+
+def test_play_renders_an_episode_of_a_checkpoint(tmp_path, monkeypatch):
+    from robonaldo.render import RenderUnavailable, gl_context
+
+    try:
+        gl_context(64, 64).free()
+    except RenderUnavailable as e:
+        pytest.skip(str(e))
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", "stage=1", *TINY])
+    assert r.exit_code == 0, r.output
+    ckpt = next((tmp_path / "outputs" / "train").rglob("model_*.pt"))
+    r = runner.invoke(app, ["play", f"checkpoint={ckpt}", "--video", "ep.gif", "play.size=[120,160]"])
+    assert r.exit_code == 0, r.output
+    assert "episode 1/1:" in r.output and "video:" in r.output
+    out = json.loads(next((tmp_path / "outputs" / "play").rglob("play.json")).read_text())
+    from PIL import Image
+
+    with Image.open(tmp_path / "ep.gif") as im:
+        assert im.n_frames == out["episodes"][0]["steps"] and im.size == (160, 120)
