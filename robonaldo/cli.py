@@ -17,8 +17,21 @@ from robonaldo.compose import config_groups, quote_numeric_group_choices
 CONFIG_PATH = "pkg://robonaldo.conf"
 HYDRA_STYLE = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": ["--help"]}
 
+def groups_epilog() -> str:
+    """The config groups and their options, for ``robonaldo --help``."""
+    from importlib import resources
+
+    root = resources.files("robonaldo.conf")
+    lines = ["Config groups (override as group=option, e.g. stage=3 ablation=no_planner):"]
+    for group in sorted(config_groups()):
+        options = sorted(f.name[:-5] for f in root.joinpath(group).iterdir() if f.name.endswith(".yaml"))
+        lines.append(f"{group}: {', '.join(options)}")
+    return "\n\n".join(lines)
+
+
 app = typer.Typer(no_args_is_help=True, pretty_exceptions_show_locals=False, add_completion=False,
-                  help="RoboNaldo: motion-guided curriculum RL for humanoid soccer shooting, in MuJoCo.")
+                  help="RoboNaldo: motion-guided curriculum RL for humanoid soccer shooting, in MuJoCo.",
+                  epilog=groups_epilog())
 motion_app = typer.Typer(no_args_is_help=True, help="Reference motions: import, fetch, synth, inspect.")
 app.add_typer(motion_app, name="motion")
 
@@ -110,8 +123,12 @@ def fail(command: str, message: object, code: int = 1) -> None:
     raise typer.Exit(code=code)
 
 
+DEFAULT_RESULTS = ("outputs", "multirun")   # robonaldo report with no arguments reads these of the current folder
+
+
 @app.command()
-def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dirs or globs (containing summary.json).")],
+def report(results: Annotated[Optional[list[str]], typer.Argument(
+               help="Eval run/sweep dirs or globs (containing summary.json); default: outputs/ and multirun/.")] = None,
            out: Annotated[Path, typer.Option(help="Output directory.")] = Path("report"),
            trials: Annotated[Optional[Path], typer.Option(help="CSV of real trials for the real-world table.")] = None):
     """LaTeX Table 1 (paper layout), ours vs the paper, heatmaps (PNG+PDF), real-world and related-work tables.
@@ -119,6 +136,11 @@ def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dir
     from robonaldo.compose import compose_config
     from robonaldo.report import ReportError, make_report
 
+    if not results:
+        results = [d for d in DEFAULT_RESULTS if Path(d).is_dir()]
+        if not results:
+            fail("report", f"no results here: neither {' nor '.join(d + '/' for d in DEFAULT_RESULTS)} exists in "
+                           f"{Path.cwd()}; run robonaldo eval first, or pass eval run dirs")
     cfg = compose_config([])
     try:
         result = make_report(results, out, cfg.report, cfg.scene.target_area, trials)
@@ -166,6 +188,31 @@ def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: 
         ckpt = "-" if r["checkpoint"] is None else Path(r["checkpoint"]).name
         table.add_row(r["id"], str(r["stage"]), str(r["seed"]), r["method"], r["ablation"], r["motion"],
                       "-" if r["iterations"] is None else str(r["iterations"]), parent, ckpt)
+    Console(width=200).print(table)
+
+
+@app.command()
+def experiments(root: Annotated[Path, typer.Option(help="Where runs and results are (outputs/).")] = Path("outputs"),
+                as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):
+    """The rows of Table 1 and their status: trainable (or what is missing), trained runs of seed 0's chain,
+    eval results placed in the row."""
+    from robonaldo.experiments import experiment_status
+
+    rows = experiment_status(root)
+    if as_json:
+        from robonaldo import jsonio
+
+        typer.echo(jsonio.dumps(rows, indent=2))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"Table 1 rows (runs and results under {root})")
+    for col in ("order", "row", "regime", "chain", "status", "trained", "results"):
+        table.add_column(col, overflow="fold")
+    for r in rows:
+        table.add_row(str(r["order"]), r["row"], r["regime"], r["chain"], r["status"], str(r["trained_lineages"]),
+                      str(r["results"]))
     Console(width=200).print(table)
 
 

@@ -138,6 +138,9 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     from robonaldo.env import SoccerEnv
 
     ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root) if train_root is None else train_root)
+    chosen = f" for experiment={cfg.experiment.row}" if cfg.experiment.row != "none" else ""
+    print(f"evaluating {ckpt}{chosen} in regime {cfg.regime.name} ({cfg.eval.episodes} episodes) -> {run_dir}",
+          flush=True)
     cfg = checkpoint_config(ckpt, cfg)
     lineage = runs.checkpoint_lineage(ckpt)
     cfg = dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)

@@ -73,3 +73,29 @@ def row_of(chain: list, regime: str, rows: list[ExperimentCfg]) -> ExperimentCfg
 def is_implemented(row: ExperimentCfg) -> bool:
     return not missing_features(row.chain)
 
+
+
+def experiment_status(root) -> list[dict]:
+    """Each Table-1 row: whether the code can produce it (else what it needs), how many trained lineages have its
+    chain under ``root``/train, and how many eval results under ``root`` are placed in it."""
+    from pathlib import Path
+
+    from robonaldo.runs import find_runs
+
+    root = Path(root)
+    runs = find_runs(root / "train") if (root / "train").is_dir() else []
+    chains = [chain_key(r.chain) for r in runs if r.chain and r.newest_checkpoint is not None]
+    placed: dict[str, int] = {}
+    if root.is_dir() and any(root.rglob("summary.json")):
+        from robonaldo.report import find_results, place
+
+        for row, results in place(find_results([str(root)])).rows.items():
+            placed[row] = len(results)
+    out = []
+    for r in table_rows():
+        missing = missing_features(r.chain)
+        key = chain_key(r.chain)
+        out.append({"order": r.order, "row": r.row, "regime": r.regime, "chain": describe_chain(r.chain),
+                    "status": "trainable" if not missing else f"not implemented: needs {', '.join(missing)}",
+                    "trained_lineages": sum(c == key for c in chains), "results": placed.get(r.row, 0)})
+    return out

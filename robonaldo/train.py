@@ -46,16 +46,23 @@ def train_cfg_dict(cfg: Config) -> dict:
     }
 
 
+LOG_FILE = "train.log"      # Hydra's job log of the run: rsl-rl's detailed blocks and the network go there too
+ETA_WINDOW = 20             # iterations: the ETA is the median iteration time of the latest ones x iterations left
+
+
 class ProgressLogger(Logger):
     """rsl-rl's logger, printing one progress line per iteration; rsl-rl's own block goes to
-    ``<run dir>/rsl_rl.log`` and each line's numbers to ``<run dir>/progress.jsonl``."""
+    ``<run dir>/train.log`` and each line's numbers to ``<run dir>/progress.jsonl``."""
 
-    def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, **kwargs):
+    def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, max_episode_length: int,
+                 **kwargs):
         super().__init__(*args, **kwargs)
         self.tracking_keys = [f"/Episode_Reward/{name}" for name in tracking_terms]
         self.kl_means: list[torch.Tensor] = []   # filled by the runner during the update
         self.steps_per_iteration = steps_per_iteration
+        self.max_episode_length = max_episode_length
         self.history: list[dict] = []
+        self.iteration_s: list[float] = []
         self.start = time.time()
 
     def init_logging_writer(self) -> None:
@@ -75,7 +82,9 @@ class ProgressLogger(Logger):
 
         tracking = sum(mean(key) for key in self.tracking_keys)
         ep_len = float(torch.tensor(list(self.lenbuffer)).mean()) if self.lenbuffer else math.nan
-        left = (time.time() - self.start) / max(it - kw["start_it"] + 1, 1) * (total - it - 1)
+        self.iteration_s.append(kw["collect_time"] + kw["learn_time"])
+        recent = sorted(self.iteration_s[-ETA_WINDOW:])
+        left = recent[len(recent) // 2] * (total - it - 1)
         kl = float(torch.stack(self.kl_means).mean()) if self.kl_means else math.nan
         self.kl_means.clear()
         losses = {f"loss_{k}": float(v) for k, v in kw["loss_dict"].items()}
@@ -86,17 +95,29 @@ class ProgressLogger(Logger):
                "action_std": float(kw["action_std"].detach().mean()), "learning_rate": float(kw["learning_rate"]),
                "mean_kl": kl, "elapsed_s": time.time() - self.start, **losses, **{f"reward/{k}": v for k, v in terms.items()}}
         self.history.append(row)
-        print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} env steps/s | ep len {_fmt(ep_len, '.1f')} | "
-              f"tracking {_fmt(tracking, '.3f')} | contact {_fmt(row['contact_rate'], '.2f')} | "
-              f"lr {row['learning_rate']:.1e} | kl {_fmt(kl, '.4f')} | left {left / 60:.1f} min", flush=True)
+        print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} steps/s | ep len {_fmt(ep_len, '.0f')}"
+              f"/{self.max_episode_length} | tracking {_fmt(tracking, '.3f')} | "
+              f"value {_fmt(losses.get('loss_value', math.nan), '.3g')} | "
+              f"surrogate {_fmt(losses.get('loss_surrogate', math.nan), '.3g')} | kl {_fmt(kl, '.4f')} | "
+              f"lr {row['learning_rate']:.1e} | std {row['action_std']:.2f} | ETA {_duration(left)}", flush=True)
         if self.log_dir:
-            with open(Path(self.log_dir) / "rsl_rl.log", "a") as f:
-                f.write(block.getvalue())
+            append_log(Path(self.log_dir), block.getvalue())
             jsonio.append_line(Path(self.log_dir) / "progress.jsonl", row)
 
 
 def _fmt(x: float, spec: str) -> str:
     return "-" if x != x else format(x, spec)
+
+
+def _duration(seconds: float) -> str:
+    m, s = divmod(int(round(seconds)), 60)
+    h, m = divmod(m, 60)
+    return f"{h}h{m:02d}m" if h else f"{m}m{s:02d}s"
+
+
+def append_log(run_dir: Path, text: str) -> None:
+    with open(run_dir / LOG_FILE, "a") as f:
+        f.write(text)
 
 
 def _with_threads(fn, threads: int):
@@ -118,7 +139,11 @@ class RoboNaldoRunner(OnPolicyRunner):
 
     def __init__(self, env, train_cfg: dict, log_dir: Optional[str], device: str, *, infos: dict | None = None,
                  tracking_terms: tuple[str, ...] = (), update_threads: int = 0):
-        super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        network = io.StringIO()
+        with contextlib.redirect_stdout(network):  # rsl-rl prints the networks: they go to the log
+            super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        if log_dir:
+            append_log(Path(log_dir), network.getvalue())
         self.infos = infos or {}
         self._record_kl()
         if torch.device(device).type == "cpu":
@@ -127,7 +152,8 @@ class RoboNaldoRunner(OnPolicyRunner):
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
             gpu_global_rank=self.gpu_global_rank, device=self.device, tracking_terms=list(tracking_terms),
-            steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"])
+            steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"],
+            max_episode_length=self.env.max_episode_length)
 
     def save(self, path: str, infos: dict | None = None) -> None:
         saved = self.alg.save()
@@ -174,6 +200,7 @@ def train(cfg: Config, run_dir: Path) -> Path:
     started = time.time()
     root = Path(cfg.train.runs_root)
     rid = runs.run_id(run_dir, root)
+    print(f"run {rid} in {run_dir}", flush=True)
     # resolved before anything is written, so this run never passes for its own parent
     resumed, others = runs.resolve_resume(cfg, root) if cfg.resume else (None, [])
     parent = None if cfg.resume else runs.resolve_parent(cfg, root)
@@ -181,6 +208,8 @@ def train(cfg: Config, run_dir: Path) -> Path:
     os.environ.setdefault("WANDB_MODE", "offline")
     os.environ.setdefault("WANDB_DIR", str(run_dir))
     torch.manual_seed(cfg.seed)
+    print(f"building {cfg.env.num_envs} worlds on {cfg.sim.backend} ({cfg.device}), motion {cfg.motion.name} ...",
+          flush=True)
     env = SoccerEnv(cfg, device=cfg.device)
     jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")
     jsonio.write(run_dir / "active_terms.json", env.active_terms())
@@ -188,12 +217,15 @@ def train(cfg: Config, run_dir: Path) -> Path:
     record = runs.lineage(cfg, rid, parent=parent, resumed=resumed)
     infos = {"signature": signature, "config": asdict_safe(cfg), "lineage": record}
     tracking = [t.name for t in env.rewards.terms if t.group == "motion"]
+    p = cfg.method.ppo
+    print(f"building PPO ({p.actor_hidden_dims} actor, {p.critic_hidden_dims} critic; the networks are in "
+          f"{run_dir / LOG_FILE}) ...", flush=True)
     # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
     runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir), cfg.device, infos=infos, tracking_terms=tracking,
                              update_threads=cfg.train.update_threads)
 
-    print(f"run {rid} ({run_dir}): stage {cfg.stage.id}, seed {cfg.seed}, method {cfg.method.name}, "
-          f"ablation {cfg.ablation.name}, motion {cfg.motion.name}", flush=True)
+    print(f"training stage {cfg.stage.id}, seed {cfg.seed}, method {cfg.method.name}, ablation {cfg.ablation.name}, "
+          f"{cfg.train.max_iterations} iterations of {env.num_envs} x {p.num_steps_per_env} steps", flush=True)
     if resumed is not None:
         runs.check_compatible(runs.load_infos(Path(resumed["checkpoint"])), signature, resumed["checkpoint"])
         runner.load(resumed["checkpoint"])

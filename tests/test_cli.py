@@ -18,8 +18,30 @@ def _in_tmp(tmp_path, monkeypatch):
 def test_help_lists_commands():
     r = runner.invoke(app, ["--help"])
     assert r.exit_code == 0
-    for cmd in ("train", "eval", "report", "bench", "motion", "scene"):
+    for cmd in ("train", "eval", "report", "bench", "motion", "scene", "play", "experiments"):
         assert cmd in r.output
+    # and the config groups with their options
+    assert "Config groups" in r.output
+    assert "ablation: no_adaptive_sampling, no_planner, no_stabilization, none" in r.output
+    assert "stage: 1, 2, 3" in r.output
+
+
+def test_report_without_arguments_reads_outputs_here_or_says_what_to_do(tmp_path):
+    r = runner.invoke(app, ["report"])
+    assert r.exit_code == 1 and "neither outputs/ nor multirun/ exists" in r.output and "Traceback" not in r.output
+    (tmp_path / "outputs").mkdir()
+    r = runner.invoke(app, ["report"])   # a folder without results: the report's own message
+    assert r.exit_code == 1 and "no summary.json under ['outputs']" in r.output
+
+
+def test_experiments_lists_the_17_rows_with_their_status():
+    r = runner.invoke(app, ["experiments", "--json"])
+    assert r.exit_code == 0, r.output
+    rows = json.loads(r.output)
+    assert len(rows) == 17 and [x["order"] for x in rows] == list(range(1, 18))
+    by = {x["row"]: x for x in rows}
+    assert by["stage3_moving"]["status"] == "trainable" and by["stage3_moving"]["results"] == 0
+    assert all(x["status"] == "trainable" or x["status"].startswith("not implemented: needs ") for x in rows)
 
 
 def test_train_cfg_job_prints_composed_stage():

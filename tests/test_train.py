@@ -47,13 +47,20 @@ def in_tmp(tmp_path, monkeypatch):
 def test_stage1_then_stage2_then_resume(in_tmp):
     r = train("stage=1")
     assert r.exit_code == 0, r.output
-    assert "env steps/s" in r.output and "tracking" in r.output and "initialised from a random policy" in r.output
+    assert "initialised from a random policy" in r.output
+    # the progress line, one per iteration; rsl-rl's block and the network dump go to train.log
+    line = next(x for x in r.output.splitlines() if x.startswith("it 2/2 |"))
+    for part in ("steps/s", "ep len ", "/500 |", "tracking", "value", "surrogate", "kl", "lr", "std", "ETA"):
+        assert part in line, (part, line)
+    assert "Actor Model" not in r.output and r.output.startswith("run ")
     assert "done: 2 iterations, 32 env steps" in r.output  # the one-line summary at the end
     s1 = newest(run_records(in_tmp), stage=1)
     assert s1["parent"] is None and s1["resumed_from"] is None and s1["seed"] == 0
     assert s1["method"] == "robonaldo" and s1["ablation"] == "none" and s1["motion"] == "synth_kick"
     assert s1["experiment"] == {"train": "robonaldo", "row": "none"}
     assert [(c["stage"], c["run"]) for c in s1["chain"]] == [(1, s1["run"])]
+    log = (in_tmp / s1["run"] / "train.log").read_text()
+    assert "Actor Model" in log and "Learning iteration" in log
     s1_ckpt = in_tmp / s1["run"] / "model_1.pt"
     saved = torch.load(s1_ckpt, weights_only=False)
     assert saved["infos"]["signature"]["actor_obs"] == 547
