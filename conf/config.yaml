@@ -65,6 +65,8 @@ report:
     HumanX: [false, false, true, false, false]
     PAiD: [false, false, true, true, true]
     RoboNaldo (ours): [true, true, true, true, true]
+  related_concurrent: [HumanX, PAiD]
+  related_ours: RoboNaldo (ours)
 
 hydra:
   job:

@@ -331,6 +331,7 @@ class ExperimentCfg:
     regime: Optional[str] = MISSING   # evaluation regime (conf/regime/)
     chain: List[ChainStepCfg] = MISSING   # the trained stages from the root (a random policy has none before)
     paper: Dict[str, float] = MISSING     # the paper's figures (metric and metric_std)
+    nominal: bool = False                 # the paper's nominal policy of its regime (bold in Table 1)
 
 
 @dataclass
@@ -353,6 +354,8 @@ class ReportCfg:
     heatmap_bins: List[int] = MISSING        # goal-plane bins along y and z
     heatmap_rows: List[str] = MISSING        # Table-1 rows of the appendix heatmap figure, top to bottom
     related_work: Dict[str, List[bool]] = MISSING  # paper Table "Comparison ..." rows
+    related_concurrent: List[str] = MISSING        # rows marked as concurrent work (dagger)
+    related_ours: str = MISSING                    # the row in bold
 
 
 @dataclass

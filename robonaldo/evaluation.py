@@ -28,7 +28,7 @@ import torch
 
 from robonaldo import jsonio, runs
 from robonaldo.config import Config, TermCfg
-from robonaldo.experiments import describe_chain, missing_features
+from robonaldo.experiments import describe_chain, missing_features, plain_label
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
 
@@ -113,7 +113,7 @@ def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
     if exp.row != "none":
         missing = missing_features(exp.chain)
         if missing:
-            raise EvalError(f"experiment={exp.row} ({exp.label}, chain {describe_chain(exp.chain)}) needs "
+            raise EvalError(f"experiment={exp.row} ({plain_label(exp.label)}, chain {describe_chain(exp.chain)}) needs "
                             f"{', '.join(missing)}, which is not implemented yet")
         if cfg.regime.name != exp.regime:
             raise EvalError(f"experiment={exp.row} is evaluated in regime {exp.regime}, not {cfg.regime.name}; "

@@ -9,6 +9,7 @@ registry below, the one place that says which stages, methods and ablations the 
 
 from __future__ import annotations
 
+import re
 from importlib import resources
 
 from robonaldo.config import ExperimentCfg
@@ -45,6 +46,12 @@ def describe_chain(chain: list) -> str:
         extra = [x for x, default in ((method, "robonaldo"), (ablation, "none")) if x != default]
         parts.append(f"S{stage}" + (f" ({', '.join(extra)})" if extra else ""))
     return " -> ".join(parts) if parts else "(no chain)"
+
+
+def plain_label(label: str) -> str:
+    """A row's LaTeX label as plain text, for messages and figures: ``\\method{} stage~3`` -> ``RoboNaldo stage 3``."""
+    text = label.replace(r"\method{}", "RoboNaldo").replace(r"$\!\to\!$", " -> ").replace("~", " ")
+    return re.sub(r"[\\${}]", "", text)
 
 
 def table_rows() -> list[ExperimentCfg]:

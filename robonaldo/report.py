@@ -24,7 +24,7 @@ import pandas as pd
 from robonaldo import jsonio
 from robonaldo.config import ExperimentCfg, ReportCfg
 from robonaldo.evaluation import METRICS, summarize
-from robonaldo.experiments import describe_chain, row_of, table_rows
+from robonaldo.experiments import describe_chain, plain_label, row_of, table_rows
 
 SECTIONS = {"main_free_kick": "Main comparison: free-kick", "main_moving": "Main comparison: moving-ball shooting",
             "ablation_curriculum": "Ablations: curriculum", "ablation_mechanism": "Ablations: mechanism",
@@ -40,9 +40,13 @@ REGIME_LABEL = {"free_kick": "Free-kick", "moving": "Moving"}
 # what the checkpoint overrides (its stage and motion) or the row itself decides (experiment, regime).
 IGNORED_KEYS = ("seed", "checkpoint", "hydra", "eval", "env", "bench", "sim", "device", "logger", "experiment",
                 "stage", "motion", "train", "resume", "init_from", "report")
-CAPTION = (r"\textbf{Simulation results and ablations} (mean $\pm$ std over training seeds, $n$ per row: distinct "
-           r"training lineages; the episodes of several evaluation seeds of one checkpoint are pooled into one "
-           r"sample; rows without results are --).")
+CAPTION = (r"\textbf{Simulation results and ablations.} Shot err. is nearest ball--target distance; suc. denotes "
+           r"success rates with shot error less than 0.5/1.0\,m; $v_\mathrm{ball}^{max}$ is peak post-contact ball "
+           r"speed. Free-kick uses a stationary ball; moving-ball shooting redirects a ground ball launched at 0--5 m/s. "
+           r"Contact denotes the ratio of envs where the robot contacts with ball. Ablated variants warm-start from the "
+           r"corresponding \method{} stage checkpoint. Nominal policies and metrics are bold. Here: mean $\pm$ std over "
+           r"training seeds ($n$ per row: distinct training lineages; the episodes of several evaluation seeds of one "
+           r"checkpoint are pooled into one sample); rows without results are --.")
 
 
 class ReportError(ValueError):
@@ -212,14 +216,17 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
         for j, m in enumerate(METRICS):
             if not idx:
                 continue
-            vals = [agg.loc[reg[i].row, ("mean", m)] for i in idx]
+            vals = [round(agg.loc[reg[i].row, ("mean", m)], DECIMALS[m]) for i in idx]
             best = max(vals) if HIGHER_IS_BETTER[m] else min(vals)
+            if len(idx) > 1 and vals.count(best) == len(vals):
+                continue  # a tie of every method (all 0.0) marks nothing
             for i, v in zip(idx, vals):
                 bold.iloc[i, j + 1] = v == best
     styler = df.style.apply(lambda _: np.where(bold, "boldmath:--wrap;", ""), axis=None)
-    latex = styler.to_latex(hrules=True, column_format="llccccccc", position="t", position_float="centering",
+    latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=CAPTION, label="tab:main")
-    latex = latex.replace(r"\boldmath{", r"{\boldmath")
+    latex = latex.replace(r"\boldmath{", r"{\boldmath").replace("\\centering\n", "\\centering\\small\n", 1)
+    latex = latex.replace(r"\label{tab:main}", r"\label{tab:main}\label{tab:ablation}")
     out, seen = [], set()
     for line in latex.splitlines():
         for r in reg:
@@ -229,7 +236,8 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                         out.append(r"\addlinespace[3pt]")
                     out.append(f"\\multicolumn{{9}}{{l}}{{\\emph{{{SECTIONS[r.section]}}}}} \\\\")
                     seen.add(r.section)
-                line = f"\\quad {r.label}" + line[len(r.row):]
+                label = f"\\textbf{{{r.label}}}" if r.nominal else r.label
+                line = f"\\quad {label}" + line[len(r.row):]
         out.append(line)
     tex = "\n".join(out).replace(r"\begin{tabular}", r"\resizebox{\linewidth}{!}{%" + "\n" + r"\begin{tabular}")
     tex = tex.replace(r"\end{tabular}", r"\end{tabular}}")
@@ -328,7 +336,7 @@ def paper_heatmaps(episodes: dict[str, pd.DataFrame], rows: list[str], bins: lis
     for row, ax_row in zip(rows, axes):
         eps = episodes.get(row)
         _heatmap_row(fig, ax_row, eps, bins, area)
-        label = re.sub(r"\\method\{\}", "RoboNaldo", labels.get(row, row)).replace("~", " ")
+        label = plain_label(labels.get(row, row))
         ax_row[0].annotate(f"{label}\n({row}, {0 if eps is None else len(eps)} episodes)", xy=(-0.35, 0.5),
                            xycoords="axes fraction", rotation=90, ha="center", va="center", fontsize=10)
     fig.suptitle("Target-conditioned shooting heatmaps")
@@ -337,41 +345,24 @@ def paper_heatmaps(episodes: dict[str, pd.DataFrame], rows: list[str], bins: lis
     return paths
 
 
-def real_world_table(trials: pd.DataFrame, launch_speed: float, width: float) -> pd.DataFrame:
-    """Table "Real-world shooting results" format: n_total, n_valid, success over valid launches, shot error and
-    speed mean +- std over valid, contact and alive over all attempts; left / center / right by target y."""
-    side = np.where(trials.target_y > width / 6, "Left", np.where(trials.target_y < -width / 6, "Right", "Center"))
-    groups = {"Overall": trials, **{s: trials[side == s] for s in ("Left", "Center", "Right")}}
-    rows = {}
-    for name, t in groups.items():
-        valid = t[t.contact & (t.peak_speed_post >= launch_speed)]
-        rows[name] = {"n_total": len(t), "n_valid": len(valid),
-                      "success_05": 100 * valid.shot_error.le(0.5).mean() if len(valid) else np.nan,
-                      "success_10": 100 * valid.shot_error.le(1.0).mean() if len(valid) else np.nan,
-                      "shot_error": f"{valid.shot_error.mean():.2f} ± {valid.shot_error.std(ddof=0):.2f}" if len(valid) else "--",
-                      "speed": f"{valid.peak_speed_post.mean():.2f} ± {valid.peak_speed_post.std(ddof=0):.2f}" if len(valid) else "--",
-                      "contact": 100 * t.contact.mean() if len(t) else np.nan,
-                      "alive": 100 * t.alive.mean() if len(t) else np.nan}
-    return pd.DataFrame(rows).T
-
-
 def read_trials_csv(path: Path) -> pd.DataFrame:
-    """A CSV of real trials: target_y, contact, alive, shot_error, peak_speed_post (one row per attempt)."""
+    """A CSV of real trials: target_y, contact, alive, shot_error, peak_speed_post (one row per attempt), and
+    optionally regime (free_kick | moving; default free_kick)."""
     need = ["target_y", "contact", "alive", "shot_error", "peak_speed_post"]
-    df = pd.read_csv(path)
+    if not Path(path).is_file():
+        raise ReportError(f"--trials {path}: no such file; a trials CSV has the columns {need} (+ regime)")
+    try:
+        df = pd.read_csv(path)
+    except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as e:
+        raise ReportError(f"--trials {path} is not a readable CSV ({e}); it needs the columns {need}") from None
     missing = [c for c in need if c not in df.columns]
     if missing:
         raise ReportError(f"{path}: missing columns {missing}; a trials CSV has {need}")
     for c in ("contact", "alive"):
         df[c] = df[c].astype(bool)
+    if "regime" not in df.columns:
+        df["regime"] = "free_kick"
     return df
-
-
-def related_work_table(rows: dict[str, list[bool]]) -> str:
-    df = pd.DataFrame({k: [r"\cmark" if v else r"\xmark" for v in vals] for k, vals in rows.items()},
-                      index=["Point-acc", "Speed", "Moving", "Ego", "Out"]).T
-    return df.style.to_latex(hrules=True, column_format="lccccc", caption="Comparison of humanoid soccer systems.",
-                             label="tab:related")
 
 
 def load_episodes(run: Result) -> pd.DataFrame:
@@ -388,7 +379,11 @@ PREAMBLE = r"""\documentclass{article}
 \usepackage{amsmath}
 \usepackage{amssymb}
 \usepackage{graphicx}
+\usepackage{multirow}
+\usepackage{float}
+\usepackage{hyperref}
 \newcommand{\method}{RoboNaldo}
+\newcommand{\cref}[1]{Table~\ref{#1}}
 \newcommand{\cmark}{\checkmark}
 \newcommand{\xmark}{$\times$}
 \begin{document}
@@ -406,6 +401,26 @@ def compile_pdf(tex: Path) -> str:
     return f"compiled {tex.with_suffix('.pdf')}"
 
 
+def _tex_escape(text: str) -> str:
+    return re.sub(r"([_%&#$])", r"\\\1", text)
+
+
+def find_videos(patterns: list[str]) -> list[Path]:
+    """Videos of ``robonaldo play`` runs recorded under the report's inputs (their play.json)."""
+    seen = []
+    for pat in patterns:
+        for m in [Path(p) for p in glob.glob(pat, recursive=True)] or [Path(pat)]:
+            if m.is_dir():
+                for pj in sorted(m.rglob("play.json")):
+                    try:
+                        v = json.loads(pj.read_text()).get("video")
+                    except (OSError, json.JSONDecodeError):
+                        continue
+                    if v and Path(v).exists() and Path(v).resolve() not in seen:
+                        seen.append(Path(v).resolve())
+    return seen
+
+
 def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_")
 
@@ -414,6 +429,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
                 trials_csv: Path | None = None) -> dict:
     """Everything ``robonaldo report`` writes into ``out``. ``settings``: conf's ``report``; ``target_area``:
     the goal-plane target area (``scene.target_area``, width and height in m)."""
+    trials = read_trials_csv(trials_csv) if trials_csv is not None else None   # before any work
     out.mkdir(parents=True, exist_ok=True)
     results = find_results(patterns)
     placement = place(results)
@@ -432,22 +448,39 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
         figures += heatmaps(eps, list(settings.heatmap_bins), name, out / f"heatmaps_{base}", tuple(target_area))
     figures += paper_heatmaps(by_row, list(settings.heatmap_rows), list(settings.heatmap_bins), out / "heatmaps_paper",
                               tuple(target_area))
-    if trials_csv is not None:
-        rw = real_world_table(read_trials_csv(trials_csv), settings.launch_speed, target_area[0])
-    else:
-        eps = pd.concat([load_episodes(r) for r in results], ignore_index=True)
-        rw = real_world_table(eps, settings.launch_speed, target_area[0])
+    if trials is not None:
+        free, moving = trials[trials.regime == "free_kick"], trials[trials.regime == "moving"]
+        source = f"the trials of {trials_csv}"
+    else:   # the simulated episodes of the nominal row of each regime, not every run pooled
+        nominal = {r.regime: r.row for r in table_rows() if r.nominal}
+        free, moving = by_row.get(nominal.get("free_kick")), by_row.get(nominal.get("moving"))
+        source = (f"simulated episodes of the rows {nominal.get('free_kick')} (free-kick) and {nominal.get('moving')} "
+                  "(moving-ball)")
+    from robonaldo.report_tables import (appendix_tables, real_world_latex, real_world_rows, related_work_latex,
+                                         stage_configs)
+
+    rw = real_world_rows(None if free is None or not len(free) else free,
+                         None if moving is None or not len(moving) else moving, settings.launch_speed, target_area[0])
     jsonio.write_text(out / "real_world_format.csv", rw.to_csv())
-    rw_cols = {"n_total": r"$n_\text{total}$", "n_valid": r"$n_\text{valid}$", "success_05": r"0.5m suc. (\%)",
-               "success_10": r"1.0m suc. (\%)", "shot_error": "Shot err. (m)", "speed": r"$v_\text{ball}$ (m/s)",
-               "contact": r"Contact (\%)", "alive": r"Alive (\%)"}
-    rw_tex = rw.rename(columns=rw_cols).style.format(precision=1, na_rep="--").to_latex(
-        hrules=True, caption="Real-world table format (from simulated episodes or a trials CSV).", label="tab:hardware")
-    related = related_work_table(dict(settings.related_work))
+    rw_tex = real_world_latex(rw, _tex_escape(source)) if len(rw) else "% no free-kick or moving-ball results for tab:hardware\n"
+    related = related_work_latex(dict(settings.related_work), list(settings.related_concurrent),
+                                 settings.related_ours)
+    appendix = appendix_tables(stage_configs([r.summary.get("checkpoint") for r in results
+                                              if r.summary.get("checkpoint")]))
+    jsonio.write_text(out / "appendix_tables.tex", appendix)
     comp_tex = comp.style.format(precision=3).hide(axis="index").to_latex(
         hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
-    doc = PREAMBLE + tex_table + "\n" + comp_tex.replace("_", r"\_") + "\n" + rw_tex.replace("±", r"$\pm$") + "\n" \
-        + related + "\n\\end{document}\n"
+    figs = "".join(f"\\begin{{figure}}[H]\\centering\\includegraphics[width=\\linewidth]{{{Path(f).name}}}"
+                   f"\\caption{{{_tex_escape(Path(f).stem)}}}\\end{{figure}}\n"
+                   for f in figures if str(f).endswith(".pdf"))
+    videos = find_videos(patterns)
+    video_tex = ("\\section*{Videos}\n\\begin{itemize}\n" + "".join(
+        f"\\item \\href{{file://{v}}}{{\\texttt{{{_tex_escape(str(v))}}}}}\n" for v in videos) + "\\end{itemize}\n"
+        if videos else "")
+    doc = PREAMBLE + tex_table + "\n" + comp_tex.replace("_", r"\_") + "\n" + rw_tex + "\n" + related + "\n" \
+        + "\\clearpage\n\\section*{Heatmaps}\n" + figs + video_tex \
+        + "\\clearpage\n\\section*{Appendix tables (from the reported runs' configs)}\n" + appendix \
+        + "\n\\end{document}\n"
     jsonio.write_text(out / "report.tex", doc)
     compiled = compile_pdf(out / "report.tex")
     with_results = [r.row for r in table_rows() if r.row in placement.rows]

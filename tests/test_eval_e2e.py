@@ -115,7 +115,7 @@ def test_stage2_from_scratch_lands_in_stage0_to_2(workdir, monkeypatch):
     rep = strict_json((workdir / "rep0" / "report.json").read_text())
     assert rep["rows_with_results"] == ["stage0_to_2"] and rep["unmatched"] == []
     tex = (workdir / "rep0" / "table1.tex").read_text()
-    assert next(x for x in tex.splitlines() if x.startswith(r"\quad \method{} stage~2")).count("--") >= 6
+    assert next(x for x in tex.splitlines() if x.startswith(r"\quad \textbf{\method{} stage~2}")).count("--") >= 6
 
 
 def test_eval_errors(workdir, monkeypatch):

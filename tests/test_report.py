@@ -12,7 +12,8 @@ import pytest
 import yaml
 
 from robonaldo.experiments import chain_key, is_implemented, table_rows
-from robonaldo.report import ReportError, aggregate, find_results, make_report, place, real_world_table, table1
+from robonaldo.report import ReportError, aggregate, find_results, make_report, place, table1
+from robonaldo.report_tables import real_world_latex, real_world_rows, related_work_latex
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
 
@@ -107,7 +108,7 @@ def test_eval_seeds_are_pooled_and_the_std_is_over_training_seeds(tmp_path):
     assert row[("mean", "shot_error")] == pytest.approx((pooled_a + 5.0) / 2)
     assert row[("std", "shot_error")] == pytest.approx(abs(5.0 - pooled_a) / 2)
     tex, _ = table1(agg)
-    line = next(x for x in tex.splitlines() if x.startswith(r"\quad \method{} stage~2"))
+    line = next(x for x in tex.splitlines() if x.startswith(r"\quad \textbf{\method{} stage~2}"))
     assert line.rstrip(" \\").endswith("& 2") and "std over training seeds" in tex
 
 
@@ -139,7 +140,7 @@ def test_table1_layout_bold_and_missing_rows(tmp_path):
     tex, missing = table1(agg)
     assert "ppo_free_kick" in missing and "stage2_free_kick" not in missing
     assert tex.index("Main comparison: free-kick") < tex.index("Main comparison: moving") < tex.index("interaction reward")
-    line = next(l for l in tex.splitlines() if l.startswith(r"\quad \method{} stage~2"))
+    line = next(l for l in tex.splitlines() if l.startswith(r"\quad \textbf{\method{} stage~2}"))
     ours = agg.loc["stage2_free_kick", ("mean", "shot_error")] < agg.loc["stage1_free_kick", ("mean", "shot_error")]
     cells = line.split("&")
     assert ("boldmath" in cells[4]) == ours  # shot error column: bold only if the lower of the section
@@ -191,11 +192,28 @@ def test_real_world_table_counts_valid_launches():
     trials = pd.DataFrame({"target_y": [3.0, 0.0, 0.0, -3.0], "contact": [True, True, False, True],
                            "alive": [True, True, True, False], "shot_error": [0.4, 0.9, 4.0, 1.5],
                            "peak_speed_post": [8.0, 6.0, 0.0, 0.5]})
-    t = real_world_table(trials, launch_speed=1.0, width=8.0)
+    moving = trials.iloc[:2]
+    t = real_world_rows(trials, moving, launch_speed=1.0, width=8.0)
     assert t.loc["Overall", "n_total"] == 4 and t.loc["Overall", "n_valid"] == 2
     assert t.loc["Overall", "success_05"] == 50.0 and t.loc["Overall", "success_10"] == 100.0
     assert t.loc["Overall", "contact"] == 75.0 and t.loc["Overall", "alive"] == 75.0
     assert t.loc["Left", "n_total"] == 1 and t.loc["Right", "n_valid"] == 0
+    assert t.loc["Overall", "shot_error"] == r"$0.65\pm0.25$"     # mean +- std of 0.4 and 0.9, in math mode
+    assert t.loc["Moving-ball", "n_total"] == 2
+    # the paper's layout: a Free-kick group with indented overall and sides, then the Moving-ball row
+    tex = real_world_latex(t, "test").splitlines()
+    body = tex[tex.index(r"\midrule") + 1:tex.index(r"\bottomrule")]
+    assert body[0] == r"\textit{Free-kick} \\" and body[1].startswith(r"\quad Overall & 4 & 2 & 50.0 & 100.0")
+    assert body[2] == r"\addlinespace[2pt]" and body[3].startswith(r"\quad\quad Left & 1")
+    assert body[-2] == r"\addlinespace[4pt]" and body[-1].startswith(r"\textit{Moving-ball} & 2")
+    assert r"@{}lcccccccc@{}" in "\n".join(tex) and r"\label{tab:hardware}" in "\n".join(tex)
+
+
+def test_related_work_table_has_grouped_header_daggers_and_bold_ours():
+    tex = related_work_latex({"HumanX": [False, False, True, False, False], "Ours": [True] * 5}, ["HumanX"], "Ours")
+    assert r"\multicolumn{3}{c}{Shooting capability} & \multicolumn{2}{c}{Deployment}" in tex
+    assert r"\cmidrule(lr){2-4}\cmidrule(lr){5-6}" in tex
+    assert r"HumanX$^\dagger$ & \xmark & \xmark & \cmark" in tex and r"\textbf{Ours} & \cmark" in tex
 
 
 def test_json_files_never_hold_nan(tmp_path):
@@ -207,3 +225,19 @@ def test_json_files_never_hold_nan(tmp_path):
     path = jsonio.write(tmp_path / "summary.json", {**summary, "rows": [float("inf"), np.float32("nan")]})
     data = strict_json(path.read_text())
     assert data["direction_cos"] is None and data["rows"] == [None, None]
+
+
+def test_table1_caption_labels_and_bold_only_for_a_best_method():
+    from robonaldo.evaluation import METRICS
+
+    cols = pd.MultiIndex.from_tuples([(s, m) for s in ("mean", "std") for m in METRICS] + [("n", "")])
+    # two free-kick methods: equal on every metric except shot error (stage 2 lower = better)
+    vals = {"stage1_free_kick": [0.0, 0.0, 3.0, 1.0, 0.0, 0.0], "stage2_free_kick": [0.0, 0.0, 2.0, 1.0, 0.0, 0.0]}
+    agg = pd.DataFrame([v + [0.0] * 6 + [1] for v in vals.values()], index=list(vals), columns=cols)
+    tex, _ = table1(agg)
+    assert r"\centering\small" in tex and r"\label{tab:main}\label{tab:ablation}" in tex
+    assert "Nominal policies and metrics are bold" in tex
+    s2 = next(x for x in tex.splitlines() if x.startswith(r"\quad \textbf{\method{} stage~2}"))
+    s1 = next(x for x in tex.splitlines() if x.startswith(r"\quad Stage~1 motion tracking"))
+    assert s2.count("boldmath") == 1 and "{\\boldmath $2.000" in s2    # the best shot error only: ties mark nothing
+    assert "boldmath" not in s1

@@ -6,6 +6,7 @@ experiment:
   row: stage2_free_kick
   order: 5
   label: "\\method{} stage~2"
+  nominal: true             # bold in the paper's table: the nominal policy of its regime
   section: main_free_kick
   regime: free_kick
   chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none}]

@@ -6,6 +6,7 @@ experiment:
   row: stage3_moving
   order: 11
   label: "\\method{} stage~3"
+  nominal: true             # bold in the paper's table: the nominal policy of its regime
   section: main_moving
   regime: moving
   chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none},

@@ -1,0 +1,200 @@
+"""The paper's other tables for ``robonaldo report``: the real-world table (``tab:hardware``) and the related-work
+table (``tab:related``) in the paper's layout, and the appendix tables (rewards with effective weights per stage,
+curriculum, proximity relaxation, observation layout, PPO, domain randomization) generated from the configs the
+reported checkpoints were trained with, so a run's settings can be diffed against the paper's.
+
+Cells are formatted with pandas Styler; the paper's group rows, indents and grouped headers are added to its
+LaTeX afterwards.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from robonaldo.config import Config
+
+RW_COLUMNS = [r"$n_\text{total}$", r"$n_\text{valid}$", r"0.5m suc. (\%) $\uparrow$", r"1.0m suc. (\%) $\uparrow$",
+              r"Shot err. (m) $\downarrow$", r"$v_\text{ball}$ (m/s) $\uparrow$", r"Contact (\%) $\uparrow$",
+              r"Alive (\%) $\uparrow$"]
+SIDES = ("Left", "Center", "Right")
+
+
+def _pm(x: pd.Series) -> str:
+    return f"${x.mean():.2f}\\pm{x.std(ddof=0):.2f}$" if len(x) else "--"
+
+
+def real_world_rows(free_kick: pd.DataFrame | None, moving: pd.DataFrame | None, launch_speed: float,
+                    width: float) -> pd.DataFrame:
+    """Table "Real-world shooting results": free-kick overall and by target side (left / centre / right thirds of
+    the target width), and moving-ball; success, shot error and speed over valid launches (contact with at least
+    ``launch_speed`` post-contact), contact and alive over all attempts."""
+    groups: dict[str, pd.DataFrame] = {}
+    if free_kick is not None:
+        side = np.where(free_kick.target_y > width / 6, "Left",
+                        np.where(free_kick.target_y < -width / 6, "Right", "Center"))
+        groups["Overall"] = free_kick
+        groups.update({s: free_kick[side == s] for s in SIDES})
+    if moving is not None:
+        groups["Moving-ball"] = moving
+    rows = {}
+    for name, t in groups.items():
+        valid = t[t.contact.astype(bool) & (t.peak_speed_post >= launch_speed)]
+        rate = (lambda v: 100 * v.mean()) if len(valid) else (lambda v: np.nan)
+        rows[name] = {"n_total": len(t), "n_valid": len(valid), "success_05": rate(valid.shot_error.le(0.5)),
+                      "success_10": rate(valid.shot_error.le(1.0)), "shot_error": _pm(valid.shot_error),
+                      "speed": _pm(valid.peak_speed_post),
+                      "contact": 100 * t.contact.astype(bool).mean() if len(t) else np.nan,
+                      "alive": 100 * t.alive.astype(bool).mean() if len(t) else np.nan}
+    return pd.DataFrame(rows).T
+
+
+def real_world_latex(rw: pd.DataFrame, source: str) -> str:
+    """``tab:hardware`` in the paper's layout (Free-kick group with indented sides, the Moving-ball row)."""
+    labels = {"Overall": r"\quad Overall", **{s: rf"\quad\quad {s}" for s in SIDES}, "Moving-ball": r"\textit{Moving-ball}"}
+    df = rw.rename(index=labels)
+    df.columns = RW_COLUMNS
+    tex = df.style.format(precision=1, na_rep="--").to_latex(
+        hrules=True, column_format="@{}lcccccccc@{}", position="t", position_float="centering",
+        caption=r"\textbf{Real-world shooting results.} Metrics follow \cref{tab:main}; moving-ball targets are "
+                r"random. Here: " + source + ".", label="tab:hardware")
+    out = []
+    for line in tex.splitlines():
+        if line.startswith(r"\quad Overall") and r"\midrule" in out[-1]:
+            out.append(r"\textit{Free-kick} \\")
+        if line.startswith(r"\quad\quad Left"):
+            out.append(r"\addlinespace[2pt]")
+        if line.startswith(r"\textit{Moving-ball}") and any(x.startswith(r"\quad") for x in out):
+            out.append(r"\addlinespace[4pt]")
+        out.append(line)
+    tex = "\n".join(out).replace(r"\begin{tabular}", "\\footnotesize\n\\resizebox{\\linewidth}{!}{%\n\\begin{tabular}")
+    return tex.replace(r"\end{tabular}", r"\end{tabular}}") + "\n"
+
+
+def related_work_latex(rows: dict[str, list[bool]], concurrent: list[str], ours: str) -> str:
+    """``tab:related``: shooting capability and deployment groups, daggers on concurrent work, ours in bold."""
+    cols = ["Point-acc", "Speed", "Moving", "Ego", "Out"]
+    def name(k: str) -> str:
+        if k == ours:
+            return r"\textbf{" + k + "}"
+        return k + (r"$^\dagger$" if k in concurrent else "")
+    df = pd.DataFrame({name(k): [r"\cmark" if v else r"\xmark" for v in vals] for k, vals in rows.items()},
+                      index=cols).T
+    tex = df.style.to_latex(hrules=True, column_format="@{}lccccc@{}", position_float="centering",
+                            caption=r"\textbf{Comparison of different humanoid soccer systems.} We compare target-point "
+                                    r"accuracy (Point-acc), reported ball speed (Speed), moving-ball shooting (Moving), "
+                                    r"egocentric sensing (Ego), and outdoor demonstration (Out). $\dagger$ denotes "
+                                    r"concurrent work.", label="tab:related")
+    header = " & " + " & ".join(cols) + r" \\"
+    grouped = (r"\multirow{2}{*}{Method} & \multicolumn{3}{c}{Shooting capability} & \multicolumn{2}{c}{Deployment} \\"
+               "\n" r"\cmidrule(lr){2-4}\cmidrule(lr){5-6}" "\n" + header)
+    return tex.replace(header, grouped, 1)
+
+
+# -- appendix tables from the trained configs ------------------------------------------------------------------
+
+def with_ancestors(checkpoints: list[Path]) -> list[Path]:
+    """The checkpoints and, through their lineage records, the parent checkpoints they were initialised from."""
+    from robonaldo import runs
+
+    out: list[Path] = []
+    todo = [Path(c) for c in checkpoints]
+    while todo:
+        c = todo.pop(0)
+        if c in out:
+            continue
+        out.append(c)
+        try:
+            parent = (runs.checkpoint_lineage(c) or {}).get("parent")
+        except Exception:  # noqa: BLE001 - unreadable: no ancestors
+            parent = None
+        if parent and parent.get("checkpoint"):
+            todo.append(Path(parent["checkpoint"]))
+    return out
+
+
+def stage_configs(checkpoints: list[Path]) -> dict[int, tuple[Config, str]]:
+    """The training config of each stage (1-3) among ``checkpoints`` (the first found), else the packaged default:
+    ``{stage: (config, source)}``."""
+    from omegaconf import OmegaConf
+
+    from robonaldo import runs
+    from robonaldo.compose import compose_config
+
+    found: dict[int, tuple[Config, str]] = {}
+    for ckpt in with_ancestors(checkpoints):
+        try:
+            saved = runs.load_infos(Path(ckpt)).get("config")
+        except Exception:  # noqa: BLE001 - a missing or unreadable checkpoint: its stage falls back to the default
+            continue
+        if not saved or saved.get("stage", {}).get("id") in found:
+            continue
+        stage = int(saved["stage"]["id"])
+        base = OmegaConf.structured(compose_config([f"stage={stage}"]))
+        merged = OmegaConf.merge(base, {k: v for k, v in saved.items() if k in base})
+        found[stage] = (OmegaConf.to_object(merged), f"run {Path(ckpt).parent.name}")
+    for stage in (1, 2, 3):
+        if stage not in found:
+            found[stage] = (compose_config([f"stage={stage}"]), "packaged default (no reported run)")
+    return dict(sorted(found.items()))
+
+
+def _latex(df: pd.DataFrame, caption: str, label: str, precision: int = 3) -> str:
+    df = df.rename(columns=lambda c: str(c).replace("_", r"\_"), index=lambda i: str(i).replace("_", r"\_"))
+    return df.style.format(precision=precision, na_rep="--").to_latex(
+        hrules=True, position="h", position_float="centering", caption=caption, label=label) + "\n"
+
+
+def appendix_tables(configs: dict[int, tuple[Config, str]]) -> str:
+    """Appendix tables from ``stage_configs``: each says which run (or default) each stage column comes from."""
+    from robonaldo.managers import effective_reward_terms
+
+    sources = "; ".join(f"S{s}: {src}" for s, (_, src) in configs.items())
+    out = []
+    # rewards: effective weights per stage (x the group weight and stage scale, before dt)
+    weights: dict[str, dict[str, float]] = {}
+    groups: dict[str, str] = {}
+    for s, (cfg, _) in configs.items():
+        for t in effective_reward_terms(cfg, 1.0):
+            weights.setdefault(t.name, {})[f"S{s}"] = t.weight
+            groups[t.name] = t.group
+    any_cfg = next(iter(configs.values()))[0]
+    order = [n for g in ("motion", "task", "reg", "loco") for n in getattr(any_cfg.reward, g)]
+    rw = pd.DataFrame([{"term": n, "group": groups.get(n, "-"),
+                        **{f"S{s}": weights.get(n, {}).get(f"S{s}", 0.0) for s in configs}} for n in order]).set_index("term")
+    out.append(_latex(rw, "Reward terms: effective weights per stage (weight x group weight x stage scale, before "
+                          f"dt). {sources}.", "tab:app_rewards", precision=6))
+    cur = pd.DataFrame({f"S{s}": {"w_motion": c.stage.w_motion, "w_motion (locomotion)": c.stage.w_motion_loco,
+                                  "w_task": c.stage.w_task, "w_reg": c.stage.w_reg, "w_loco": c.stage.w_loco,
+                                  "sigma alpha": c.stage.sigma_alpha, "ball spawn xy (m)": c.stage.ball_spawn_xy,
+                                  "ball speed xy (m/s)": c.stage.ball_speed_xy,
+                                  "EEF dz termination (m)": c.stage.eef_dz_termination,
+                                  "shot threshold (m)": c.stage.shot_threshold}
+                        for s, (c, _) in configs.items()})
+    out.append(_latex(cur, f"Three-stage curriculum. {sources}.", "tab:app_curriculum"))
+    s3 = configs.get(3, (None, ""))[0]
+    if s3 is not None and s3.stage.proximity_relaxation is not None:
+        pr = s3.stage.proximity_relaxation
+        mu = pd.DataFrame({"mu": pr.mu}).T
+        out.append(_latex(mu, f"Proximity-based tracking relaxation scales (d near {pr.d_near} m, d far {pr.d_far} m, "
+                              f"enabled {pr.enabled}). {configs[3][1]}.", "tab:app_prox"))
+    cfg = configs[max(configs)][0]
+    obs = pd.DataFrame([{"view": view, "term": k, "history": cfg.observation.history if t.history else 1,
+                         "noise": t.noise} for view, table in (("actor", cfg.observation.actor),
+                                                                ("critic extra", cfg.observation.critic_extra))
+                        for k, t in table.items()]).set_index("term")
+    out.append(_latex(obs, f"Observation terms (actor {cfg.observation.actor_dim} dims, critic "
+                           f"{cfg.observation.critic_dim}). S{max(configs)}: {configs[max(configs)][1]}.",
+                      "tab:app_obs"))
+    ppo = pd.DataFrame({f"S{s}": {k: str(v) for k, v in dataclasses.asdict(c.method.ppo).items()}
+                        for s, (c, _) in configs.items()})
+    out.append(_latex(ppo, f"PPO (RSL-RL). {sources}.", "tab:app_ppo"))
+    dr = pd.DataFrame([{"kind": kind, "term": k, "params": ", ".join(f"{p}={v}" for p, v in t.params.items())}
+                       for kind, table in (("per episode", cfg.dr.reset), ("interval", cfg.dr.interval))
+                       for k, t in table.items()]).set_index("term") if (cfg.dr.reset or cfg.dr.interval) else \
+        pd.DataFrame({"kind": ["none"]}, index=["(dr=none)"])
+    out.append(_latex(dr, f"Domain randomization. S{max(configs)}: {configs[max(configs)][1]}.", "tab:app_dr"))
+    return "\n".join(out)
