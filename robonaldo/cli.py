@@ -77,11 +77,28 @@ def validate_overrides(command: str, overrides: list[str]) -> None:
         fail(command, f"Config error: {e}")
 
 
+def check_override_keys(command: str, overrides: list[str]) -> None:
+    """A misspelt key (``trian.max_iterations=3``) fails before any work, naming the closest valid keys (Hydra
+    only suggests appending it with ``+``). Group choices, additions (``+``), deletions (``~``) and ``hydra.*``
+    are left to Hydra."""
+    from robonaldo.config import override_key_problem
+
+    groups = config_groups()
+    for o in overrides:
+        key, sep, _ = o.partition("=")
+        if not sep or o.startswith(("-", "+", "~")) or key.startswith("hydra") or key in groups:
+            continue
+        problem = override_key_problem(key)
+        if problem:
+            fail(command, f"unknown config key {problem}")
+
+
 def _experiment_command(name: str, job: str, doc: str):
     def command(ctx: typer.Context, multirun: Multirun = False, cfg: ShowCfg = None, info: Info = None,
                 resolve: Resolve = False):
         from robonaldo import hydra_jobs
 
+        check_override_keys(name, ctx.args)
         if cfg is not None:
             validate_overrides(name, ctx.args)
         run_hydra(getattr(hydra_jobs, job), hydra_argv(name, ctx.args, multirun, cfg, info, resolve))
@@ -111,6 +128,7 @@ def play(ctx: typer.Context,
     its trail and the target (MUJOCO_GL=egl on a headless machine), or in the viewer; prints each episode's metrics."""
     from robonaldo import hydra_jobs
 
+    check_override_keys("play", ctx.args)
     extra = [f"play.episodes={episodes}"] + (["play.viewer=true"] if viewer else [])
     if video is not None:
         extra.append(f"play.video='{video}'")
@@ -255,7 +273,8 @@ def motion_defaults() -> dict:
 def motion_import(
     file: Annotated[Path, typer.Argument(help="Official motion .npz or retargeted .csv.")],
     order: Annotated[str, typer.Option(help="Order of the file: isaaclab (breadth-first) | mujoco.")] = "isaaclab",
-    fps: Annotated[Optional[float], typer.Option(help="Frame rate of a CSV, resampled to 50 Hz (default: 30).")] = None,
+    fps: Annotated[Optional[float], typer.Option(help="Frame rate of a CSV (required for a CSV; the official "
+                                                      "reference CSV is 50), resampled to 50 Hz.")] = None,
     out: Annotated[Optional[Path], typer.Option(help="Output .npz (default: <cache>/motions/<name>.npz).")] = None,
     name: Annotated[Optional[str], typer.Option(help="Motion name (default: the file stem).")] = None,
     tau_kick: Annotated[Optional[int], typer.Option(help="Locomotion-to-kick frame (default: stage 3's).")] = None,
@@ -299,17 +318,23 @@ def motion_fetch(
 
 @motion_app.command("synth")
 def motion_synth(
-    out: Annotated[Optional[Path], typer.Option(help="Output .npz (default: the packaged data/synth_kick.npz).")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="Output .npz (default: <cache>/motions/synth_kick_seed<N>.npz; "
+                                                     "never the packaged synth_kick.npz).")] = None,
     seed: Annotated[int, typer.Option(help="0: the nominal (shipped) kick; other: jittered footsteps/strike speed.")] = 0,
 ):
     """Synthesize the project's own right-foot kick by IK (mink) from motion/synth_kick.yaml and check it."""
     from robonaldo.motion.checks import check_motion
     from robonaldo.motion.synth import synth_command
 
+    from robonaldo.motion.format import MotionFormatError
+
     defaults = motion_defaults()
     robot, scene = defaults["robot"], defaults["scene"]
-    path, motion = synth_command(out, seed, robot=robot, ball=scene.ball_nominal, ball_radius=scene.ball_radius,
-                                 tau_kick=defaults["tau_kick"])
+    try:
+        path, motion = synth_command(out, seed, robot=robot, ball=scene.ball_nominal, ball_radius=scene.ball_radius,
+                                     tau_kick=defaults["tau_kick"])
+    except MotionFormatError as e:
+        fail("motion synth", e)
     for line in check_motion(motion, soft_limit_factor=robot.soft_joint_limit_factor,
                              feet=list(robot.feet_bodies)).lines():
         typer.echo(line)

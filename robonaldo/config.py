@@ -487,3 +487,24 @@ def per_core(threads: int) -> int:
     import os
 
     return threads if threads > 0 else (os.cpu_count() or 1)
+
+
+def override_key_problem(key: str, schema: type = None) -> Optional[str]:
+    """Why ``key`` (a dotted override path) names no config key, with the closest valid keys; None if it does.
+    Below a Dict-typed field any key is allowed."""
+    import difflib
+
+    schema = Config if schema is None else schema
+    t, done = schema, []
+    for part in key.split("."):
+        if not dataclasses.is_dataclass(t):
+            return None  # a Dict or a leaf: the rest is the value's business (validated after composition)
+        fields = [f.name for f in dataclasses.fields(t)]
+        if part not in fields:
+            where = ".".join(done) or "the config"
+            close = difflib.get_close_matches(part, fields, n=3, cutoff=0.6)
+            hint = f"did you mean {' or '.join(repr('.'.join([*done, c])) for c in close)}? " if close else ""
+            return f"{key!r}: {where} has no key {part!r}; {hint}valid keys of {where}: {', '.join(sorted(fields))}"
+        t = _unwrap_optional(_resolved_hints(t).get(part))
+        done.append(part)
+    return None

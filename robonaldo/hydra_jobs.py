@@ -35,13 +35,15 @@ def bench_job(cfg: DictConfig) -> None:
 
 def train_job(cfg: DictConfig) -> None:
     from robonaldo.features import InvalidCombination, NotImplementedFeature
+    from robonaldo.motion.format import MotionFormatError
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
     from robonaldo.train import train
 
     config = typed(cfg)
     try:
         train(config, run_dir())
-    except (CheckpointMismatch, InvalidCombination, LineageError, NotImplementedFeature, UnsafeCheckpoint) as e:
+    except (CheckpointMismatch, InvalidCombination, LineageError, MotionFormatError, NotImplementedFeature,
+            UnsafeCheckpoint) as e:
         print(f"robonaldo train: {e}", file=sys.stderr)
         raise SystemExit(1) from None
 

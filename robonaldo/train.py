@@ -244,16 +244,17 @@ def train(cfg: Config, run_dir: Path) -> Path:
     first = runner.current_learning_iteration
 
     def on_signal(signum, frame):
-        raise Interrupted(signal.Signals(signum).name)
+        raise Interrupted(signum)
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         runner.learn(max(cfg.train.max_iterations - first, 0), init_at_random_ep_len=not cfg.resume)
     except Interrupted as e:
+        signum = e.args[0]
         path = run_dir / f"model_{runner.current_learning_iteration}.pt"
         runner.save(str(path))
-        print(f"{e}: saved {path}; continue with resume=true")
-        raise SystemExit(130) from None
+        print(f"{signal.Signals(signum).name}: saved {path}; continue with resume=true")
+        raise SystemExit(128 + signum) from None   # the shell's convention: SIGINT 130, SIGTERM 143
     finally:
         for s, h in old.items():
             signal.signal(s, h)

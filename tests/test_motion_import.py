@@ -223,10 +223,21 @@ def test_csv_at_10hz_reconstructs_the_50hz_keyframes(tmp_path, csv_rows, officia
     np.testing.assert_allclose(np.abs((m.body_quat_w[::5] * ref.body_quat_w[:610:5]).sum(-1)), 1.0, atol=1e-9)
 
 
-def test_csv_order_mujoco_keeps_columns():
+def test_csv_order_mujoco_keeps_columns_and_a_wrong_order_is_refused(tmp_path):
     order_il = import_csv(require(CSV), "isaaclab", fps=50).motion.joint_pos
-    order_mj = import_csv(require(CSV), "mujoco", fps=50).motion.joint_pos
-    np.testing.assert_array_equal(order_il, order_mj[:, MJ_FROM_IL])
+    # the same file with its joint columns in MuJoCo order imports to the same motion with --order mujoco
+    raw = np.loadtxt(require(CSV), delimiter=",")
+    np.savetxt(tmp_path / "mj.csv", np.concatenate([raw[:, :7], raw[:, 7:][:, MJ_FROM_IL]], axis=1), delimiter=",")
+    np.testing.assert_allclose(import_csv(tmp_path / "mj.csv", "mujoco", fps=50).motion.joint_pos, order_il)
+    # the breadth-first file read as MuJoCo order leaves the joint limits: refused with the likely fix
+    with pytest.raises(MotionFormatError, match=r"of 612 frames leave the hard joint limits in 'mujoco' order; in "
+                                                r"'isaaclab' order 0 do: .*try --order isaaclab"):
+        import_csv(require(CSV), "mujoco", fps=50)
+
+
+def test_a_csv_needs_its_frame_rate():
+    with pytest.raises(MotionFormatError, match="a CSV does not say its frame rate; pass --fps"):
+        import_csv(require(CSV), "isaaclab")
 
 
 def test_slerp_interpolates_the_angle():

@@ -134,6 +134,15 @@ def test_strike_speed_and_timing_like_the_official(report):
     assert 11.0 <= report.duration_s <= 13.0
 
 
+def test_synth_never_overwrites_the_packaged_motion(shipped):
+    from robonaldo.motion.synth import shipped_path
+
+    before = shipped_path().read_bytes()
+    r = runner.invoke(app, ["motion", "synth", "--out", str(shipped_path())])
+    assert r.exit_code == 1 and "is the packaged synth_kick.npz" in r.output and "Traceback" not in r.output
+    assert shipped_path().read_bytes() == before
+
+
 def test_regeneration_is_deterministic(tmp_path, shipped):
     """``robonaldo motion synth --out`` rebuilds the shipped file (to float32 storage precision)."""
     out = tmp_path / "synth.npz"

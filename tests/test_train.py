@@ -174,3 +174,24 @@ def test_a_stage3_ablation_continues_the_full_methods_stage2_run(in_tmp):
     s2, s3 = newest(recs, stage=2), newest(recs, stage=3)
     assert s3["parent"]["run"] == s2["run"]
     assert [(c["stage"], c["ablation"]) for c in s3["chain"]] == [(1, "none"), (2, "none"), (3, "no_planner")]
+
+
+def test_sigterm_saves_a_checkpoint_and_exits_143(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-c", "from robonaldo.cli import main; main()", "train", *TINY, "train.max_iterations=500"]
+    env = {**os.environ, "WANDB_MODE": "disabled"}
+    p = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    lines = []
+    for line in p.stdout:   # wait for the first iteration
+        lines.append(line)
+        if line.startswith("it 1/"):
+            break
+    p.send_signal(signal.SIGTERM)
+    out = "".join(lines) + p.stdout.read()
+    assert p.wait(timeout=60) == 143, out
+    assert "SIGTERM: saved" in out and "continue with resume=true" in out and "Traceback" not in out
+    assert list((tmp_path / "outputs" / "train").rglob("model_*.pt"))

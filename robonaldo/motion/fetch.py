@@ -43,7 +43,8 @@ def download(url: str, dest: Path, sha256: str) -> Path:
             shutil.copyfileobj(r, f)
     except (urllib.error.URLError, OSError, ValueError) as e:
         dest.unlink(missing_ok=True)
-        raise MotionFetchError(f"download of {url} failed: {e}") from None
+        raise MotionFetchError(f"download of {url} failed: {e}. Offline? Download the file on a connected machine "
+                               f"and import it: robonaldo motion import right_kick.npz --order isaaclab") from None
     got = sha256_of(dest)
     if got != sha256.lower():
         lfs = dest.read_bytes()[:40].startswith(b"version https://git-lfs")

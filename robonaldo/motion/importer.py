@@ -29,7 +29,9 @@ from robonaldo.scene.g1 import body_names, g1_table, joint_names
 ORDERS = ("isaaclab", "mujoco")
 CSV_COLUMNS = 3 + 4 + len(joint_names())
 FK_TOLERANCE_M = 0.01  # FK vs file body positions; a wrong joint order gives decimetres
-CSV_FPS = 30.0  # default input rate of a retargeted CSV (csv_to_npz, beyondmimic-in-mjlab section 10)
+# A CSV does not carry its frame rate, so it is never assumed: csv_to_npz's default is 30 Hz, the official
+# right_kick_reference.csv is 50 Hz (612 frames would become 1,019 at 30).
+HARD_LIMIT_REFUSE_FRACTION = 0.05   # more frames than this outside the hard joint limits: the order is wrong
 
 
 # --- orders -------------------------------------------------------------------------------------------
@@ -262,13 +264,34 @@ def import_npz(path: str | Path, order: str = "isaaclab", *, tau_kick: Optional[
 def import_csv(path: str | Path, order: str = "isaaclab", fps: Optional[float] = None, *,
                tau_kick: Optional[int] = None, kick_foot: Optional[str] = None, source: Optional[str] = None,
                soft_limit_factor: Optional[float] = None, ball_radius: Optional[float] = None) -> ImportReport:
-    """A retargeted CSV at ``fps`` (default ``CSV_FPS``): permute joints, resample to 50 Hz, re-orient, FK."""
+    """A retargeted CSV at ``fps`` (required: a CSV has no frame rate): permute joints, resample to 50 Hz,
+    re-orient, FK. A joint order that puts many frames outside the hard joint limits is refused, naming the order
+    that fits (a CSV has no body positions to check FK against)."""
     path = Path(path)
-    jperm, _ = mujoco_from(order)
-    root_pos, root_quat, joints = resample(*read_csv(path), fps_in=CSV_FPS if fps is None else fps)
-    motion, yaw, _, peak = motion_from_root_and_joints(root_pos, root_quat, joints[:, jperm],
-                                                       source=source or path.name, tau_kick=tau_kick,
-                                                       kick_foot=kick_foot, ball_radius=ball_radius)
+    mujoco_from(order)  # a valid order name, before the file is read
+    rows = read_csv(path)
+    if fps is None:
+        raise MotionFormatError(f"{path}: a CSV does not say its frame rate; pass --fps (the official "
+                                "right_kick_reference.csv is 50, csv_to_npz's default 30)")
+    root_pos, root_quat, joints = resample(*rows, fps_in=fps)
+
+    def build(o: str):
+        jperm, _ = mujoco_from(o)
+        return motion_from_root_and_joints(root_pos, root_quat, joints[:, jperm], source=source or path.name,
+                                           tau_kick=tau_kick, kick_foot=kick_foot, ball_radius=ball_radius)
+
+    def outside(m: Motion) -> int:
+        return int((joint_range_excess(m, factor=1.0) > 0).any(1).sum())
+
+    motion, yaw, _, peak = build(order)
+    bad = outside(motion)
+    if bad > HARD_LIMIT_REFUSE_FRACTION * motion.num_frames:
+        other = [o for o in ORDERS if o != order][0]
+        bad_other = outside(build(other)[0])
+        hint = (f"in {other!r} order {bad_other} do: the file is likely in {other!r} order (try --order {other})"
+                if bad_other < bad else f"in {other!r} order {bad_other} do; check the file's joint columns")
+        raise MotionFormatError(f"{path}: {bad} of {motion.num_frames} frames leave the hard joint limits in "
+                                f"{order!r} order; {hint}")
     return ImportReport(motion, float(np.degrees(yaw)), peak, None, **soft_limit_figures(motion, soft_limit_factor))
 
 

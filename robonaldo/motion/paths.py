@@ -39,7 +39,8 @@ def resolve_motion_path(motion_cfg: MotionCfg) -> Path:
     for path in candidates:
         if path.is_file():
             return path
-    how = ("fetch it: robonaldo motion fetch" if motion_cfg.name in FETCHABLE
+    how = ("fetch it: robonaldo motion fetch (offline: download right_kick.npz elsewhere and run robonaldo motion "
+           "import right_kick.npz --order isaaclab --name right_kick)" if motion_cfg.name in FETCHABLE
            else "make it: robonaldo motion synth, or robonaldo motion import FILE --name " + motion_cfg.name)
     raise MotionFormatError(f"motion {motion_cfg.name!r} not found; searched {', '.join(map(str, candidates))} "
                             f"(motion.file is unset); {how}, or set motion.file=PATH")

@@ -515,6 +515,17 @@ def jitter(p: dict, seed: int) -> dict:
 
 def synth_command(out: Optional[Path] = None, seed: int = 0, *, robot: RobotCfg, ball, ball_radius: float,
                   tau_kick: int) -> tuple[Path, Motion]:
-    """``robonaldo motion synth``: synthesize and save (default: the packaged ``data/synth_kick.npz``)."""
+    """``robonaldo motion synth``: synthesize and save, by default into the user's motion cache as
+    ``synth_kick_seed<seed>.npz`` (``motion=synth_kick_seed<seed>``). The packaged ``data/synth_kick.npz`` is
+    never overwritten: it is what every checkpoint's ``motion=synth_kick`` means."""
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.motion.paths import cached_motion_path
+
+    out = Path(out) if out is not None else cached_motion_path(f"{NAME}_seed{seed}")
+    if out.resolve() == shipped_path().resolve():
+        raise MotionFormatError(f"--out {out} is the packaged {NAME}.npz, which trained checkpoints refer to; write "
+                                "the new motion elsewhere (its tests regenerate it bit for bit)")
+    from robonaldo.motion.importer import write_motion
+
     motion = synthesize(seed=seed, robot=robot, ball=ball, ball_radius=ball_radius, tau_kick=tau_kick)
-    return motion.save(out if out is not None else shipped_path()), motion
+    return write_motion(motion, out), motion   # atomic
