@@ -379,8 +379,6 @@ PREAMBLE = r"""\documentclass{article}
 \usepackage{amsmath}
 \usepackage{amssymb}
 \usepackage{graphicx}
-\usepackage{multirow}
-\usepackage{float}
 \usepackage{hyperref}
 \newcommand{\method}{RoboNaldo}
 \newcommand{\cref}[1]{Table~\ref{#1}}
@@ -396,8 +394,9 @@ def compile_pdf(tex: Path) -> str:
         return "pdflatex not found: .tex written, not compiled"
     r = subprocess.run([exe, "-interaction=nonstopmode", "-halt-on-error", tex.name], cwd=tex.parent,
                        capture_output=True, text=True, timeout=120)
-    if r.returncode != 0:
-        raise ReportError(f"pdflatex failed on {tex}:\n{r.stdout[-2000:]}")
+    if r.returncode != 0:   # everything else is written: say where the log is
+        errors = [line for line in r.stdout.splitlines() if line.startswith("!")]
+        return f"pdflatex failed on {tex} ({'; '.join(errors[:3]) or 'see the log'}): {tex.with_suffix('.log')}"
     return f"compiled {tex.with_suffix('.pdf')}"
 
 
@@ -470,7 +469,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     jsonio.write_text(out / "appendix_tables.tex", appendix)
     comp_tex = comp.style.format(precision=3).hide(axis="index").to_latex(
         hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
-    figs = "".join(f"\\begin{{figure}}[H]\\centering\\includegraphics[width=\\linewidth]{{{Path(f).name}}}"
+    figs = "".join(f"\\begin{{figure}}[h!]\\centering\\includegraphics[width=\\linewidth]{{{Path(f).name}}}"
                    f"\\caption{{{_tex_escape(Path(f).stem)}}}\\end{{figure}}\n"
                    for f in figures if str(f).endswith(".pdf"))
     videos = find_videos(patterns)

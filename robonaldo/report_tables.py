@@ -89,8 +89,9 @@ def related_work_latex(rows: dict[str, list[bool]], concurrent: list[str], ours:
                                     r"egocentric sensing (Ego), and outdoor demonstration (Out). $\dagger$ denotes "
                                     r"concurrent work.", label="tab:related")
     header = " & " + " & ".join(cols) + r" \\"
-    grouped = (r"\multirow{2}{*}{Method} & \multicolumn{3}{c}{Shooting capability} & \multicolumn{2}{c}{Deployment} \\"
-               "\n" r"\cmidrule(lr){2-4}\cmidrule(lr){5-6}" "\n" + header)
+    # the paper's \multirow Method cell, without the multirow package (not in TeX Live's recommended set)
+    grouped = (r" & \multicolumn{3}{c}{Shooting capability} & \multicolumn{2}{c}{Deployment} \\"
+               "\n" r"\cmidrule(lr){2-4}\cmidrule(lr){5-6}" "\n" "Method" + header)
     return tex.replace(header, grouped, 1)
 
 
@@ -143,9 +144,11 @@ def stage_configs(checkpoints: list[Path]) -> dict[int, tuple[Config, str]]:
 
 
 def _latex(df: pd.DataFrame, caption: str, label: str, precision: int = 3) -> str:
-    df = df.rename(columns=lambda c: str(c).replace("_", r"\_"), index=lambda i: str(i).replace("_", r"\_"))
-    return df.style.format(precision=precision, na_rep="--").to_latex(
-        hrules=True, position="h", position_float="centering", caption=caption, label=label) + "\n"
+    """Plain-text cells, index and header escaped for LaTeX."""
+    st = df.style.format(precision=precision, na_rep="--", escape="latex")
+    st = st.format_index(escape="latex", axis=0).format_index(escape="latex", axis=1)
+    return st.to_latex(hrules=True, position="h", position_float="centering", caption=caption.replace("_", r"\_"),
+                       label=label) + "\n"
 
 
 def appendix_tables(configs: dict[int, tuple[Config, str]]) -> str:

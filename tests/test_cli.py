@@ -93,3 +93,29 @@ def test_scene_writes_loadable_xml(tmp_path):
     assert "actuators" in r.output
     m = mujoco.MjModel.from_xml_path(str(out))
     assert m.nu == 29 and abs(m.body_subtreemass[m.body("pelvis").id] - 33.34) < 0.01
+
+
+def test_errors_a_user_hits_are_one_clear_line():
+    # a misspelt key names the closest valid one (Hydra alone suggests appending it with +)
+    r = runner.invoke(app, ["train", "trian.max_iterations=3"])
+    assert r.exit_code == 1 and "did you mean 'train'?" in r.output and "valid keys of the config:" in r.output
+    r = runner.invoke(app, ["eval", "eval.episode=3"])
+    assert r.exit_code == 1 and "did you mean 'eval.episodes'?" in r.output
+    # a trials CSV that is not there, before any work
+    (Path.cwd() / "outputs").mkdir()
+    r = runner.invoke(app, ["report", "outputs", "--trials", "missing.csv"])
+    assert r.exit_code == 1 and "--trials missing.csv: no such file" in r.output and "Traceback" not in r.output
+
+
+def test_training_on_an_unfetched_motion_says_how_to_get_it():
+    from robonaldo.compose import compose_config
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.motion.paths import resolve_motion_path
+
+    try:
+        if resolve_motion_path(compose_config(["motion=right_kick"]).motion).exists():
+            pytest.skip("right_kick is in this machine's motion cache")
+    except MotionFormatError:
+        pass
+    r = runner.invoke(app, ["train", "motion=right_kick", "env.num_envs=2"])
+    assert r.exit_code == 1 and "robonaldo motion fetch" in r.output and "motion import" in r.output

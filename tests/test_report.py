@@ -211,7 +211,8 @@ def test_real_world_table_counts_valid_launches():
 
 def test_related_work_table_has_grouped_header_daggers_and_bold_ours():
     tex = related_work_latex({"HumanX": [False, False, True, False, False], "Ours": [True] * 5}, ["HumanX"], "Ours")
-    assert r"\multicolumn{3}{c}{Shooting capability} & \multicolumn{2}{c}{Deployment}" in tex
+    assert r" & \multicolumn{3}{c}{Shooting capability} & \multicolumn{2}{c}{Deployment}" in tex
+    assert r"Method & Point-acc & Speed & Moving & Ego & Out \\" in tex
     assert r"\cmidrule(lr){2-4}\cmidrule(lr){5-6}" in tex
     assert r"HumanX$^\dagger$ & \xmark & \xmark & \cmark" in tex and r"\textbf{Ours} & \cmark" in tex
 
