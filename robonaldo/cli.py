@@ -101,6 +101,7 @@ def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dir
            trials: Annotated[Optional[Path], typer.Option(help="CSV of real trials for the real-world table.")] = None):
     """LaTeX Table 1 (paper layout), ours vs the paper, heatmaps (PNG+PDF), real-world and related-work tables.
     A result enters a row when its checkpoint's lineage (stages, method, ablation) and regime are the row's."""
+    from robonaldo import jsonio
     from robonaldo.compose import compose_config
     from robonaldo.report import ReportError, make_report
 
@@ -109,6 +110,8 @@ def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dir
         result = make_report(results, out, cfg.report, cfg.scene.target_area, trials)
     except ReportError as e:
         fail("report", e)
+    except OSError as e:
+        fail("report", jsonio.write_error_message(e, "--out DIR"))
     typer.echo(f"{result['runs']} results -> rows {result['rows_with_results']}")
     typer.echo(f"rows without results (--): {', '.join(result['rows_missing'])}")
     for u in result["unmatched"]:

@@ -10,7 +10,7 @@ advance the reference -> interval events -> resets -> observations. All state is
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import torch
@@ -66,6 +66,16 @@ class Reference(BodyStates):
         if self._rel is None:
             self._rel = self.relative()
         return self._rel[1]
+
+
+_FLOAT_READINGS = ("body_pos_w", "body_quat_w", "body_lin_vel_w", "body_ang_vel_w", "imu_ang_vel", "imu_lin_vel",
+                   "ball_pos", "ball_vel", "kick_contact_force")
+
+
+def _zero_nonfinite(*xs: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """[N] bool, each world's values all finite; and ``xs`` [N, ...] with NaN/inf replaced by 0 (no host sync)."""
+    finite = torch.stack([torch.isfinite(x).reshape(x.shape[0], -1).all(-1) for x in xs]).all(0)
+    return finite, [torch.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0) for x in xs]
 
 
 class SoccerEnv:
@@ -157,11 +167,15 @@ class SoccerEnv:
     def _read_state(self) -> None:
         b = self.backend
         r = self.layout.read(b.sensordata.to(self.device), b.sensordata_substeps.to(self.device))
+        # a world with a NaN/inf state or reading is read as zeros, terminated (nonfinite_state, instability) and
+        # reset this step: nothing non-finite reaches the other worlds, the rewards, the observations or PPO
+        self.state_finite, (self.qpos_full, self.qvel_full, *readings) = _zero_nonfinite(
+            b.qpos.to(self.device, torch.float32), b.qvel.to(self.device, torch.float32),
+            *(getattr(r, k) for k in _FLOAT_READINGS))
+        r = replace(r, **dict(zip(_FLOAT_READINGS, readings)))
         self.robot = BodyStates(r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w, self.anchor_idx)
         self.ball_pos, self.ball_vel = r.ball_pos, r.ball_vel
         self.imu_ang_vel, self.imu_lin_vel = r.imu_ang_vel, r.imu_lin_vel
-        self.qpos_full = b.qpos.to(self.device, torch.float32)
-        self.qvel_full = b.qvel.to(self.device, torch.float32)
         self.joint_pos = self.qpos_full[:, 7:7 + self.num_actions]
         self.joint_vel = self.qvel_full[:, 6:6 + self.num_actions]
         self.kick_foot_pos = self.robot.body_pos_w[:, self.kick_idx]
@@ -227,7 +241,9 @@ class SoccerEnv:
         self.frame = (self.frame + 1).clamp(max=self.motion.num_frames - 1)
         self.events.interval(self)
         dones = self.terminated | time_out
-        self.extras = {"time_outs": time_out, "log": {"/Metrics/instabilities_total": self.instabilities}}
+        ended = {f"/Terminations/{k}": fired.sum() for k, fired in self.terminations.fired.items()}
+        self.extras = {"time_outs": time_out, "log": {"/Metrics/instabilities_total": self.instabilities, **ended,
+                                                      "/Terminations/instability": unstable.sum()}}
         done_ids = dones.nonzero().flatten()  # the step's one host sync: which worlds to reset
         if done_ids.numel():
             if self.evaluation:

@@ -1,15 +1,60 @@
 """The Hydra job functions behind ``robonaldo train``, ``eval`` and ``bench``: each gets the composed config
-of one run (module level, so that launchers can pickle them), validates it and runs in Hydra's run dir."""
+of one run (module level, so that launchers can pickle them), validates it and runs in Hydra's run dir. A user
+error (config, lineage, checkpoint, motion file, a folder that cannot be written) ends the job with one line on
+stderr and exit 1, never a traceback; ``OutputCheck`` does so before Hydra creates an unwritable run dir."""
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
+from robonaldo import jsonio
 from robonaldo.compose import ConfigError, validate
 from robonaldo.config import Config
+
+ELSEWHERE = "hydra.run.dir=DIR"
+
+
+def refuse(command: str, message: object) -> None:
+    """``robonaldo <command>: <message>`` on stderr, exit 1."""
+    print(f"robonaldo {command}: {message}", file=sys.stderr, flush=True)
+    raise SystemExit(1)
+
+
+@contextlib.contextmanager
+def user_errors(command: str, *errors: type[Exception]):
+    """``errors`` and file system errors (``OSError``) end the job with one line (``refuse``)."""
+    try:
+        yield
+    except errors as e:
+        refuse(command, e)
+    except OSError as e:
+        refuse(command, jsonio.write_error_message(e, ELSEWHERE))
+
+
+class OutputCheck(Callback):
+    """Before a run or a sweep: its output folder can be created and written, or the command stops there with
+    one line (Hydra would otherwise fail on it with a traceback)."""
+
+    def on_run_start(self, config: DictConfig, **kwargs) -> None:
+        check_writable(config.hydra.job.name, Path(config.hydra.run.dir))
+
+    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        check_writable(config.hydra.job.name, Path(config.hydra.sweep.dir))
+
+
+def check_writable(command: str, folder: Path) -> None:
+    with user_errors(command):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise jsonio.WriteFailed(e.errno, e.strerror, str(folder)) from e
+        probe = jsonio.write_bytes(folder / ".write_check", b"")
+        probe.unlink()
 
 
 def typed(cfg: DictConfig) -> Config:
@@ -29,21 +74,23 @@ def run_dir() -> Path:
 
 def bench_job(cfg: DictConfig) -> None:
     from robonaldo.bench import run_bench
+    from robonaldo.motion.format import MotionFormatError
 
-    run_bench(typed(cfg), run_dir())
+    config = typed(cfg)
+    with user_errors("bench", MotionFormatError):
+        run_bench(config, run_dir())
 
 
 def train_job(cfg: DictConfig) -> None:
     from robonaldo.features import NotImplementedFeature
+    from robonaldo.motion.format import MotionFormatError
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
     from robonaldo.train import train
 
     config = typed(cfg)
-    try:
+    with user_errors("train", CheckpointMismatch, LineageError, MotionFormatError, NotImplementedFeature,
+                     UnsafeCheckpoint):
         train(config, run_dir())
-    except (CheckpointMismatch, LineageError, NotImplementedFeature, UnsafeCheckpoint) as e:
-        print(f"robonaldo train: {e}", file=sys.stderr)
-        raise SystemExit(1) from None
 
 
 def eval_job(cfg: DictConfig) -> None:
@@ -53,9 +100,11 @@ def eval_job(cfg: DictConfig) -> None:
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
 
     config = typed(cfg)
-    try:
-        run_eval(config, run_dir())
-    except (EvalError, CheckpointMismatch, LineageError, MotionFormatError, NotImplementedFeature,
-            UnsafeCheckpoint) as e:
-        print(f"robonaldo eval: {e}", file=sys.stderr)
-        raise SystemExit(1) from None
+    with user_errors("eval", EvalError, CheckpointMismatch, LineageError, MotionFormatError, NotImplementedFeature,
+                     UnsafeCheckpoint):
+        try:
+            run_eval(config, run_dir())
+        except KeyboardInterrupt:
+            print("robonaldo eval: interrupted; the finished batches are kept: continue with resume=true",
+                  file=sys.stderr, flush=True)
+            raise SystemExit(130) from None

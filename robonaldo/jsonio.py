@@ -1,15 +1,27 @@
 """Strict, atomic JSON for every file the project writes (run.json, progress.jsonl, summary.json, report.json,
 bench.json): a non-finite float (NaN, inf: "no episode ended yet", "no contact") is written as ``null``,
-so any JSON parser reads the files."""
+so any JSON parser reads the files. Every write is atomic (``atomic``) and held against SIGINT/SIGTERM; a
+failed one raises ``WriteFailed``, which ``write_error_message`` turns into one line for the user."""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import hashlib
 import json
 import math
 import os
+import signal
+import threading
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO, Iterator
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class WriteFailed(OSError):
+    """A write that did not happen (full disk, read-only or unwritable folder); ``filename`` is its destination
+    and the previous file there, if any, is intact."""
 
 
 def finite_or_none(obj: Any) -> Any:
@@ -39,18 +51,70 @@ def write_text(path: Path, text: str) -> Path:
 
 
 def write_bytes(path: Path, data: bytes) -> Path:
-    """Write to a temporary file in the same folder, flush it to disk, then rename it over ``path``."""
+    with atomic(path) as f:
+        f.write(data)
+    return path
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM arriving in the block are held and delivered, to the handlers in place before, when
+    it ends: a write and its rename are never cut apart by them. No effect outside the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    before = {s: signal.signal(s, lambda signum, _frame: held.append(signum)) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        for s in dict.fromkeys(held):
+            signal.raise_signal(s)
+
+
+@contextlib.contextmanager
+def atomic(path: Path) -> Iterator[BinaryIO]:
+    """A binary file whose content replaces ``path`` when the block ends: written to a temporary file in the same
+    folder, flushed to disk, then renamed over ``path``, with SIGINT/SIGTERM held meanwhile. A kill, a full disk or
+    an error leaves the previous file (or none), never a torn one, and no temporary file; an ``OSError`` is raised
+    as ``WriteFailed`` naming ``path``."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.partial")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    with signals_deferred():
+        try:
+            with open(tmp, "wb") as f:
+                yield f
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except WriteFailed:
+            raise
+        except OSError as e:
+            raise WriteFailed(e.errno, e.strerror, str(path)) from e
+        finally:
+            with contextlib.suppress(OSError):
+                tmp.unlink(missing_ok=True)
+
+
+NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+NOT_WRITABLE = (errno.EACCES, errno.EPERM, errno.EROFS)
+
+
+def write_error_message(e: OSError, elsewhere: str) -> str:
+    """One line for a failed read or write: what failed, that earlier files are intact, and what to do
+    (``elsewhere``: how this command writes to another folder)."""
+    what = "cannot write" if isinstance(e, WriteFailed) else "cannot access"
+    where = e.filename if e.filename is not None else "a file"
+    if e.errno in NO_SPACE:
+        advice = "free disk space, then run it again"
+    elif e.errno in NOT_WRITABLE:
+        advice = (f"make the folder writable or write elsewhere ({elsewhere}), then run it again"
+                  if isinstance(e, WriteFailed) else "check its permissions, then run it again")
+    else:
+        advice = "check the path and the disk, then run it again"
+    return f"{what} {where}: {e.strerror or e}. Files written before are intact; {advice}"
 
 
 def sha256_of(path: Path) -> str:
@@ -62,5 +126,9 @@ def sha256_of(path: Path) -> str:
 
 
 def append_line(path: Path, obj: Any) -> None:
-    with open(path, "a") as f:
-        f.write(dumps(obj) + "\n")
+    """Append one JSON line (held against SIGINT/SIGTERM, so a line is whole unless the process is killed)."""
+    try:
+        with signals_deferred(), open(path, "a") as f:
+            f.write(dumps(obj) + "\n")
+    except OSError as e:
+        raise WriteFailed(e.errno, e.strerror, str(path)) from e

@@ -70,35 +70,34 @@ HASH_SUFFIX = ".sha256"
 
 
 def save_checkpoint(obj: dict, path: Path) -> Path:
-    """Write a checkpoint atomically: to a temporary file in the same folder, flushed to disk, then renamed; its
-    sha256 is recorded beside it (``<path>.sha256``, also atomic). A kill leaves the previous checkpoints intact
-    and at worst a temporary file or a checkpoint without its hash (which resolution skips)."""
+    """Write a checkpoint atomically (``jsonio.atomic``) and record its sha256 beside it (``<path>.sha256``, also
+    atomic), with SIGINT/SIGTERM held until both are written. A kill leaves the previous checkpoints intact and
+    at worst a checkpoint without its hash (which resolution skips); a failed write raises ``jsonio.WriteFailed``."""
     import torch
 
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.partial")
-    try:
-        with open(tmp, "wb") as f:
+    with jsonio.signals_deferred():
+        with jsonio.atomic(path) as f:
             torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        digest = jsonio.sha256_of(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    jsonio.write_text(path.with_name(path.name + HASH_SUFFIX), digest + "\n")
+        jsonio.write_text(path.with_name(path.name + HASH_SUFFIX), jsonio.sha256_of(path) + "\n")
     return path
 
 
 def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
     """Read a checkpoint as tensors and plain data only (``weights_only=True``): loading never runs code.
-    A file that needs pickled objects, or that is torn, is refused (``UnsafeCheckpoint``)."""
+    A file that needs pickled objects, that is torn, or that differs from its recorded sha256 (where one is
+    recorded) is refused (``UnsafeCheckpoint``); a file that cannot be opened raises its ``OSError``."""
     import pickle
 
     import torch
 
+    path = Path(path)
+    if path.with_name(path.name + HASH_SUFFIX).is_file() and (problem := checkpoint_problem(path)):
+        raise UnsafeCheckpoint(f"{path}: {problem}; refusing to load it (a torn or damaged file)")
     try:
         return torch.load(path, weights_only=True, map_location=map_location)
+    except (PermissionError, FileNotFoundError):
+        raise
     except pickle.UnpicklingError as e:
         raise UnsafeCheckpoint(f"{path} holds more than tensors and plain data (it needs pickled objects: "
                                f"{str(e).splitlines()[0][:200]}); refusing to load it, since that could run code. "

@@ -33,8 +33,14 @@ def end_effector_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:
     return (dz > threshold).any(-1)
 
 
+def nonfinite_state(env: "SoccerEnv") -> torch.Tensor:
+    """A NaN or inf in the world's physics state (qpos, qvel) or sensor reading this step (not in the paper). The
+    environment reads such a world as zeros (``env.state_finite`` says where) and resets it, so the others, the
+    rewards, the observations and PPO never see the non-finite values."""
+    return ~env.state_finite
+
+
 def instability(env: "SoccerEnv", max_qvel: float) -> torch.Tensor:
-    """NaN/inf state, a huge velocity, or a rollout that stopped advancing time (MuJoCo warning)."""
-    qpos, qvel = env.qpos_full, env.qvel_full
-    bad = ~torch.isfinite(qpos).all(-1) | ~torch.isfinite(qvel).all(-1) | (qvel.abs() > max_qvel).any(-1)
-    return bad | env.stalled
+    """Applies whatever conf/termination holds: a non-finite state (``nonfinite_state``), a huge velocity, or a
+    rollout that stopped advancing time (MuJoCo reset a diverged world itself, with a warning)."""
+    return nonfinite_state(env) | (env.qvel_full.abs() > max_qvel).any(-1) | env.stalled

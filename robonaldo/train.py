@@ -79,12 +79,16 @@ class ProgressLogger(Logger):
         kl = float(torch.stack(self.kl_means).mean()) if self.kl_means else math.nan
         self.kl_means.clear()
         losses = {f"loss_{k}": float(v) for k, v in kw["loss_dict"].items()}
-        terms = {k.removeprefix("/Episode_Reward/"): mean(k) for k in sorted({k for e in episodes for k in e})
-                 if k.startswith("/Episode_Reward/")}
+        keys = sorted({k for e in episodes for k in e})
+        terms = {k.removeprefix("/Episode_Reward/"): mean(k) for k in keys if k.startswith("/Episode_Reward/")}
+        # episodes each termination ended in this iteration (instability included)
+        ended = {k.removeprefix("/Terminations/"): int(sum(float(e[k].sum()) for e in episodes if k in e))
+                 for k in keys if k.startswith("/Terminations/")}
         row = {"iteration": it, "env_steps_per_s": self.steps_per_iteration / (kw["collect_time"] + kw["learn_time"]),
                "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("/Metrics/contact_rate"),
                "action_std": float(kw["action_std"].detach().mean()), "learning_rate": float(kw["learning_rate"]),
-               "mean_kl": kl, "elapsed_s": time.time() - self.start, **losses, **{f"reward/{k}": v for k, v in terms.items()}}
+               "mean_kl": kl, "elapsed_s": time.time() - self.start, **losses, **{f"reward/{k}": v for k, v in terms.items()},
+               **{f"terminations/{k}": v for k, v in ended.items()}}
         self.history.append(row)
         print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} env steps/s | ep len {_fmt(ep_len, '.1f')} | "
               f"tracking {_fmt(tracking, '.3f')} | contact {_fmt(row['contact_rate'], '.2f')} | "
@@ -163,7 +167,7 @@ class RoboNaldoRunner(OnPolicyRunner):
 
 
 class Interrupted(Exception):
-    pass
+    """SIGINT or SIGTERM during training: the run saves a checkpoint and exits 130."""
 
 
 def train(cfg: Config, run_dir: Path) -> Path:
@@ -211,16 +215,21 @@ def train(cfg: Config, run_dir: Path) -> Path:
     runs.write_run(run_dir, record)
     first = runner.current_learning_iteration
 
-    def on_signal(signum, frame):
-        raise Interrupted(signal.Signals(signum).name)
+    training = [True]  # the first SIGINT/SIGTERM stops training; later ones do not cut the save that follows
 
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    def on_signal(signum, frame):
+        if training[0]:
+            training[0] = False
+            raise Interrupted(signal.Signals(signum).name)
+
+    old = {s: signal.signal(s, on_signal) for s in jsonio.STOP_SIGNALS}
     try:
         runner.learn(max(cfg.train.max_iterations - first, 0), init_at_random_ep_len=not cfg.resume)
+        training[0] = False
     except Interrupted as e:
         path = run_dir / f"model_{runner.current_learning_iteration}.pt"
         runner.save(str(path))
-        print(f"{e}: saved {path}; continue with resume=true")
+        print(f"{e}: saved {path}; continue with resume=true", flush=True)
         raise SystemExit(130) from None
     finally:
         for s, h in old.items():

@@ -112,5 +112,5 @@ def test_eval_takes_the_policy_groups_from_the_checkpoint(tmp_path, cfg):
     torch.save({"infos": {"config": asdict_safe(trained)}}, path)
     got = checkpoint_config(path, dataclasses.replace(cfg, seed=5))
     assert got.method.ppo.actor_hidden_dims == [32] and got.method.ppo.critic_hidden_dims == [16]
-    assert sorted(got.termination) == ["anchor_height", "end_effector_height"]
+    assert sorted(got.termination) == ["anchor_height", "end_effector_height", "nonfinite_state"]
     assert got.seed == 5 and got.regime == cfg.regime

@@ -410,15 +410,18 @@ def test_end_effector_height():
 
 
 def test_instability():
-    qpos = torch.zeros(6, 3)
     qvel = torch.zeros(6, 2)
-    qpos[1, 2] = float("nan")
-    qvel[2, 0] = float("inf")
     qvel[3, 1] = -150.0
     qvel[5, 0] = 100.0  # exactly at the bound: fine
+    finite = t([True, False, False, True, True, True], torch.bool)  # worlds 1, 2: a NaN/inf read as zeros
     stalled = t([False, False, False, False, True, False], torch.bool)
-    env = NS(qpos_full=qpos, qvel_full=qvel, stalled=stalled)
+    env = NS(qvel_full=qvel, state_finite=finite, stalled=stalled)
     assert terminations.instability(env, max_qvel=100.0).tolist() == [False, True, True, True, True, False]
+
+
+def test_nonfinite_state():
+    env = NS(state_finite=t([True, False, True], torch.bool))
+    assert terminations.nonfinite_state(env).tolist() == [False, True, False]
 
 
 # -- events: pure samplers ---------------------------------------------------------------------------------------------
@@ -550,7 +553,7 @@ TESTED = {
     observations: {"ref_joint_pos", "ref_joint_vel", "anchor_pos_b", "anchor_ori_b", "base_ang_vel", "joint_pos_rel",
                    "joint_vel", "last_action", "ball_pos_b", "target_pos_b", "body_pos_b", "body_ori_b",
                    "body_lin_vel_b", "body_ang_vel_b", "base_lin_vel"},
-    terminations: {"anchor_height", "anchor_orientation", "end_effector_height", "instability"},
+    terminations: {"anchor_height", "anchor_orientation", "end_effector_height", "instability", "nonfinite_state"},
 }
 
 

@@ -107,30 +107,12 @@ class Motion:
         if not path.exists():
             raise MotionFormatError(f"motion file {path} does not exist")
         try:
-            z = np.load(path, allow_pickle=False)
-        except Exception as e:  # noqa: BLE001 - zip/pickle errors: say which file
-            raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: {e})") from None
-        with z:
-            missing = [k for k in (*ARRAYS, "fps", "joint_names", "body_names") if k not in z.files]
-            if missing:
-                hint = (" (an official Isaac Lab npz? import it: robonaldo motion import FILE --order isaaclab)"
-                        if "joint_names" in missing and not set(ARRAYS) - set(z.files) else "")
-                raise MotionFormatError(f"{path}: missing keys {missing}; a motion file has {list(ARRAYS)} "
-                                        f"and metadata fps, joint_names, body_names{hint}")
-            arrays = {k: np.asarray(z[k], dtype=np.float64) for k in ARRAYS}
-            meta = {
-                "fps": float(np.asarray(z["fps"]).reshape(-1)[0]),
-                "joint_names": [str(s) for s in z["joint_names"]],
-                "body_names": [str(s) for s in z["body_names"]],
-                "source": str(z["source"]) if "source" in z.files else "",
-                "strike_frame": int(z["strike_frame"]) if "strike_frame" in z.files else -1,
-                "tau_kick": int(z["tau_kick"]) if "tau_kick" in z.files else -1,
-                "kick_foot": str(z["kick_foot"]) if "kick_foot" in z.files else _default_kick_foot(),
-            }
-            stored = "ball_nominal" in z.files and "ball_radius" in z.files
-            if stored:
-                meta["ball_nominal"] = np.asarray(z["ball_nominal"], dtype=np.float64).reshape(-1)
-                meta["ball_radius"] = float(z["ball_radius"])
+            arrays, meta, stored = _read_npz(path)
+        except MotionFormatError:
+            raise
+        except Exception as e:  # noqa: BLE001 - zip/CRC/pickle errors of a torn or altered file: say which file
+            raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: {e}); a torn or altered "
+                                    "file: import, fetch or synthesize it again") from None
         validate_arrays(arrays, str(path))
         motion = cls(**arrays, **meta).validate(str(path))
         if not stored:  # a file from before the field: derive it for the scene schema's ball
@@ -143,6 +125,33 @@ class Motion:
             except ValueError:  # a kick foot without sole capsules: no ball (MotionLibrary.ball_nominal says so)
                 motion.ball_nominal, motion.ball_radius = None, None
         return motion
+
+
+def _read_npz(path: Path) -> tuple[dict, dict, bool]:
+    """The arrays, metadata and whether ``ball_nominal`` is stored, read whole (so a CRC error shows here)."""
+    z = np.load(path, allow_pickle=False)
+    with z:
+        missing = [k for k in (*ARRAYS, "fps", "joint_names", "body_names") if k not in z.files]
+        if missing:
+            hint = (" (an official Isaac Lab npz? import it: robonaldo motion import FILE --order isaaclab)"
+                    if "joint_names" in missing and not set(ARRAYS) - set(z.files) else "")
+            raise MotionFormatError(f"{path}: missing keys {missing}; a motion file has {list(ARRAYS)} "
+                                    f"and metadata fps, joint_names, body_names{hint}")
+        arrays = {k: np.asarray(z[k], dtype=np.float64) for k in ARRAYS}
+        meta = {
+            "fps": float(np.asarray(z["fps"]).reshape(-1)[0]),
+            "joint_names": [str(s) for s in z["joint_names"]],
+            "body_names": [str(s) for s in z["body_names"]],
+            "source": str(z["source"]) if "source" in z.files else "",
+            "strike_frame": int(z["strike_frame"]) if "strike_frame" in z.files else -1,
+            "tau_kick": int(z["tau_kick"]) if "tau_kick" in z.files else -1,
+            "kick_foot": str(z["kick_foot"]) if "kick_foot" in z.files else _default_kick_foot(),
+        }
+        stored = "ball_nominal" in z.files and "ball_radius" in z.files
+        if stored:
+            meta["ball_nominal"] = np.asarray(z["ball_nominal"], dtype=np.float64).reshape(-1)
+            meta["ball_radius"] = float(z["ball_radius"])
+    return arrays, meta, stored
 
 
 def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
