@@ -146,7 +146,7 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     spec = {"checkpoint": str(ckpt.resolve()), "checkpoint_sha256": jsonio.sha256_of(ckpt), "regime": cfg.regime.name,
             "seed": cfg.seed, "episodes": target, "num_envs": n}
     parts = run_dir / "episodes"
-    parts.mkdir(parents=True, exist_ok=True)
+    jsonio.make_dir(parts)
     done = resume_batches(spec, run_dir, parts) if cfg.resume else 0
     batches = -(-target // n)
     env = SoccerEnv(cfg, num_envs=n, device=cfg.device, evaluation=True)
@@ -157,13 +157,15 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
             for b in range(done, batches):
                 want = min(n, target - b * n)
                 rec = _batch(env, policy, cfg.seed + b, want)
-                jsonio.write_bytes(parts / f"part-{b:05d}.parquet", episode_table(rec, cfg).to_parquet(index=False))
-                jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": b + 1, "batches": batches,
-                                                    "updated": runs.now()})
+                with jsonio.signals_deferred():  # a part, its hash and the state that counts it, or none of them
+                    with jsonio.atomic_hashed(parts / part_name(b)) as f:
+                        f.write(episode_table(rec, cfg).to_parquet(index=False))
+                    jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": b + 1, "batches": batches,
+                                                        "updated": runs.now()})
                 bar.update(task, advance=want)
     finally:
         env.close()
-    df = pd.concat([pd.read_parquet(p) for p in sorted(parts.glob("part-*.parquet"))], ignore_index=True)
+    df = pd.concat([read_part(parts / part_name(b)) for b in range(batches)], ignore_index=True)
     jsonio.write_bytes(run_dir / "episodes.parquet", df.to_parquet(index=False))  # atomic
     # lineage: what the checkpoint is (its chain from the root), which places the result in report's rows
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
@@ -175,6 +177,17 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
 
 
 EVAL_STATE = "eval_state.json"
+
+
+def part_name(batch: int) -> str:
+    return f"part-{batch:05d}.parquet"
+
+
+def read_part(path: Path) -> pd.DataFrame:
+    problem = jsonio.hash_problem(path) if path.is_file() else "missing"
+    if problem:
+        raise EvalError(f"{path}: {problem}; run the eval again (resume=true re-evaluates from that batch)")
+    return pd.read_parquet(path)
 
 
 def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
@@ -199,7 +212,7 @@ def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
 
 def resume_batches(spec: dict, run_dir: Path, parts: Path) -> int:
     """Copy the finished batches of the newest unfinished eval with this ``spec`` (beside ``run_dir``) and
-    return how many there are; 0 when there is none."""
+    return how many there are (up to the first whose recorded sha256 does not match); 0 when there is none."""
     import shutil
 
     candidates = []
@@ -218,6 +231,13 @@ def resume_batches(spec: dict, run_dir: Path, parts: Path) -> int:
         return 0
     _, prev, done = max(candidates)
     for b in range(done):
-        shutil.copy2(prev / "episodes" / f"part-{b:05d}.parquet", parts / f"part-{b:05d}.parquet")
+        src = prev / "episodes" / part_name(b)
+        problem = jsonio.hash_problem(src) if src.is_file() else "missing"
+        if problem:
+            print(f"resume=true: skipped {src} and the batches after it: {problem}; evaluating them again")
+            done = b
+            break
+        for name in (src.name, src.name + jsonio.HASH_SUFFIX):
+            shutil.copy2(src.with_name(name), parts / name)
     print(f"resume=true: continuing {prev} after {done} finished batches")
     return done

@@ -49,12 +49,7 @@ class OutputCheck(Callback):
 
 def check_writable(command: str, folder: Path) -> None:
     with user_errors(command):
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise jsonio.WriteFailed(e.errno, e.strerror, str(folder)) from e
-        probe = jsonio.write_bytes(folder / ".write_check", b"")
-        probe.unlink()
+        jsonio.write_bytes(jsonio.make_dir(folder) / ".write_check", b"").unlink()
 
 
 def typed(cfg: DictConfig) -> Config:

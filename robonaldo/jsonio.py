@@ -50,6 +50,15 @@ def write_text(path: Path, text: str) -> Path:
     return write_bytes(path, text.encode())
 
 
+def make_dir(path: Path) -> Path:
+    """``path`` and its parents, created if missing; a failure raises ``WriteFailed``."""
+    try:
+        Path(path).mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise WriteFailed(e.errno, e.strerror, str(path)) from e
+    return Path(path)
+
+
 def write_bytes(path: Path, data: bytes) -> Path:
     with atomic(path) as f:
         f.write(data)
@@ -98,6 +107,16 @@ def atomic(path: Path) -> Iterator[BinaryIO]:
                 tmp.unlink(missing_ok=True)
 
 
+@contextlib.contextmanager
+def atomic_hashed(path: Path) -> Iterator[BinaryIO]:
+    """``atomic``, then the file's sha256 recorded beside it (``write_hash``), SIGINT/SIGTERM held until both are
+    written: a kill leaves at worst a file without its hash, which readers skip (``hash_problem``)."""
+    with signals_deferred():
+        with atomic(path) as f:
+            yield f
+        write_hash(path)
+
+
 NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 NOT_WRITABLE = (errno.EACCES, errno.EPERM, errno.EROFS)
 
@@ -123,6 +142,26 @@ def sha256_of(path: Path) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+HASH_SUFFIX = ".sha256"
+
+
+def write_hash(path: Path) -> Path:
+    """Record ``path``'s sha256 beside it (``<path>.sha256``, atomic)."""
+    path = Path(path)
+    return write_text(path.with_name(path.name + HASH_SUFFIX), sha256_of(path) + "\n")
+
+
+def hash_problem(path: Path) -> str | None:
+    """Why ``path`` does not match its recorded sha256 (none recorded, or a mismatch), or None when it does."""
+    path = Path(path)
+    record = path.with_name(path.name + HASH_SUFFIX)
+    if not record.is_file():
+        return "no recorded sha256 (a write that did not finish, or a file from elsewhere)"
+    if sha256_of(path) != record.read_text().strip():
+        return "its sha256 does not match the recorded one (torn or altered)"
+    return None
 
 
 def append_line(path: Path, obj: Any) -> None:

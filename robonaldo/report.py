@@ -363,7 +363,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
                 trials_csv: Path | None = None) -> dict:
     """Everything ``robonaldo report`` writes into ``out``. ``settings``: conf's ``report``; ``target_area``:
     the goal-plane target area (``scene.target_area``, width and height in m)."""
-    out.mkdir(parents=True, exist_ok=True)
+    jsonio.make_dir(out)
     results = find_results(patterns)
     placement = place(results)
     agg = aggregate(placement.groups)

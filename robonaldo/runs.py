@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -66,21 +65,15 @@ def check_compatible(infos: dict | None, signature: dict, path: Path) -> None:
                                  "use a checkpoint of this config or change the overrides")
 
 
-HASH_SUFFIX = ".sha256"
-
-
 def save_checkpoint(obj: dict, path: Path) -> Path:
-    """Write a checkpoint atomically (``jsonio.atomic``) and record its sha256 beside it (``<path>.sha256``, also
-    atomic), with SIGINT/SIGTERM held until both are written. A kill leaves the previous checkpoints intact and
-    at worst a checkpoint without its hash (which resolution skips); a failed write raises ``jsonio.WriteFailed``."""
+    """Write a checkpoint atomically with its sha256 beside it (``<path>.sha256``; ``jsonio.atomic_hashed``). A kill
+    leaves the previous checkpoints intact and at worst a checkpoint without its hash (which resolution skips); a
+    failed write raises ``jsonio.WriteFailed``."""
     import torch
 
-    path = Path(path)
-    with jsonio.signals_deferred():
-        with jsonio.atomic(path) as f:
-            torch.save(obj, f)
-        jsonio.write_text(path.with_name(path.name + HASH_SUFFIX), jsonio.sha256_of(path) + "\n")
-    return path
+    with jsonio.atomic_hashed(path) as f:
+        torch.save(obj, f)
+    return Path(path)
 
 
 def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
@@ -92,7 +85,7 @@ def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
     import torch
 
     path = Path(path)
-    if path.with_name(path.name + HASH_SUFFIX).is_file() and (problem := checkpoint_problem(path)):
+    if path.with_name(path.name + jsonio.HASH_SUFFIX).is_file() and (problem := jsonio.hash_problem(path)):
         raise UnsafeCheckpoint(f"{path}: {problem}; refusing to load it (a torn or damaged file)")
     try:
         return torch.load(path, weights_only=True, map_location=map_location)
@@ -105,19 +98,6 @@ def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
     except (RuntimeError, EOFError, OSError) as e:
         raise UnsafeCheckpoint(f"{path} cannot be read ({type(e).__name__}: {str(e).splitlines()[0][:200]}): "
                                "a torn or damaged file") from None
-
-
-def checkpoint_problem(path: Path) -> Optional[str]:
-    """Why ``path`` is not a usable checkpoint (no recorded hash, hash mismatch), or None when it is. Loading
-    itself is checked by ``load_checkpoint`` when it is used."""
-    path = Path(path)
-    record = path.with_name(path.name + HASH_SUFFIX)
-    if not record.is_file():
-        return "no recorded sha256 (a write that did not finish, or a file from elsewhere)"
-    expected = record.read_text().strip()
-    if jsonio.sha256_of(path) != expected:
-        return "its sha256 does not match the recorded one (torn or altered)"
-    return None
 
 
 def load_infos(path: Path) -> dict:
@@ -144,7 +124,7 @@ def good_checkpoints(run_dir: Path) -> tuple[list[Path], list[tuple[Path, str]]]
     """The run's checkpoints whose recorded hash matches, oldest first, and the skipped ones with the reason."""
     good, skipped = [], []
     for ckpt in checkpoints(run_dir):
-        problem = checkpoint_problem(ckpt)
+        problem = jsonio.hash_problem(ckpt)
         (skipped.append((ckpt, problem)) if problem else good.append(ckpt))
     return good, skipped
 

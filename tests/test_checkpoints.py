@@ -40,9 +40,9 @@ def test_a_crafted_checkpoint_is_refused_and_runs_nothing(tmp_path, monkeypatch)
 
 def test_a_torn_checkpoint_is_refused_with_a_clear_message(tmp_path):
     path = runs.save_checkpoint({"w": torch.ones(1000)}, tmp_path / "model_0.pt")
-    assert runs.checkpoint_problem(path) is None
+    assert jsonio.hash_problem(path) is None
     path.write_bytes(path.read_bytes()[:200])
-    assert "does not match" in runs.checkpoint_problem(path)
+    assert "does not match" in jsonio.hash_problem(path)
     with pytest.raises(runs.UnsafeCheckpoint, match="torn or damaged"):
         runs.load_checkpoint(path)
 

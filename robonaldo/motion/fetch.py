@@ -3,7 +3,6 @@ cache as ``right_kick.npz`` (so ``motion=right_kick`` resolves)."""
 
 from __future__ import annotations
 
-import hashlib
 import shutil
 import tempfile
 import urllib.error
@@ -11,6 +10,7 @@ import urllib.request
 from pathlib import Path
 from typing import Optional
 
+from robonaldo.jsonio import sha256_of
 from robonaldo.motion.importer import ImportReport, import_npz, write_motion
 from robonaldo.motion.paths import cached_motion_path
 
@@ -26,14 +26,6 @@ TIMEOUT_S = 60.0
 
 class MotionFetchError(RuntimeError):
     """A download that failed or did not match its checksum; nothing was written."""
-
-
-def sha256_of(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def download(url: str, dest: Path, sha256: str) -> Path:
