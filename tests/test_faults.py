@@ -1,0 +1,190 @@
+"""Nothing lost (issue 10): a folder that cannot be written, a signal during a checkpoint write and a NaN in one
+world each end as one clear line or a reset of that world, leaving what was written intact."""
+
+import errno
+import os
+import signal
+from pathlib import Path
+
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from robonaldo import jsonio, runs
+from robonaldo.cli import app
+
+runner = CliRunner()
+TINY = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.save_interval=1", "logger=tensorboard",
+        "sim.nthread=2", "method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]"]
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture
+def trained(tmp_path, monkeypatch):
+    """A 2-iteration training run under tmp_path (model_0, model_1), and its files' bytes."""
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", "stage=1", "train.max_iterations=2", *TINY])
+    assert r.exit_code == 0, r.output
+    root = tmp_path / "outputs" / "train"
+    return root, snapshot(root)
+
+
+def refuse(monkeypatch, fn_name: str, module, blocked: str, err: int = errno.EACCES):
+    """``module.fn_name`` raises ``err`` where its (first) path contains ``blocked`` (root ignores chmod)."""
+    real = getattr(module, fn_name)
+
+    def fake(*args, **kwargs):
+        if blocked in str(args[0] if fn_name != "replace" else args[1]):
+            raise OSError(err, os.strerror(err), str(args[0]))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, fn_name, fake)
+
+
+def test_an_unwritable_output_folder_is_one_line_and_leaves_earlier_runs(trained, tmp_path, monkeypatch):
+    root, before = trained
+    refuse(monkeypatch, "mkdir", Path, "readonly")
+    r = runner.invoke(app, ["train", "stage=1", "resume=true", "train.max_iterations=3",
+                            f"hydra.run.dir={tmp_path}/readonly/run", *TINY])
+    assert r.exit_code == 1
+    assert f"robonaldo train: cannot write {tmp_path}/readonly/run: Permission denied" in r.output
+    assert "make the folder writable or write elsewhere (hydra.run.dir=DIR)" in r.output
+    assert "Traceback" not in r.output and len(r.output.strip().splitlines()) == 1
+    assert snapshot(root) == before
+
+
+def test_a_read_only_checkpoint_is_one_line_and_leaves_earlier_checkpoints(trained, monkeypatch):
+    root, before = trained
+    refuse(monkeypatch, "replace", os, "model_2.pt")  # the resumed run's first checkpoint cannot be renamed
+    r = runner.invoke(app, ["train", "stage=1", "resume=true", "train.max_iterations=3", *TINY])
+    assert r.exit_code == 1, r.output
+    assert "robonaldo train: cannot write" in r.output and "model_2.pt: Permission denied" in r.output
+    assert "Files written before are intact" in r.output and "Traceback" not in r.output
+    new = [r for r in runs.find_runs(root) if r.resumed_from][0]
+    assert not list(new.dir.glob("model_2.pt*")) and not list(new.dir.glob(".*.partial"))
+    assert {k: v for k, v in snapshot(root).items() if not k.startswith(new.id)} == before
+
+
+def test_a_full_disk_in_report_is_one_line(tmp_path, monkeypatch):
+    (tmp_path / "ev").mkdir()
+    jsonio.write(tmp_path / "ev" / "summary.json", {"regime": "free_kick", "lineage": None, "episodes": 0})
+    refuse(monkeypatch, "mkdir", Path, "full", errno.ENOSPC)
+    r = runner.invoke(app, ["report", str(tmp_path / "ev"), "--out", str(tmp_path / "full")])
+    assert r.exit_code == 1
+    assert f"robonaldo report: cannot write {tmp_path}/full: No space left on device" in r.output
+    assert "free disk space" in r.output and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_during_a_write_lands_after_the_rename(tmp_path, sig):
+    path = tmp_path / "model_0.pt"
+    path.write_bytes(b"old")
+    seen = []
+    old = signal.signal(sig, lambda *_: seen.append(path.read_bytes()))
+    try:
+        with jsonio.atomic_hashed(path) as f:
+            f.write(b"new ")
+            os.kill(os.getpid(), sig)
+            f.write(b"content")
+            assert seen == []
+    finally:
+        signal.signal(sig, old)
+    assert seen == [b"new content"] and jsonio.hash_problem(path) is None
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_signals_during_checkpoint_writes_leave_good_checkpoints_and_resume(tmp_path, monkeypatch, sig):
+    """A signal mid-write of model_1.pt stops the run after that write; a second one mid-write of the
+    interrupt's own checkpoint is ignored. Every checkpoint left is whole and the run resumes from model_1."""
+    real_save = torch.save
+    writes = []
+
+    def save(obj, f, *args, **kwargs):
+        writes.append(Path(f.name).name)
+        if len(writes) in (2, 3):  # model_1.pt, then the interrupt's checkpoint
+            f.write(b"x" * 100)  # half a file on disk when the signal lands
+            os.kill(os.getpid(), sig)
+            f.seek(0)
+        real_save(obj, f, *args, **kwargs)
+
+    monkeypatch.setattr(torch, "save", save)
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", "stage=1", "train.max_iterations=5", *TINY])
+    assert r.exit_code == 130, r.output
+    assert f"{sig.name}: saved" in r.output and "continue with resume=true" in r.output
+    assert writes == [".model_0.pt.partial", ".model_1.pt.partial", ".model_1.pt.partial"]
+    run = runs.find_runs(tmp_path / "outputs" / "train")[0]
+    assert [p.name for p in run.checkpoints] == ["model_0.pt", "model_1.pt"] and not run.skipped_checkpoints
+    assert not list(run.dir.glob(".*.partial"))
+    runs.load_checkpoint(run.newest_checkpoint)
+    monkeypatch.setattr(torch, "save", real_save)
+    r = runner.invoke(app, ["train", "stage=1", "resume=true", "train.max_iterations=3", *TINY])
+    assert r.exit_code == 0, r.output
+    assert "at iteration 2" in r.output
+
+
+def test_a_nan_in_one_world_resets_it_alone_and_is_counted():
+    """NaNs the physics leaves in world 1's qvel and sensors (as a backend without MuJoCo's own reset would): that
+    world alone is terminated by nonfinite_state and reset to a finite state, the others go on, every output is
+    finite, and the episode it ends is recorded without NaN (evaluation)."""
+    from robonaldo.compose import compose_config
+    from robonaldo.env import SoccerEnv
+
+    env = SoccerEnv(compose_config(["dr=none"]), num_envs=3, evaluation=True)
+    try:
+        for _ in range(3):
+            env.step(torch.zeros(3, 29))
+        length = env.episode_length_buf.clone()
+        real_step = env.backend.step
+
+        def step_nan(ctrl):
+            real_step(ctrl)
+            env.backend.qvel[1, 0] = float("nan")
+            env.backend.sensordata[1] = float("nan")
+
+        env.backend.step = step_nan
+        obs, rew, done, extras = env.step(torch.zeros(3, 29))
+        env.backend.step = real_step
+        assert done.tolist() == [False, True, False]
+        assert env.terminations.fired["nonfinite_state"].tolist() == [False, True, False]
+        assert extras["log"]["/Terminations/nonfinite_state"] == 1
+        assert extras["log"]["/Episode_Termination/nonfinite_state"] == 1.0
+        assert env.episode_length_buf.tolist() == [length[0] + 1, 0, length[2] + 1]
+        assert torch.isfinite(env.backend.qpos).all() and torch.isfinite(env.backend.qvel).all()
+        assert torch.isfinite(env.backend.sensordata).all()
+        assert torch.isfinite(obs["actor"]).all() and torch.isfinite(obs["critic"]).all()
+        assert torch.isfinite(rew).all() and rew[1] == 0.0
+        episode = extras["episodes"]
+        assert episode["world"].tolist() == [1] and episode["fell"].tolist() == [True]
+        assert not [k for k, v in episode.items() if k != "direction_cos" and v.float().isnan().any()]  # NaN: no cos
+        obs, rew, done, _ = env.step(torch.zeros(3, 29))
+        assert not done.any() and torch.isfinite(obs["critic"]).all() and torch.isfinite(rew).all()
+    finally:
+        env.close()
+
+
+def test_training_with_a_nan_world_goes_on_and_counts_it(tmp_path, monkeypatch):
+    """Through rsl-rl, which stops on any NaN it is given: the run finishes and progress.jsonl counts it."""
+    import json
+
+    from robonaldo.physics.cpu import CpuRolloutBackend
+
+    real_step, calls = CpuRolloutBackend.step, []
+
+    def step_nan(self, ctrl):
+        real_step(self, ctrl)
+        calls.append(1)
+        if len(calls) == 6:
+            self.qvel[2, 3] = float("nan")
+
+    monkeypatch.setattr(CpuRolloutBackend, "step", step_nan)
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", "stage=1", "train.max_iterations=2", *TINY])
+    assert r.exit_code == 0, r.output
+    run = runs.find_runs(tmp_path / "outputs" / "train")[0]
+    rows = [json.loads(line) for line in (run.dir / "progress.jsonl").read_text().splitlines()]
+    assert [row["terminations/nonfinite_state"] for row in rows] == [0, 1]  # step 6: iteration 2 of 4-step ones
+    assert rows[1]["terminations/instability"] >= 1
