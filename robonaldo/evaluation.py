@@ -158,15 +158,14 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
                 want = min(n, target - b * n)
                 rec = _batch(env, policy, cfg.seed + b, want)
                 with jsonio.signals_deferred():  # a part, its hash and the state that counts it, or none of them
-                    with jsonio.atomic_hashed(parts / part_name(b)) as f:
-                        f.write(episode_table(rec, cfg).to_parquet(index=False))
+                    jsonio.write_hashed(parts / part_name(b), episode_table(rec, cfg).to_parquet(index=False))
                     jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": b + 1, "batches": batches,
                                                         "updated": runs.now()})
                 bar.update(task, advance=want)
     finally:
         env.close()
     df = pd.concat([read_part(parts / part_name(b)) for b in range(batches)], ignore_index=True)
-    jsonio.write_bytes(run_dir / "episodes.parquet", df.to_parquet(index=False))  # atomic
+    jsonio.write_hashed(run_dir / "episodes.parquet", df.to_parquet(index=False))
     # lineage: what the checkpoint is (its chain from the root), which places the result in report's rows
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
                "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage, **summarize(df)}

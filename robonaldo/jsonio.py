@@ -117,6 +117,13 @@ def atomic_hashed(path: Path) -> Iterator[BinaryIO]:
         write_hash(path)
 
 
+def write_hashed(path: Path, data: bytes) -> Path:
+    """``data`` to ``path`` with its sha256 beside it (``atomic_hashed``)."""
+    with atomic_hashed(path) as f:
+        f.write(data)
+    return Path(path)
+
+
 NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 NOT_WRITABLE = (errno.EACCES, errno.EPERM, errno.EROFS)
 
@@ -153,12 +160,13 @@ def write_hash(path: Path) -> Path:
     return write_text(path.with_name(path.name + HASH_SUFFIX), sha256_of(path) + "\n")
 
 
-def hash_problem(path: Path) -> str | None:
-    """Why ``path`` does not match its recorded sha256 (none recorded, or a mismatch), or None when it does."""
+def hash_problem(path: Path, required: bool = True) -> str | None:
+    """Why ``path`` does not match its recorded sha256 (a mismatch, or none recorded where ``required``), or None
+    when it does."""
     path = Path(path)
     record = path.with_name(path.name + HASH_SUFFIX)
     if not record.is_file():
-        return "no recorded sha256 (a write that did not finish, or a file from elsewhere)"
+        return "no recorded sha256 (a write that did not finish, or a file from elsewhere)" if required else None
     if sha256_of(path) != record.read_text().strip():
         return "its sha256 does not match the recorded one (torn or altered)"
     return None

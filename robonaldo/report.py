@@ -325,6 +325,8 @@ def related_work_table(rows: dict[str, list[bool]]) -> str:
 
 def load_episodes(run: Result) -> pd.DataFrame:
     path = run.path / "episodes.parquet"
+    if problem := jsonio.hash_problem(path, required=False):
+        raise ReportError(f"{path}: {problem}; re-run that eval")
     try:
         return pd.read_parquet(path)
     except Exception as e:  # noqa: BLE001 - a truncated or foreign file: say which

@@ -85,7 +85,7 @@ def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
     import torch
 
     path = Path(path)
-    if path.with_name(path.name + jsonio.HASH_SUFFIX).is_file() and (problem := jsonio.hash_problem(path)):
+    if problem := jsonio.hash_problem(path, required=False):
         raise UnsafeCheckpoint(f"{path}: {problem}; refusing to load it (a torn or damaged file)")
     try:
         return torch.load(path, weights_only=True, map_location=map_location)

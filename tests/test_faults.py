@@ -188,3 +188,58 @@ def test_training_with_a_nan_world_goes_on_and_counts_it(tmp_path, monkeypatch):
     rows = [json.loads(line) for line in (run.dir / "progress.jsonl").read_text().splitlines()]
     assert [row["terminations/nonfinite_state"] for row in rows] == [0, 1]  # step 6: iteration 2 of 4-step ones
     assert rows[1]["terminations/instability"] >= 1
+
+
+def flip(path: Path, at: float = 0.5) -> None:
+    data = bytearray(path.read_bytes())
+    data[int(len(data) * at)] ^= 0x10
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("damage", ["truncated", "bit-flipped"])
+def test_a_damaged_motion_file_is_one_line(tmp_path, monkeypatch, damage):
+    from robonaldo.motion.paths import packaged_motion_path
+
+    path = tmp_path / "kick.npz"
+    path.write_bytes(packaged_motion_path("synth_kick").read_bytes())
+    if damage == "truncated":
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    else:
+        flip(path)
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", "stage=1", f"motion.file={path}", "train.max_iterations=1", *TINY])
+    assert r.exit_code == 1
+    assert f"robonaldo train: {path}: not a readable npz file" in r.output and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize("damage", ["truncated", "bit-flipped", "missing"])
+def test_resume_re_evaluates_from_a_damaged_part(tmp_path, capsys, damage):
+    import pandas as pd
+
+    from robonaldo.evaluation import EVAL_STATE, part_name, resume_batches
+
+    spec = {"checkpoint": "c.pt", "checkpoint_sha256": "0", "regime": "free_kick", "seed": 1, "episodes": 12,
+            "num_envs": 4}
+    prev, new = tmp_path / "eval" / "day" / "a", tmp_path / "eval" / "day" / "b"
+    for b in range(3):
+        jsonio.write_hashed(jsonio.make_dir(prev / "episodes") / part_name(b),
+                            pd.DataFrame({"shot_error": [float(b)] * 4}).to_parquet(index=False))
+    jsonio.write(prev / EVAL_STATE, {**spec, "batches_done": 3, "batches": 5, "updated": "t"})
+    part = prev / "episodes" / part_name(1)
+    {"truncated": lambda: part.write_bytes(part.read_bytes()[:50]), "bit-flipped": lambda: flip(part),
+     "missing": part.unlink}[damage]()
+    assert resume_batches(spec, new, jsonio.make_dir(new / "episodes")) == 1
+    out = capsys.readouterr().out
+    assert f"skipped {part} and the batches after it" in out and "continuing" in out
+    assert sorted(p.name for p in (new / "episodes").iterdir()) == [part_name(0), part_name(0) + ".sha256"]
+
+
+def test_report_refuses_an_altered_episodes_file(tmp_path):
+    import pandas as pd
+
+    from robonaldo.report import ReportError, Result, load_episodes
+
+    path = jsonio.write_hashed(tmp_path / "episodes.parquet", pd.DataFrame({"shot_error": [1.0] * 64}).to_parquet())
+    flip(path, 0.3)
+    with pytest.raises(ReportError, match="sha256 does not match the recorded one .* re-run that eval"):
+        load_episodes(Result(tmp_path, {}, {}))
