@@ -147,20 +147,22 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
             "seed": cfg.seed, "episodes": target, "num_envs": n}
     parts = run_dir / "episodes"
     jsonio.make_dir(parts)
-    done = resume_batches(spec, run_dir, parts) if cfg.resume else 0
+    done = resume_batches(spec, run_dir, parts) if cfg.resume else []
     batches = -(-target // n)
     env = SoccerEnv(cfg, num_envs=n, device=cfg.device, evaluation=True)
     try:
         policy = load_policy(env, cfg, ckpt)
         with Progress(transient=False) as bar, torch.inference_mode():
-            task = bar.add_task(f"eval {cfg.regime.name}", total=target, completed=min(done * n, target))
-            for b in range(done, batches):
+            task = bar.add_task(f"eval {cfg.regime.name}", total=target,
+                                completed=sum(min(n, target - b * n) for b in done))
+            for b in [b for b in range(batches) if b not in done]:
                 want = min(n, target - b * n)
                 rec = _batch(env, policy, cfg.seed + b, want)
+                done = sorted([*done, b])
                 with jsonio.signals_deferred():  # a part, its hash and the state that counts it, or none of them
                     jsonio.write_hashed(parts / part_name(b), episode_table(rec, cfg).to_parquet(index=False))
-                    jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": b + 1, "batches": batches,
-                                                        "updated": runs.now()})
+                    jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": len(done), "finished": done,
+                                                        "batches": batches, "updated": runs.now()})
                 bar.update(task, advance=want)
     finally:
         env.close()
@@ -209,9 +211,10 @@ def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
     return {k: v[order] for k, v in rec.items()}
 
 
-def resume_batches(spec: dict, run_dir: Path, parts: Path) -> int:
-    """Copy the finished batches of the newest unfinished eval with this ``spec`` (beside ``run_dir``) and
-    return how many there are (up to the first whose recorded sha256 does not match); 0 when there is none."""
+def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:
+    """Copy the finished batches of the newest unfinished eval with this ``spec`` (beside ``run_dir``) whose
+    recorded sha256 matches, and return their indices (empty when there is none); each batch is reseeded by its
+    index, so the others are evaluated afresh to the same episodes."""
     import shutil
 
     candidates = []
@@ -224,19 +227,21 @@ def resume_batches(spec: dict, run_dir: Path, parts: Path) -> int:
             continue
         same = all(state.get(k) == v for k, v in spec.items())
         if same and state.get("batches_done", 0) < state.get("batches", 0):
-            candidates.append((state.get("updated", ""), state_file.parent, state["batches_done"]))
+            finished = state.get("finished", list(range(state.get("batches_done", 0))))
+            candidates.append((state.get("updated", ""), state_file.parent, finished))
     if not candidates:
         print("resume=true: no unfinished eval of this checkpoint, regime, seed and size; starting afresh")
-        return 0
-    _, prev, done = max(candidates)
-    for b in range(done):
+        return []
+    _, prev, finished = max(candidates)
+    kept = []
+    for b in finished:
         src = prev / "episodes" / part_name(b)
         problem = jsonio.hash_problem(src) if src.is_file() else "missing"
         if problem:
-            print(f"resume=true: skipped {src} and the batches after it: {problem}; evaluating them again")
-            done = b
-            break
+            print(f"resume=true: skipped {src}: {problem}; evaluating batch {b} again")
+            continue
         for name in (src.name, src.name + jsonio.HASH_SUFFIX):
             shutil.copy2(src.with_name(name), parts / name)
-    print(f"resume=true: continuing {prev} after {done} finished batches")
-    return done
+        kept.append(b)
+    print(f"resume=true: continuing {prev} after {len(kept)} finished batches")
+    return kept

@@ -213,7 +213,7 @@ def test_a_damaged_motion_file_is_one_line(tmp_path, monkeypatch, damage):
 
 
 @pytest.mark.parametrize("damage", ["truncated", "bit-flipped", "missing"])
-def test_resume_re_evaluates_from_a_damaged_part(tmp_path, capsys, damage):
+def test_resume_re_evaluates_only_a_damaged_part(tmp_path, capsys, damage):
     import pandas as pd
 
     from robonaldo.evaluation import EVAL_STATE, part_name, resume_batches
@@ -228,10 +228,11 @@ def test_resume_re_evaluates_from_a_damaged_part(tmp_path, capsys, damage):
     part = prev / "episodes" / part_name(1)
     {"truncated": lambda: part.write_bytes(part.read_bytes()[:50]), "bit-flipped": lambda: flip(part),
      "missing": part.unlink}[damage]()
-    assert resume_batches(spec, new, jsonio.make_dir(new / "episodes")) == 1
+    assert resume_batches(spec, new, jsonio.make_dir(new / "episodes")) == [0, 2]
     out = capsys.readouterr().out
-    assert f"skipped {part} and the batches after it" in out and "continuing" in out
-    assert sorted(p.name for p in (new / "episodes").iterdir()) == [part_name(0), part_name(0) + ".sha256"]
+    assert f"skipped {part}: " in out and "evaluating batch 1 again" in out and "after 2 finished batches" in out
+    assert sorted(p.name for p in (new / "episodes").iterdir()) == [
+        part_name(0), part_name(0) + ".sha256", part_name(2), part_name(2) + ".sha256"]
 
 
 def test_report_refuses_an_altered_episodes_file(tmp_path):
