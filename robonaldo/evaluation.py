@@ -212,7 +212,8 @@ def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
 
 
 def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:
-    """Copy the finished batches of the newest unfinished eval with this ``spec`` (beside ``run_dir``) whose
+    """Copy the finished batches of the newest unfinished eval (batches to do, or no summary.json yet) with this
+    ``spec`` (beside ``run_dir``) whose
     recorded sha256 matches, and return their indices (empty when there is none); each batch is reseeded by its
     index, so the others are evaluated afresh to the same episodes."""
     import shutil
@@ -226,7 +227,9 @@ def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:
         except (OSError, json.JSONDecodeError):
             continue
         same = all(state.get(k) == v for k, v in spec.items())
-        if same and state.get("batches_done", 0) < state.get("batches", 0):
+        unfinished = (state.get("batches_done", 0) < state.get("batches", 0)
+                      or not (state_file.parent / "summary.json").is_file())
+        if same and unfinished:
             finished = state.get("finished", list(range(state.get("batches_done", 0))))
             candidates.append((state.get("updated", ""), state_file.parent, finished))
     if not candidates:
