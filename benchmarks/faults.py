@@ -5,9 +5,9 @@ interrupt, poison or damage ``robonaldo train``, ``eval`` and ``report``, then c
 
 Trials (each one a few subprocesses of at most a minute on a 2-core machine):
 
-- ``sigkill train|eval|report``: SIGKILL at a random moment of the command's working phase (after its first
-  output, up to the length of an undisturbed run), then the same command again (``resume=true`` for train and
-  eval); ``--trials`` of them, round robin over the three;
+- ``sigkill train|eval|report``: SIGKILL at a random moment of the command's working phase (from an undisturbed
+  run's first new checkpoint, eval part or report file to a fifth past its last), then the same command again
+  (``resume=true`` for train and eval); ``--trials`` of them, round robin over the three;
 - ``sigterm|sigint mid-write``: the signal arrives while a checkpoint is being written, and again while the
   interrupt's own checkpoint is (a driver sends it from inside ``torch.save``); then ``resume=true``;
 - ``sigterm|sigint random``: the signal from outside at a random moment of training; then ``resume=true``;
@@ -49,6 +49,7 @@ BASE_ITERATIONS = 2          # the run every train trial continues (model_0, mod
 TRIAL_ITERATIONS = 30        # train trials continue it to this many iterations
 EVAL = ["eval.episodes=24", "env.num_envs=4", *ONE_THREAD]  # 6 batches of 4 episodes
 TRACEBACK = "Traceback (most recent call last)"
+CHECKPOINTS = "outputs/train/*/*/model_*.pt"
 TIMEOUT_S = 240
 
 
@@ -68,7 +69,8 @@ class Proc:
     rc: int
     out: str
     seconds: float
-    first_s: float | None = None   # when its first output artifact appeared
+    first_s: float | None = None   # when its first new output file (of the glob ``first``) appeared
+    last_s: float | None = None    # when its last one did
 
 
 def run(cmd: list[str], cwd: Path, kill_at: float | None = None, sig: int = signal.SIGKILL,
@@ -82,11 +84,13 @@ def run(cmd: list[str], cwd: Path, kill_at: float | None = None, sig: int = sign
     chunks: list[str] = []
     reader = threading.Thread(target=lambda: chunks.extend(iter(p.stdout.readline, "")), daemon=True)
     reader.start()
-    first_s, sent = None, False
+    first_s, last_s, seen, sent = None, None, 0, False
     while p.poll() is None and time.time() - start < TIMEOUT_S:
         now = time.time() - start
-        if first_s is None and (first is None or set(cwd.glob(first)) - before):
-            first_s = 0.0 if first is None else now
+        new = len(set(cwd.glob(first)) - before) if first else 1
+        if new > seen:
+            seen, last_s = new, (0.0 if first is None else now)
+            first_s = last_s if first_s is None else first_s
         if kill_at is not None and not sent and first_s is not None and now >= first_s + kill_at:
             p.send_signal(sig)
             sent = True
@@ -95,7 +99,7 @@ def run(cmd: list[str], cwd: Path, kill_at: float | None = None, sig: int = sign
         p.kill()
     p.wait()
     reader.join(5)
-    return Proc(p.returncode, "".join(chunks), time.time() - start, first_s)
+    return Proc(p.returncode, "".join(chunks), time.time() - start, first_s, last_s)
 
 
 def good_runs(root: Path):
@@ -141,7 +145,7 @@ class Bench:
         ref.mkdir()
         self.copy_base(ref)
         self.train_ref = run([*CLI, "train", "resume=true", f"train.max_iterations={TRIAL_ITERATIONS}", *TRAIN], ref,
-                             first="outputs/train/*/*/progress.jsonl")
+                             first=CHECKPOINTS)
         self.check(self.train_ref, "reference training")
         self.eval_ref = run([*CLI, "eval", f"checkpoint={self.checkpoint}", *EVAL], ref,
                             first="outputs/eval/*/*/episodes/part-*.parquet")
@@ -168,8 +172,9 @@ class Bench:
         return d / "outputs" / "train"
 
     def moment(self, p: Proc) -> float:
-        """A random moment of a reference run's working phase, after its first output."""
-        return self.rng.uniform(0.0, max(p.seconds - (p.first_s or 0.0), 0.5))
+        """A random moment of a reference run's working phase: from its first new output file to a fifth past
+        its last (train: checkpoints, eval: parts, report: files)."""
+        return self.rng.uniform(0.0, 1.2 * max((p.last_s or 0.0) - (p.first_s or 0.0), 0.5))
 
     # -- train ---------------------------------------------------------------------------------------
     def resume_train(self, d: Path, root: Path, procs: list[Proc], iterations: int = TRIAL_ITERATIONS
@@ -189,12 +194,12 @@ class Bench:
         root = self.copy_base(d)
         at = self.moment(self.train_ref)
         killed = run([*CLI, "train", "resume=true", f"train.max_iterations={TRIAL_ITERATIONS}", *TRAIN], d,
-                     kill_at=at, first="outputs/train/*/*/progress.jsonl")
+                     kill_at=at, first=CHECKPOINTS)
         lost = max(logged_iterations(root) - saved_iterations(root), 0)
         procs = [killed]
         ok, note = self.resume_train(d, root, procs) if killed.rc != 0 else (True, "the run had finished")
         return self.trial("sigkill train", ok, lost, "iterations", procs, t0,
-                          f"killed {at:.1f} s into training (exit {killed.rc}); {note}", d)
+                          f"killed {at:.1f} s after its first checkpoint (exit {killed.rc}); {note}", d)
 
     def signal_train(self, sig: signal.Signals, mid_write: bool) -> Trial:
         kind = f"{sig.name.lower()} {'mid-write' if mid_write else 'random'}"
@@ -205,7 +210,7 @@ class Bench:
             p = run([*DRIVE, "signal", sig.name, "--at-write", "4", "--", *args], d)
         else:
             p = run([*CLI, *args], d, kill_at=self.moment(self.train_ref), sig=sig,
-                    first="outputs/train/*/*/progress.jsonl")
+                    first=CHECKPOINTS)
         procs = [p]
         bad = [c for r in good_runs(root) for c, _ in r.skipped_checkpoints] + list(root.rglob(".*.partial"))
         lost = max(logged_iterations(root) - saved_iterations(root), 0)
@@ -466,13 +471,13 @@ def write_docs(trials: list[Trial], out: Path, args: argparse.Namespace, seconds
 ({summary['seconds'] / 60:.0f} min). Tiny runs: `robonaldo train {' '.join(TRAIN)}` continuing a
 {BASE_ITERATIONS}-iteration run to {TRIAL_ITERATIONS} iterations (a checkpoint every iteration), `robonaldo eval
 {' '.join(EVAL)}` (6 batches of 4 episodes) of its checkpoint, and `robonaldo report` of that eval. Random moments
-are uniform over an undisturbed run's working phase (after its first progress line, eval part or report file).
+are uniform from an undisturbed run's first new checkpoint, eval part or report file to a fifth past its last.
 
 **{summary['recovered']}/{len(trials)} trials recovered, {summary['tracebacks']} tracebacks; at most
 {worst['iterations']} iteration (save interval 1) and {worst['batches']} eval batch lost.**
 {'' if ok else chr(10) + '**Target missed**: see the rows in bold.' + chr(10)}
 - recovered: train resumed (`resume=true`) from the newest good checkpoint and finished with a good final one;
-  eval resumed and gave the episodes of an undisturbed eval, byte for byte; report re-ran to the same tables; a
+  eval resumed and gave the episodes of an undisturbed eval (equal tables); report re-ran to the same tables; a
   damaged file was skipped with a report (resume) or refused in one line (eval, train, report).
 - work lost: iterations logged but not in a good checkpoint; eval batches written but not kept by the resume.
 
