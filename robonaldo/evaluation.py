@@ -149,25 +149,28 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     spec = {"checkpoint": str(ckpt.resolve()), "checkpoint_sha256": jsonio.sha256_of(ckpt), "regime": cfg.regime.name,
             "seed": cfg.seed, "episodes": target, "num_envs": n}
     parts = run_dir / "episodes"
-    parts.mkdir(parents=True, exist_ok=True)
-    done = resume_batches(spec, run_dir, parts) if cfg.resume else 0
+    jsonio.make_dir(parts)
+    done = resume_batches(spec, run_dir, parts) if cfg.resume else []
     batches = -(-target // n)
     env = SoccerEnv(cfg, num_envs=n, device=cfg.device, evaluation=True)
     try:
         policy = load_policy(env, cfg, ckpt)
         with Progress(transient=False) as bar, torch.inference_mode():
-            task = bar.add_task(f"eval {cfg.regime.name}", total=target, completed=min(done * n, target))
-            for b in range(done, batches):
+            task = bar.add_task(f"eval {cfg.regime.name}", total=target,
+                                completed=sum(min(n, target - b * n) for b in done))
+            for b in [b for b in range(batches) if b not in done]:
                 want = min(n, target - b * n)
                 rec = _batch(env, policy, cfg.seed + b, want)
-                jsonio.write_bytes(parts / f"part-{b:05d}.parquet", episode_table(rec, cfg).to_parquet(index=False))
-                jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": b + 1, "batches": batches,
-                                                    "updated": runs.now()})
+                done = sorted([*done, b])
+                with jsonio.signals_deferred():  # a part, its hash and the state that counts it, or none of them
+                    jsonio.write_hashed(parts / part_name(b), episode_table(rec, cfg).to_parquet(index=False))
+                    jsonio.write(run_dir / EVAL_STATE, {**spec, "batches_done": len(done), "finished": done,
+                                                        "batches": batches, "updated": runs.now()})
                 bar.update(task, advance=want)
     finally:
         env.close()
-    df = pd.concat([pd.read_parquet(p) for p in sorted(parts.glob("part-*.parquet"))], ignore_index=True)
-    jsonio.write_bytes(run_dir / "episodes.parquet", df.to_parquet(index=False))  # atomic
+    df = pd.concat([read_part(parts / part_name(b)) for b in range(batches)], ignore_index=True)
+    jsonio.write_hashed(run_dir / "episodes.parquet", df.to_parquet(index=False))
     # lineage: what the checkpoint is (its chain from the root), which places the result in report's rows
     from robonaldo.modes import planner_active
 
@@ -181,6 +184,17 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
 
 
 EVAL_STATE = "eval_state.json"
+
+
+def part_name(batch: int) -> str:
+    return f"part-{batch:05d}.parquet"
+
+
+def read_part(path: Path) -> pd.DataFrame:
+    problem = jsonio.hash_problem(path) if path.is_file() else "missing"
+    if problem:
+        raise EvalError(f"{path}: {problem}; run the eval again (resume=true re-evaluates from that batch)")
+    return pd.read_parquet(path)
 
 
 def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
@@ -203,9 +217,11 @@ def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
     return {k: v[order] for k, v in rec.items()}
 
 
-def resume_batches(spec: dict, run_dir: Path, parts: Path) -> int:
-    """Copy the finished batches of the newest unfinished eval with this ``spec`` (beside ``run_dir``) and
-    return how many there are; 0 when there is none."""
+def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:
+    """Copy the finished batches of the newest unfinished eval (batches to do, or no summary.json yet) with this
+    ``spec`` (beside ``run_dir``) whose
+    recorded sha256 matches, and return their indices (empty when there is none); each batch is reseeded by its
+    index, so the others are evaluated afresh to the same episodes."""
     import shutil
 
     candidates = []
@@ -217,13 +233,24 @@ def resume_batches(spec: dict, run_dir: Path, parts: Path) -> int:
         except (OSError, json.JSONDecodeError):
             continue
         same = all(state.get(k) == v for k, v in spec.items())
-        if same and state.get("batches_done", 0) < state.get("batches", 0):
-            candidates.append((state.get("updated", ""), state_file.parent, state["batches_done"]))
+        unfinished = (state.get("batches_done", 0) < state.get("batches", 0)
+                      or not (state_file.parent / "summary.json").is_file())
+        if same and unfinished:
+            finished = state.get("finished", list(range(state.get("batches_done", 0))))
+            candidates.append((state.get("updated", ""), state_file.parent, finished))
     if not candidates:
         print("resume=true: no unfinished eval of this checkpoint, regime, seed and size; starting afresh")
-        return 0
-    _, prev, done = max(candidates)
-    for b in range(done):
-        shutil.copy2(prev / "episodes" / f"part-{b:05d}.parquet", parts / f"part-{b:05d}.parquet")
-    print(f"resume=true: continuing {prev} after {done} finished batches")
-    return done
+        return []
+    _, prev, finished = max(candidates)
+    kept = []
+    for b in finished:
+        src = prev / "episodes" / part_name(b)
+        problem = jsonio.hash_problem(src) if src.is_file() else "missing"
+        if problem:
+            print(f"resume=true: skipped {src}: {problem}; evaluating batch {b} again")
+            continue
+        for name in (src.name, src.name + jsonio.HASH_SUFFIX):
+            shutil.copy2(src.with_name(name), parts / name)
+        kept.append(b)
+    print(f"resume=true: continuing {prev} after {len(kept)} finished batches")
+    return kept

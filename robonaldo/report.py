@@ -367,6 +367,8 @@ def read_trials_csv(path: Path) -> pd.DataFrame:
 
 def load_episodes(run: Result) -> pd.DataFrame:
     path = run.path / "episodes.parquet"
+    if problem := jsonio.hash_problem(path, required=False):
+        raise ReportError(f"{path}: {problem}; re-run that eval")
     try:
         return pd.read_parquet(path)
     except Exception as e:  # noqa: BLE001 - a truncated or foreign file: say which
@@ -429,7 +431,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     """Everything ``robonaldo report`` writes into ``out``. ``settings``: conf's ``report``; ``target_area``:
     the goal-plane target area (``scene.target_area``, width and height in m)."""
     trials = read_trials_csv(trials_csv) if trials_csv is not None else None   # before any work
-    out.mkdir(parents=True, exist_ok=True)
+    jsonio.make_dir(out)
     results = find_results(patterns)
     placement = place(results)
     agg = aggregate(placement.groups)

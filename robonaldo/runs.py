@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -66,39 +65,32 @@ def check_compatible(infos: dict | None, signature: dict, path: Path) -> None:
                                  "use a checkpoint of this config or change the overrides")
 
 
-HASH_SUFFIX = ".sha256"
-
-
 def save_checkpoint(obj: dict, path: Path) -> Path:
-    """Write a checkpoint atomically: to a temporary file in the same folder, flushed to disk, then renamed; its
-    sha256 is recorded beside it (``<path>.sha256``, also atomic). A kill leaves the previous checkpoints intact
-    and at worst a temporary file or a checkpoint without its hash (which resolution skips)."""
+    """Write a checkpoint atomically with its sha256 beside it (``<path>.sha256``; ``jsonio.atomic_hashed``). A kill
+    leaves the previous checkpoints intact and at worst a checkpoint without its hash (which resolution skips); a
+    failed write raises ``jsonio.WriteFailed``."""
     import torch
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.partial")
-    try:
-        with open(tmp, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        digest = jsonio.sha256_of(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    jsonio.write_text(path.with_name(path.name + HASH_SUFFIX), digest + "\n")
-    return path
+    with jsonio.atomic_hashed(path) as f:
+        torch.save(obj, f)
+    return Path(path)
 
 
 def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
     """Read a checkpoint as tensors and plain data only (``weights_only=True``): loading never runs code.
-    A file that needs pickled objects, or that is torn, is refused (``UnsafeCheckpoint``)."""
+    A file that needs pickled objects, that is torn, or that differs from its recorded sha256 (where one is
+    recorded) is refused (``UnsafeCheckpoint``); a file that cannot be opened raises its ``OSError``."""
     import pickle
 
     import torch
 
+    path = Path(path)
+    if problem := jsonio.hash_problem(path, required=False):
+        raise UnsafeCheckpoint(f"{path}: {problem}; refusing to load it (a torn or damaged file)")
     try:
         return torch.load(path, weights_only=True, map_location=map_location)
+    except (PermissionError, FileNotFoundError):
+        raise
     except pickle.UnpicklingError as e:
         raise UnsafeCheckpoint(f"{path} holds more than tensors and plain data (it needs pickled objects: "
                                f"{str(e).splitlines()[0][:200]}); refusing to load it, since that could run code. "
@@ -106,19 +98,6 @@ def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
     except (RuntimeError, EOFError, OSError) as e:
         raise UnsafeCheckpoint(f"{path} cannot be read ({type(e).__name__}: {str(e).splitlines()[0][:200]}): "
                                "a torn or damaged file") from None
-
-
-def checkpoint_problem(path: Path) -> Optional[str]:
-    """Why ``path`` is not a usable checkpoint (no recorded hash, hash mismatch), or None when it is. Loading
-    itself is checked by ``load_checkpoint`` when it is used."""
-    path = Path(path)
-    record = path.with_name(path.name + HASH_SUFFIX)
-    if not record.is_file():
-        return "no recorded sha256 (a write that did not finish, or a file from elsewhere)"
-    expected = record.read_text().strip()
-    if jsonio.sha256_of(path) != expected:
-        return "its sha256 does not match the recorded one (torn or altered)"
-    return None
 
 
 def load_infos(path: Path) -> dict:
@@ -145,7 +124,7 @@ def good_checkpoints(run_dir: Path) -> tuple[list[Path], list[tuple[Path, str]]]
     """The run's checkpoints whose recorded hash matches, oldest first, and the skipped ones with the reason."""
     good, skipped = [], []
     for ckpt in checkpoints(run_dir):
-        problem = checkpoint_problem(ckpt)
+        problem = jsonio.hash_problem(ckpt)
         (skipped.append((ckpt, problem)) if problem else good.append(ckpt))
     return good, skipped
 
