@@ -29,6 +29,7 @@ READ_ELSEWHERE = {
     "stage.name": "a label for people (run tables)",
     "regime.name": "the evaluation summary's label (robonaldo eval)",
     "robot.name": "the checkpoint signature (robonaldo train)",
+    "play.": "robonaldo play (video, viewer, camera)",
     "controller.": "the Stage-3 high-level controller (robonaldo.planner), read with the planner interface on",
 }
 NOT_BUILT: dict[str, list[str]] = {}   # stage options that are refused by name (none since Stage 3 landed)
