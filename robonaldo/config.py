@@ -206,6 +206,16 @@ class RegimeCfg:
 
 
 @dataclass
+class WarpSimCfg:
+    """MuJoCo Warp's buffers and graphs (conf/sim/warp.yaml)."""
+
+    nconmax: Optional[int] = None      # contacts per world (None: sized from the scene)
+    njmax: Optional[int] = None        # constraint rows per world (None: sized from the scene)
+    cuda_graph: bool = True            # the step as a CUDA graph on cuda (eager on Warp's cpu device)
+    overflow_check_steps: int = 100    # control steps between buffer-overflow checks
+
+
+@dataclass
 class SimCfg:
     backend: str = MISSING
     timestep: float = MISSING
@@ -219,6 +229,7 @@ class SimCfg:
     ls_iterations: int = MISSING
     tolerance: float = MISSING
     ls_tolerance: float = MISSING
+    warp: Optional[WarpSimCfg] = None  # sim.backend=warp only
 
 
 @dataclass

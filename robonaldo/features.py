@@ -17,7 +17,7 @@ IMPLEMENTED = {
     "stage": set(IMPLEMENTED_STAGES),
     "method": set(IMPLEMENTED_METHODS),
     "ablation": set(IMPLEMENTED_ABLATIONS),
-    "sim.backend": {"cpu"},
+    "sim.backend": {"cpu", "warp"},
     "motion.after_last_frame": {"hold"},
 }
 

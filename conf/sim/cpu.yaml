@@ -16,3 +16,4 @@ iterations: 10
 ls_iterations: 20
 tolerance: 1.0e-8
 ls_tolerance: 0.01
+warp: null                # sim.backend=warp's settings (conf/sim/warp.yaml)

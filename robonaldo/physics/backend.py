@@ -56,11 +56,37 @@ class PhysicsBackend(Protocol):
         """Release threads and buffers."""
 
 
+class BackendUnavailable(RuntimeError):
+    """The configured backend or device cannot run here; the message says what to do (no traceback)."""
+
+
 def make_backend(scene, sim_cfg, num_worlds: int, device: str = "cpu") -> PhysicsBackend:
-    """Build the backend named by ``sim.backend``."""
+    """Build the backend named by ``sim.backend`` (``warp`` runs on ``device``: cuda, or Warp's cpu device)."""
     if sim_cfg.backend == "cpu":
+        if sim_cfg.warp is not None:
+            raise ValueError("sim.warp configures sim.backend=warp; this config has sim.backend=cpu (use sim=warp)")
         from robonaldo.physics.cpu import CpuRolloutBackend
 
         return CpuRolloutBackend(scene.model, num_worlds, sim_cfg.decimation, sim_cfg.nthread)
-    raise ValueError(f"sim.backend={sim_cfg.backend!r} is not available; valid backends: ['cpu'] "
-                     "(the MuJoCo Warp backend arrives with the GPU issue)")
+    if sim_cfg.backend == "warp":
+        check_device(device)
+        try:
+            from robonaldo.physics.mjwarp import WarpBackend
+        except ImportError as e:
+            raise BackendUnavailable(f"sim.backend=warp needs MuJoCo Warp ({e.name} is not installed): "
+                                     "pip install -e '.[gpu]' (or sim.backend=cpu)") from None
+        w = sim_cfg.warp
+        return WarpBackend(scene.model, num_worlds, sim_cfg.decimation, device, nconmax=w.nconmax, njmax=w.njmax,
+                           cuda_graph=w.cuda_graph, overflow_check_steps=w.overflow_check_steps)
+    raise ValueError(f"sim.backend={sim_cfg.backend!r} is not available; valid backends: ['cpu', 'warp']")
+
+
+def check_device(device: str) -> None:
+    """A ``cuda`` device needs a GPU that torch (and, for sim.backend=warp, Warp) can see."""
+    if not str(device).startswith("cuda"):
+        return
+    if not torch.cuda.is_available():
+        build = "a CPU-only build" if torch.version.cuda is None else f"built for CUDA {torch.version.cuda}"
+        raise BackendUnavailable(f"device={device} but torch sees no CUDA GPU (torch {torch.__version__} is {build}). "
+                                 "Nothing was run; use device=cpu, or run on a machine with an NVIDIA GPU and a CUDA "
+                                 "build of torch (README: PyTorch)")
