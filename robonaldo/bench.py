@@ -3,7 +3,8 @@ solver settings, initial states and controls; medians (with min and max) over ``
 
 Rows: raw ``mujoco.rollout`` (one call for all steps), the backend (one call per control step), the full
 environment step, and one PPO iteration split into environment steps, policy inference, storage and the
-update. Optionally the same with another process busy on a core (``bench.busy``), a scaling table over worlds,
+update; with ``sim.backend=warp`` also ``physics_only`` (bare ``mjw.step`` calls, a CUDA graph on cuda) and the
+GPU memory. On cuda every timing ends with a device synchronize. Optionally the same with another process busy on a core (``bench.busy``), a scaling table over worlds,
 rollout threads and torch threads (``bench.scaling``), and resident memory per world (``bench.memory``).
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
+import math
 import statistics
 import subprocess
 import sys
@@ -30,11 +32,18 @@ from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
 
 
-def _times(fn: Callable[[], None], repeats: int) -> list[float]:
+def _sync(device) -> None:
+    if torch.device(device).type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def _times(fn: Callable[[], None], repeats: int, device="cpu") -> list[float]:
     out = []
     for _ in range(repeats):
+        _sync(device)
         t0 = time.perf_counter()
         fn()
+        _sync(device)
         out.append(time.perf_counter() - t0)
     return out
 
@@ -46,11 +55,14 @@ def _row(times: list[float], env_steps: int, decimation: int) -> dict:
             "env_steps_per_s_min": env_steps / max(times), "env_steps_per_s_max": env_steps / min(times)}
 
 
-def _raw_and_backend(cfg: Config, n: int, steps: int) -> tuple[list[float], list[float]]:
+def _raw_and_backend(cfg: Config, n: int, steps: int) -> dict[str, list[float]]:
+    """Times of raw rollout (the CPU engine, the reference of every run), the backend and, for MuJoCo Warp, its
+    bare physics."""
     k = cfg.sim.decimation
     scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
     model = scene.model
-    backend = make_backend(scene, cfg.sim, n)
+    backend = make_backend(scene, cfg.sim, n, cfg.device)
+    nthread = per_core(cfg.sim.nthread)
     rng = np.random.default_rng(cfg.seed)
     q0 = np.tile(reset_qpos(scene, cfg.robot, cfg.scene), (n, 1))
     ctrl = q0[:, 7:7 + model.nu] + 0.05 * rng.standard_normal((n, model.nu))
@@ -64,16 +76,17 @@ def _raw_and_backend(cfg: Config, n: int, steps: int) -> tuple[list[float], list
     raw_ctrl = np.repeat(ctrl[:, None, :], steps * k, axis=1)
     raw_state = np.zeros((n, steps * k, init.shape[1]))
     raw_sens = np.zeros((n, steps * k, model.nsensordata))
-    datas = [mujoco.MjData(model) for _ in range(backend.nthread)]
-    with rollout.Rollout(nthread=backend.nthread) as pool:
+    datas = [mujoco.MjData(model) for _ in range(nthread)]
+    with rollout.Rollout(nthread=nthread) as pool:
         def raw():
             pool.rollout([model] * n, datas, init, raw_ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL,
                          skip_checks=True, nstep=steps * k, state=raw_state, sensordata=raw_sens)
 
         raw()
         t_raw = _times(raw, cfg.bench.repeats)
-    q0_t, qd0_t, ctrl_t = torch.from_numpy(q0), torch.zeros(n, model.nv, dtype=torch.float64), torch.from_numpy(ctrl)
-    ids = torch.arange(n)
+    dev = backend.device
+    q0_t, ctrl_t = torch.from_numpy(q0).to(dev), torch.from_numpy(ctrl).to(dev)
+    qd0_t, ids = torch.zeros(n, model.nv, dtype=torch.float64, device=dev), torch.arange(n, device=dev)
 
     def backend_steps():
         backend.reset(ids, q0_t, qd0_t)
@@ -81,9 +94,17 @@ def _raw_and_backend(cfg: Config, n: int, steps: int) -> tuple[list[float], list
             backend.step(ctrl_t)
 
     backend_steps()
-    t_backend = _times(backend_steps, cfg.bench.repeats)
+    out = {"raw_rollout": t_raw, "backend_step": _times(backend_steps, cfg.bench.repeats, dev)}
+    if hasattr(backend, "physics_only"):
+        def physics():
+            backend.reset(ids, q0_t, qd0_t)
+            for _ in range(steps):
+                backend.physics_only()
+
+        physics()
+        out["physics_only"] = _times(physics, cfg.bench.repeats, dev)
     backend.close()
-    return t_raw, t_backend
+    return out
 
 
 def _make_env(cfg: Config, n: int):
@@ -94,9 +115,12 @@ def _make_env(cfg: Config, n: int):
 
 def _env_times(cfg: Config, n: int, steps: int, physics: list | None = None) -> list[float]:
     """``steps`` full environment steps with zero actions (observations, rewards, terminations, resets).
-    ``physics``: filled with the seconds spent in the backend's step during each repeat."""
+    ``physics``: filled with the seconds spent in the backend's step during each repeat (not on cuda, where the
+    step is asynchronous: timing it would need a synchronize per step)."""
     env = _make_env(cfg, n)
-    actions = torch.zeros(n, env.num_actions)
+    if env.device.type == "cuda":
+        physics = None
+    actions = torch.zeros(n, env.num_actions, device=env.device)
     inside = [0.0]
     step = env.backend.step
 
@@ -117,7 +141,7 @@ def _env_times(cfg: Config, n: int, steps: int, physics: list | None = None) -> 
     run()
     if physics is not None:
         physics.clear()
-    times = _times(run, cfg.bench.repeats)
+    times = _times(run, cfg.bench.repeats, env.device)
     env.close()
     return times
 
@@ -150,8 +174,10 @@ def _ppo_times(cfg: Config, n: int) -> dict[str, list[float]]:
         for _ in range(cfg.bench.repeats):
             for k in parts:
                 parts[k] = 0.0
+            _sync(env.device)
             t0 = time.perf_counter()
             runner.learn(1)
+            _sync(env.device)
             out["iteration"].append(time.perf_counter() - t0)
             for k, v in parts.items():
                 out[k].append(v)
@@ -190,6 +216,19 @@ def _rss_per_world(cfg: Config, sizes=(64, 512)) -> dict:
     return {"rss_mib": rss, "mib_per_world": (rss[hi] - rss[lo]) / (hi - lo)}
 
 
+def _gpu_memory(device: str) -> dict:
+    """Peak GPU memory of this process: torch's allocator and, for MuJoCo Warp, Warp's memory pool (MiB)."""
+    out = {"torch_peak_mib": torch.cuda.max_memory_allocated(device) / 2**20}
+    try:
+        import warp as wp
+
+        out["warp_pool_peak_mib"] = wp.get_mempool_used_mem_high(device) / 2**20
+    except (ImportError, RuntimeError):
+        pass
+    out["total_peak_mib"] = sum(out.values())
+    return out
+
+
 def _scaling(cfg: Config) -> list[dict]:
     b, out = cfg.bench, []
     for n in b.scaling_worlds:
@@ -209,14 +248,14 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
     rows: dict[str, dict] = {}
 
     def layers(suffix: str = "") -> None:
-        t_raw, t_backend = _raw_and_backend(cfg, n, steps)
-        rows["raw_rollout" + suffix] = _row(t_raw, n * steps, k)
-        rows["backend_step" + suffix] = _row(t_backend, n * steps, k)
+        for name, times in _raw_and_backend(cfg, n, steps).items():
+            rows[name + suffix] = _row(times, n * steps, k)
         physics: list[float] = []
         env_times = _env_times(cfg, n, steps, physics)
         rows["env_step" + suffix] = _row(env_times, n * steps, k)
         # the env's own physics differs from the backend row's (robots fall, worlds reset): its share of the step
-        rows["env_step" + suffix]["physics_share"] = statistics.median(p / t for p, t in zip(physics, env_times))
+        rows["env_step" + suffix]["physics_share"] = (statistics.median(p / t for p, t in zip(physics, env_times))
+                                                      if physics else math.nan)
 
     layers()
     ppo = _ppo_times(cfg, n)
@@ -236,11 +275,14 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
               "env_step / backend_step": rows["env_step"]["env_steps_per_s"] / rows["backend_step"]["env_steps_per_s"],
               "inference / ppo_iteration": breakdown["inference"]["share_of_iteration"]}
     ratios["env_step: physics share of the step"] = rows["env_step"]["physics_share"]
+    if "physics_only" in rows:
+        ratios["env_step / physics_only"] = rows["env_step"]["env_steps_per_s"] / rows["physics_only"]["env_steps_per_s"]
     if cfg.bench.busy:
         ratios["env_step: physics share of the step (busy core)"] = rows["env_step (busy core)"]["physics_share"]
         ratios["env_step / backend_step (busy core)"] = (rows["env_step (busy core)"]["env_steps_per_s"]
                                                         / rows["backend_step (busy core)"]["env_steps_per_s"])
-    result = {"num_envs": n, "steps": steps, "decimation": k, "nthread": per_core(cfg.sim.nthread),
+    result = {"num_envs": n, "steps": steps, "decimation": k, "backend": cfg.sim.backend, "device": cfg.device,
+              "nthread": per_core(cfg.sim.nthread),
               "torch_threads": torch.get_num_threads(), "repeats": cfg.bench.repeats, "timestep": cfg.sim.timestep,
               "solver": cfg.sim.solver, "mujoco": mujoco.__version__, "torch": torch.__version__, "rows": rows,
               "ppo_breakdown": breakdown, "ratios": ratios,
@@ -252,6 +294,8 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
         result["scaling"] = _scaling(cfg)
     if cfg.bench.memory:
         result["memory"] = _rss_per_world(cfg)
+    if torch.device(cfg.device).type == "cuda":
+        result["gpu_memory"] = _gpu_memory(cfg.device)
     _print(result)
     if run_dir is not None:
         print(f"wrote {jsonio.write(Path(run_dir) / 'bench.json', result)}")
@@ -263,7 +307,8 @@ def _print(result: dict) -> None:
     from rich.table import Table
 
     con = Console()
-    t = Table(title=f"robonaldo bench: {result['num_envs']} worlds x {result['steps']} control steps (decimation "
+    t = Table(title=f"robonaldo bench ({result['backend']} on {result['device']}): {result['num_envs']} worlds x "
+                    f"{result['steps']} control steps (decimation "
                     f"{result['decimation']}, {result['nthread']} rollout threads, {result['torch_threads']} torch "
                     f"threads, median of {result['repeats']})")
     for col in ("layer", "seconds (min-max)", "env steps/s", "ratio to raw"):
@@ -289,6 +334,8 @@ def _print(result: dict) -> None:
             s.add_row(str(r["num_envs"]), str(r["rollout_threads"]), str(r["torch_threads"]),
                       f"{r['env_steps_per_s']:,.0f} ({r['env_steps_per_s_min']:,.0f}-{r['env_steps_per_s_max']:,.0f})")
         con.print(s)
+    if "gpu_memory" in result:
+        con.print("GPU memory (peak): " + ", ".join(f"{k} {v:,.0f}" for k, v in result["gpu_memory"].items()))
     if "memory" in result and "mib_per_world" in result["memory"]:
         m = result["memory"]
         con.print(f"resident memory: {m['rss_mib']} MiB -> {m['mib_per_world']:.3f} MiB per world")

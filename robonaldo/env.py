@@ -22,7 +22,7 @@ from robonaldo.events import max_delay_steps
 from robonaldo.features import require_implemented
 from robonaldo.managers import EventManager, ObservationManager, RewardManager, TerminationManager
 from robonaldo.modes import KickModes, planner_active
-from robonaldo.physics import make_backend
+from robonaldo.physics import check_device, make_backend
 from robonaldo.scene import actuator_params, build_scene, default_joint_pos, joint_names
 from robonaldo.soccer_state import SoccerState
 
@@ -85,6 +85,7 @@ class SoccerEnv:
         self.evaluation = evaluation
         self.num_envs = n = num_envs or cfg.env.num_envs
         self.device = torch.device(device or cfg.device)
+        check_device(str(self.device))
         if self.device.type == "cpu":
             torch.set_num_threads(per_core(cfg.sim.torch_threads))
         self.gen = torch.Generator(device=self.device).manual_seed(cfg.seed)

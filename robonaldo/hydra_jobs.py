@@ -29,19 +29,27 @@ def run_dir() -> Path:
 
 def bench_job(cfg: DictConfig) -> None:
     from robonaldo.bench import run_bench
+    from robonaldo.features import InvalidCombination, NotImplementedFeature
+    from robonaldo.physics import BackendUnavailable
 
-    run_bench(typed(cfg), run_dir())
+    config = typed(cfg)
+    try:
+        run_bench(config, run_dir())
+    except (BackendUnavailable, InvalidCombination, NotImplementedFeature) as e:
+        print(f"robonaldo bench: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
 
 
 def train_job(cfg: DictConfig) -> None:
     from robonaldo.features import InvalidCombination, NotImplementedFeature
+    from robonaldo.physics import BackendUnavailable
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
     from robonaldo.train import train
 
     config = typed(cfg)
     try:
         train(config, run_dir())
-    except (CheckpointMismatch, InvalidCombination, LineageError, NotImplementedFeature, UnsafeCheckpoint) as e:
+    except (BackendUnavailable, CheckpointMismatch, InvalidCombination, LineageError, NotImplementedFeature, UnsafeCheckpoint) as e:
         print(f"robonaldo train: {e}", file=sys.stderr)
         raise SystemExit(1) from None
 
@@ -50,12 +58,13 @@ def eval_job(cfg: DictConfig) -> None:
     from robonaldo.evaluation import EvalError, run_eval
     from robonaldo.features import InvalidCombination, NotImplementedFeature
     from robonaldo.motion.format import MotionFormatError
+    from robonaldo.physics import BackendUnavailable
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
 
     config = typed(cfg)
     try:
         run_eval(config, run_dir())
-    except (EvalError, CheckpointMismatch, InvalidCombination, LineageError, MotionFormatError, NotImplementedFeature,
+    except (BackendUnavailable, EvalError, CheckpointMismatch, InvalidCombination, LineageError, MotionFormatError, NotImplementedFeature,
             UnsafeCheckpoint) as e:
         print(f"robonaldo eval: {e}", file=sys.stderr)
         raise SystemExit(1) from None
