@@ -5,6 +5,7 @@ command reads it instead."""
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 from collections.abc import Mapping
 from importlib import resources
 
@@ -150,6 +151,12 @@ def test_every_group_option_builds_and_every_key_is_read(group, option):
     if group == "motion" and not motion_available(cfg):
         pytest.skip(f"motion={option} needs `robonaldo motion fetch` (not in this cache)")
     seen: set = interpolated()
+    if group == "sim" and option == "warp" and importlib.util.find_spec("mujoco_warp") is None:
+        from robonaldo.physics import BackendUnavailable   # without the gpu extra: refused with what to install
+
+        with pytest.raises(BackendUnavailable, match=r"pip install -e '.\[gpu\]'"):
+            build_and_step(cfg, seen)
+        return
     if group == "stage" and option in NOT_BUILT:
         with pytest.raises(NotImplementedFeature) as e:
             build_and_step(cfg, seen)

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Protocol, Sequence
 
+import mujoco
+
 import torch
 
 
@@ -23,7 +25,7 @@ class PhysicsBackend(Protocol):
         """Advance every world by ``decimation`` physics substeps holding ``ctrl`` [N, nu]."""
 
     def reset(self, world_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None:
-        """Set the state of worlds ``world_ids`` and recompute their sensors (no time passes)."""
+        """Set the state of worlds ``world_ids`` and recompute their sensors with zero controls (no time passes)."""
 
     @property
     def qpos(self) -> torch.Tensor:
@@ -90,3 +92,29 @@ def check_device(device: str) -> None:
         raise BackendUnavailable(f"device={device} but torch sees no CUDA GPU (torch {torch.__version__} is {build}). "
                                  "Nothing was run; use device=cpu, or run on a machine with an NVIDIA GPU and a CUDA "
                                  "build of torch (README: PyTorch)")
+
+
+def scene_buffer_sizes(model: mujoco.MjModel) -> tuple[int, int]:
+    """(nconmax, njmax) per world from the scene: every collidable geom on the floor at once (a fallen robot),
+    with the most contacts its type pair can make, plus one contact of each robot geom with another geom (the
+    ball, its own limbs); rows per contact from the pair's condim and the cone; plus joint limits and equalities."""
+    plane = [g for g in range(model.ngeom) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
+    colliding = [g for g in range(model.ngeom) if (model.geom_contype[g] or model.geom_conaffinity[g])
+                 and g not in plane]
+    per_pair = {mujoco.mjtGeom.mjGEOM_SPHERE: 1, mujoco.mjtGeom.mjGEOM_CAPSULE: 2,
+                mujoco.mjtGeom.mjGEOM_ELLIPSOID: 1, mujoco.mjtGeom.mjGEOM_CYLINDER: 4}
+    elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    def rows(condim: int) -> int:
+        return condim if elliptic else (1 if condim == 1 else 2 * (condim - 1))
+
+    ncon = njmax = 0
+    for g in colliding:
+        for p in plane:
+            c = per_pair.get(int(model.geom_type[g]), 8)
+            ncon += c
+            njmax += c * rows(max(model.geom_condim[g], model.geom_condim[p]))
+        ncon += 1
+        njmax += rows(int(model.geom_condim.max()))
+    njmax += int(model.jnt_limited.sum()) + 6 * model.neq
+    return int(ncon), int(njmax)

@@ -131,11 +131,14 @@ class CpuRolloutBackend:
             pass
 
     def _forward(self, ids: np.ndarray) -> None:
-        """Sensors for freshly reset worlds: a zero-step forward pass (reset-time only)."""
+        """Sensors for freshly reset worlds: a zero-step forward pass with zero controls and a cold solver (reset-time
+        only; the scratch data would otherwise carry another world's controls)."""
         d = self._datas[0]
         for w in ids:
             m = self._models[w]
             mujoco.mj_setState(m, d, self._state[w], _FULL)
+            d.ctrl[:] = 0.0
+            d.qacc_warmstart[:] = 0.0
             mujoco.mj_forward(m, d)
             self._sens[w] = d.sensordata
             self._out_sens[w] = d.sensordata

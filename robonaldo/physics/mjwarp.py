@@ -8,7 +8,7 @@ CUDA the whole step is one captured CUDA graph, elsewhere it runs eagerly. Reset
 the state plus a forward pass whose sensors are kept only where a per-world mask is set (a second graph), so
 nothing is re-captured. Model fields varied per world (``set_model_field``) are expanded from one shared copy to
 ``[N, ...]`` on first use, before the graphs are (re)captured. Contact and constraint buffers are sized from the
-scene (``scene_buffer_sizes``); any overflow is counted per world and warned about (``overflows``).
+scene (``backend.scene_buffer_sizes``); any overflow is counted per world and warned about (``overflows``).
 
 Sensors have the CPU backend's timing: those of the last substep's forward pass, one substep stale.
 """
@@ -24,7 +24,7 @@ import numpy as np
 import torch
 import warp as wp
 
-from robonaldo.physics.backend import BackendUnavailable
+from robonaldo.physics.backend import BackendUnavailable, scene_buffer_sizes
 
 # buffer overflows (results are wrong); solver iteration limits are not overflows (the C engine stops there too)
 _BUFFER_OVERFLOWS = int(mjw.OverflowType.ALL & ~mjw.OverflowType.ITERATIONS & ~mjw.OverflowType.LS_ITERATIONS)
@@ -57,32 +57,6 @@ def _count_overflows(overflow: wp.array(dtype=int), bits: int, counts: wp.array(
     overflow[w] = 0
 
 
-def scene_buffer_sizes(model: mujoco.MjModel) -> tuple[int, int]:
-    """(nconmax, njmax) per world from the scene: every collidable geom on the floor at once (a fallen robot),
-    with the most contacts its type pair can make, plus one contact of each robot geom with another geom (the
-    ball, its own limbs); rows per contact from the pair's condim and the cone; plus joint limits and equalities."""
-    plane = [g for g in range(model.ngeom) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
-    colliding = [g for g in range(model.ngeom) if (model.geom_contype[g] or model.geom_conaffinity[g])
-                 and g not in plane]
-    per_pair = {mujoco.mjtGeom.mjGEOM_SPHERE: 1, mujoco.mjtGeom.mjGEOM_CAPSULE: 2,
-                mujoco.mjtGeom.mjGEOM_ELLIPSOID: 1, mujoco.mjtGeom.mjGEOM_CYLINDER: 4}
-    elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-
-    def rows(condim: int) -> int:
-        return condim if elliptic else (1 if condim == 1 else 2 * (condim - 1))
-
-    ncon = njmax = 0
-    for g in colliding:
-        for p in plane:
-            c = per_pair.get(int(model.geom_type[g]), 8)
-            ncon += c
-            njmax += c * rows(max(model.geom_condim[g], model.geom_condim[p]))
-        ncon += 1
-        njmax += rows(int(model.geom_condim.max()))
-    njmax += int(model.jnt_limited.sum()) + 6 * model.neq
-    return int(ncon), int(njmax)
-
-
 class WarpBackend:
     def __init__(self, model: mujoco.MjModel, num_worlds: int, decimation: int, device: str = "cuda",
                  nconmax: int | None = None, njmax: int | None = None, cuda_graph: bool = True,
@@ -95,9 +69,6 @@ class WarpBackend:
         self.device = torch.device(wp.device_to_torch(self.wp_device))
         sized = scene_buffer_sizes(model)
         self.nconmax, self.njmax = nconmax or sized[0], njmax or sized[1]
-        data = mujoco.MjData(model)
-        mujoco.mj_resetData(model, data)
-        mujoco.mj_forward(model, data)
         n, k = num_worlds, decimation
         with wp.ScopedDevice(self.wp_device):
             try:
@@ -106,7 +77,8 @@ class WarpBackend:
                 raise BackendUnavailable(f"MuJoCo Warp does not support this scene: {e}. Nothing was run; use "
                                          "sim.backend=cpu, or remove that element from the scene") from None
             self.m.opt.warn_overflow = 0   # counted here and warned about once per check, not printed per kernel
-            self.d = mjw.put_data(model, data, nworld=n, nconmax=self.nconmax, njmax=self.njmax)
+            self.d = mjw.make_data(model, nworld=n, nconmax=self.nconmax, njmax=self.njmax)
+            mjw.forward(self.m, self.d)   # the sensors of qpos0, as the CPU backend's
             self._substeps = wp.zeros((n, k, self.nsensordata), dtype=float)
             self._saved = wp.zeros((n, self.nsensordata), dtype=float)
             self._mask = wp.zeros(n, dtype=int)
@@ -172,6 +144,7 @@ class WarpBackend:
         self._t_qpos[ids] = qpos.detach().to(self._t_qpos)
         self._t_qvel[ids] = qvel.detach().to(self._t_qvel)
         self._t_warm[ids] = 0.0
+        self._t_ctrl[ids] = 0.0   # the reset's sensors are those of zero controls, as the CPU backend's
         if self._t_act.numel():
             self._t_act[ids] = 0.0
         self._t_mask.zero_()
