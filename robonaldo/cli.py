@@ -71,7 +71,12 @@ def _experiment_command(name: str, job: str, doc: str):
 
         if cfg is not None:
             validate_overrides(name, ctx.args)
-        run_hydra(getattr(hydra_jobs, job), hydra_argv(name, ctx.args, multirun, cfg, info, resolve))
+        argv = hydra_argv(name, ctx.args, multirun, cfg, info, resolve)
+        if name == "train":
+            from robonaldo.train import follower_overrides
+
+            argv += follower_overrides()   # under torchrun, ranks > 0 write nothing
+        run_hydra(getattr(hydra_jobs, job), argv)
 
     command.__doc__ = doc
     app.command(name, context_settings=HYDRA_STYLE)(command)

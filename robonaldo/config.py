@@ -295,6 +295,7 @@ class TrainCfg:
     experiment: str = MISSING         # project name of the logger; runs of another name are never chained
     runs_root: str = MISSING          # where training runs live; a run's id is its dir relative to it
     update_threads: int = MISSING     # torch threads of the PPO update and inference on the CPU (0: one per core)
+    dist_backend: str = MISSING       # torch.distributed backend under torchrun: auto (nccl on cuda, gloo on cpu)
 
 
 @dataclass

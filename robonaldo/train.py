@@ -1,6 +1,10 @@
 """``robonaldo train``: rsl-rl PPO on ``SoccerEnv`` with the paper's settings, checkpoints, resume and
 stage-to-stage initialisation (paper Sec. "Curriculum Design": each stage starts from the previous one).
 
+Under ``torchrun --nproc_per_node=N`` (WORLD_SIZE, RANK, LOCAL_RANK) every rank steps its own ``env.num_envs``
+worlds with seed ``seed + rank`` on ``cuda:LOCAL_RANK`` and rsl-rl averages the gradients; rank 0 alone writes
+the run (checkpoints, logs, run.json).
+
 The parent of a stage, the run a ``resume=true`` continues and the record every run and checkpoint carries
 are ``robonaldo.runs``'s; this module only trains.
 """
@@ -8,6 +12,7 @@ are ``robonaldo.runs``'s; this module only trains.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import math
 import os
@@ -23,6 +28,23 @@ from rsl_rl.utils.logger import Logger
 from robonaldo import jsonio, runs
 from robonaldo.config import Config, per_core
 from robonaldo.features import require_implemented
+
+
+def distributed() -> tuple[int, int, int]:
+    """(world size, global rank, local rank) from torchrun's environment; (1, 0, 0) without it."""
+    size = int(os.getenv("WORLD_SIZE", "1"))
+    return (size, int(os.getenv("RANK", "0")), int(os.getenv("LOCAL_RANK", "0"))) if size > 1 else (1, 0, 0)
+
+
+def follower_overrides() -> list[str]:
+    """Hydra overrides of a rank other than 0: no run dir, config copy or log of its own (rank 0 writes them)."""
+    size, rank, _ = distributed()
+    if size == 1 or rank == 0:
+        return []
+    import tempfile
+
+    return ["hydra.output_subdir=null", "hydra/job_logging=disabled", "hydra/hydra_logging=disabled",
+            f"hydra.run.dir={tempfile.gettempdir()}/robonaldo-rank{rank}"]
 
 
 def train_cfg_dict(cfg: Config) -> dict:
@@ -48,7 +70,8 @@ def train_cfg_dict(cfg: Config) -> dict:
 
 class ProgressLogger(Logger):
     """rsl-rl's logger, printing one progress line per iteration; rsl-rl's own block goes to
-    ``<run dir>/rsl_rl.log`` and each line's numbers to ``<run dir>/progress.jsonl``."""
+    ``<run dir>/rsl_rl.log`` and each line's numbers to ``<run dir>/progress.jsonl`` (rank 0 only; env steps count
+    all ranks)."""
 
     def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, **kwargs):
         super().__init__(*args, **kwargs)
@@ -67,6 +90,8 @@ class ProgressLogger(Logger):
         block = io.StringIO()
         with contextlib.redirect_stdout(block):
             super().log(**kw)
+        if self.disable_logs:   # a rank other than 0 under torchrun: rank 0 reports
+            return
         it, total = kw["it"], kw["total_it"]
 
         def mean(key: str) -> float:  # nan: no episode ended yet
@@ -117,7 +142,8 @@ class RoboNaldoRunner(OnPolicyRunner):
     ``runs.load_checkpoint``), and whose progress is one line per iteration (``ProgressLogger``)."""
 
     def __init__(self, env, train_cfg: dict, log_dir: Optional[str], device: str, *, infos: dict | None = None,
-                 tracking_terms: tuple[str, ...] = (), update_threads: int = 0):
+                 tracking_terms: tuple[str, ...] = (), update_threads: int = 0, dist_backend: str = "auto"):
+        self.dist_backend = dist_backend
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
         self.infos = infos or {}
         self._record_kl()
@@ -127,7 +153,26 @@ class RoboNaldoRunner(OnPolicyRunner):
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
             gpu_global_rank=self.gpu_global_rank, device=self.device, tracking_terms=list(tracking_terms),
-            steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"])
+            steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"] * self.gpu_world_size)
+
+    def _configure_multi_gpu(self) -> None:
+        """rsl-rl's multi-GPU set-up with a configurable backend (rsl-rl fixes nccl and cuda): ``dist_backend``
+        auto is nccl on cuda (the device must be cuda:LOCAL_RANK) and gloo on the CPU."""
+        size, rank, local = distributed()
+        self.gpu_world_size, self.gpu_global_rank, self.gpu_local_rank = size, rank, local
+        self.is_distributed = size > 1
+        if not self.is_distributed:
+            self.cfg["multi_gpu"] = None
+            return
+        self.cfg["multi_gpu"] = {"global_rank": rank, "local_rank": local, "world_size": size}
+        cuda = torch.device(self.device).type == "cuda"
+        if cuda and torch.device(self.device) != torch.device(f"cuda:{local}"):
+            raise ValueError(f"device {self.device} is not cuda:{local}, the device of local rank {local}")
+        backend = self.dist_backend if self.dist_backend != "auto" else ("nccl" if cuda else "gloo")
+        if not torch.distributed.is_initialized():
+            torch.distributed.init_process_group(backend=backend, rank=rank, world_size=size)
+        if cuda:
+            torch.cuda.set_device(local)
 
     def save(self, path: str, infos: dict | None = None) -> None:
         saved = self.alg.save()
@@ -172,6 +217,11 @@ def train(cfg: Config, run_dir: Path) -> Path:
 
     require_implemented(cfg)  # before anything is resolved or written
     started = time.time()
+    size, rank, local = distributed()
+    writer = rank == 0   # the one writer of checkpoints, logs and records
+    if size > 1:  # per-rank worlds: their own seed and GPU; rank 0 keeps the run's seed (its lineage)
+        device = f"cuda:{local}" if cfg.device.startswith("cuda") else cfg.device
+        cfg = dataclasses.replace(cfg, seed=cfg.seed + rank, device=device)
     root = Path(cfg.train.runs_root)
     rid = runs.run_id(run_dir, root)
     # resolved before anything is written, so this run never passes for its own parent
@@ -182,17 +232,19 @@ def train(cfg: Config, run_dir: Path) -> Path:
     os.environ.setdefault("WANDB_DIR", str(run_dir))
     torch.manual_seed(cfg.seed)
     env = SoccerEnv(cfg, device=cfg.device)
-    jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")
-    jsonio.write(run_dir / "active_terms.json", env.active_terms())
+    if writer:
+        jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")
+        jsonio.write(run_dir / "active_terms.json", env.active_terms())
     signature = runs.checkpoint_signature(cfg, env)
     record = runs.lineage(cfg, rid, parent=parent, resumed=resumed)
     infos = {"signature": signature, "config": asdict_safe(cfg), "lineage": record}
     tracking = [t.name for t in env.rewards.terms if t.group == "motion"]
     # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
-    runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir), cfg.device, infos=infos, tracking_terms=tracking,
-                             update_threads=cfg.train.update_threads)
+    runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir) if writer else None, cfg.device, infos=infos,
+                             tracking_terms=tracking, update_threads=cfg.train.update_threads,
+                             dist_backend=cfg.train.dist_backend)
 
-    print(f"run {rid} ({run_dir}): stage {cfg.stage.id}, seed {cfg.seed}, method {cfg.method.name}, "
+    print(f"{f'rank {rank}/{size}: ' if size > 1 else ''}run {rid} ({run_dir}): stage {cfg.stage.id}, seed {cfg.seed}, method {cfg.method.name}, "
           f"ablation {cfg.ablation.name}, motion {cfg.motion.name}", flush=True)
     if resumed is not None:
         runs.check_compatible(runs.load_infos(Path(resumed["checkpoint"])), signature, resumed["checkpoint"])
@@ -208,7 +260,8 @@ def train(cfg: Config, run_dir: Path) -> Path:
         print(f"initialised from {parent['checkpoint']} (run {parent['run']})" + runs.describe_skipped(parent))
     else:
         print("initialised from a random policy")
-    runs.write_run(run_dir, record)
+    if writer:
+        runs.write_run(run_dir, record)
     first = runner.current_learning_iteration
 
     def on_signal(signum, frame):
@@ -219,14 +272,19 @@ def train(cfg: Config, run_dir: Path) -> Path:
         runner.learn(max(cfg.train.max_iterations - first, 0), init_at_random_ep_len=not cfg.resume)
     except Interrupted as e:
         path = run_dir / f"model_{runner.current_learning_iteration}.pt"
-        runner.save(str(path))
-        print(f"{e}: saved {path}; continue with resume=true")
+        if writer:
+            runner.save(str(path))
+            print(f"{e}: saved {path}; continue with resume=true")
         raise SystemExit(130) from None
     finally:
         for s, h in old.items():
             signal.signal(s, h)
         env.close()
     final = run_dir / f"model_{runner.current_learning_iteration}.pt"
+    if size > 1:
+        torch.distributed.destroy_process_group()
+    if not writer:
+        return final
     print(summary_line(runner.logger.history, runner.logger.steps_per_iteration, final, time.time() - started))
     return final
 

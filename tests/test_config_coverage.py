@@ -19,6 +19,7 @@ READ_ELSEWHERE = {
     "train.max_iterations": "the training loop (robonaldo train)",
     "train.runs_root": "run lineage: where runs are found (robonaldo train, eval, runs)",
     "train.update_threads": "the PPO update's torch threads (robonaldo train, bench)",
+    "train.dist_backend": "multi-GPU training under torchrun (robonaldo train)",
     "stage.init_from_stage": "stage chaining (robonaldo train)",
     "checkpoint": "robonaldo eval / train resume",
     "resume": "robonaldo train",

@@ -167,3 +167,23 @@ def test_a_stage3_ablation_continues_the_full_methods_stage2_run(in_tmp):
     s2, s3 = newest(recs, stage=2), newest(recs, stage=3)
     assert s3["parent"]["run"] == s2["run"]
     assert [(c["stage"], c["ablation"]) for c in s3["chain"]] == [(1, "none"), (2, "none"), (3, "no_planner")]
+
+
+@pytest.mark.slow
+def test_two_process_gloo_training_has_one_writer(tmp_path):
+    """torchrun with 2 CPU processes (gloo): per-rank seeds, averaged updates, and rank 0 alone writes the run."""
+    import subprocess
+    import sys
+
+    torchrun = Path(sys.executable).with_name("torchrun")
+    cmd = [str(torchrun), "--nproc_per_node=2", "--master_port=29531", "-m", "robonaldo.cli", "train", "train=quick",
+           "train.max_iterations=2", "env.num_envs=4", "logger=none", f"train.runs_root={tmp_path}",
+           f"hydra.run.dir={tmp_path}/ddp"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "rank 0/2: run ddp" in r.stdout and "seed 1," in r.stdout   # rank 1 steps its own seed
+    assert r.stdout.count("it 2/2 |") == 1 and r.stdout.count("done: 2 iterations, 384 env steps") == 1
+    run = tmp_path / "ddp"
+    assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_0.pt", "model_1.pt"]
+    assert json.loads((run / "run.json").read_text())["seed"] == 0
+    assert [p for p in tmp_path.iterdir() if p.name != "ddp"] == []   # nothing of rank 1 in the runs root

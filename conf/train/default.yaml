@@ -8,3 +8,5 @@ runs_root: outputs/train      # where training runs live (hydra.run.dir of `trai
 # with 1 (robonaldo bench), while 2 threads on the tiny per-step ops of the env cost milliseconds per op as
 # soon as another process loads a core.
 update_threads: 0
+# torch.distributed backend under torchrun (multi-GPU, README): auto is nccl on cuda and gloo on the CPU.
+dist_backend: auto
