@@ -5,8 +5,10 @@ The first run compiles Warp's kernels (about 40 s, cached in ~/.cache/warp after
 from __future__ import annotations
 
 import dataclasses
+import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import torch
@@ -182,3 +184,32 @@ def test_cuda_without_a_gpu_is_one_clear_line(tmp_path):
                         f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 1
     assert "Traceback" not in r.stderr and "robonaldo bench: device=cuda but torch sees no CUDA GPU" in r.stderr
+
+
+def test_gpu_check_table_reads_bench_and_curve(tmp_path):
+    """benchmarks/gpu_check.sh's table from a bench.json and a curve summary (shaped as the commands write them)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from gpu_check_table import table
+
+    row = lambda rate: {"env_steps_per_s": rate, "phys_steps_per_s": 4 * rate}  # noqa: E731
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "curve").mkdir()
+    (tmp_path / "bench" / "bench.json").write_text(json.dumps({"num_envs": 4096, "gpu_memory": {"total_peak_mib": 900.0},
+        "rows": {"raw_rollout": row(1e4), "backend_step": row(5e5), "physics_only": row(6e5), "env_step": row(3e5),
+                 "ppo_iteration": row(1.7e5)}}))
+    (tmp_path / "curve" / "summary.json").write_text(json.dumps({"iterations": 150, "minutes": 4.0,
+        "episode_length_first20": 26.0, "episode_length_last20": 90.0, "tracking_first20": 0.5,
+        "tracking_last20": 2.0, "env_steps_per_s_median": 1.5e5}))
+    lines = {name: (value, note) for name, value, note in table(tmp_path)}
+    assert lines["env_step / physics_only"] == ("0.50", "goal >= 0.60: NOT met")
+    assert lines["train-inclusive (bench ppo_iteration)"][1] == "goal >= 160,000: met"
+    assert lines["train-inclusive (4-min run, median)"][1] == "goal >= 160,000: NOT met"
+    assert lines["physics_only (4096 worlds)"][0] == "600,000 env steps/s"
+    assert lines["GPU memory, bench peak"][0] == "900 MiB"
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="a GPU is present")
+def test_gpu_check_without_a_gpu_says_so(tmp_path):
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "gpu_check.sh"
+    r = subprocess.run(["bash", str(script), str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "gpu_check: torch sees no CUDA GPU" in r.stderr
