@@ -99,7 +99,7 @@ def _raw_and_backend(cfg: Config, n: int, steps: int) -> dict[str, list[float]]:
         def physics():
             backend.reset(ids, q0_t, qd0_t)
             for _ in range(steps):
-                backend.physics_only()
+                backend.physics_only(ctrl_t)
 
         physics()
         out["physics_only"] = _times(physics, cfg.bench.repeats, dev)

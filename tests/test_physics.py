@@ -75,5 +75,5 @@ def test_per_world_model_variation_changes_only_that_world(cfg, scene, backend):
 def test_unknown_backend_is_a_clear_error(cfg, scene):
     from dataclasses import replace
 
-    with pytest.raises(ValueError, match="valid backends"):
-        make_backend(scene, replace(cfg.sim, backend="warp"), 2)
+    with pytest.raises(ValueError, match=r"valid backends: \['cpu', 'warp'\]"):
+        make_backend(scene, replace(cfg.sim, backend="physx"), 2)

@@ -213,3 +213,15 @@ def test_gpu_check_without_a_gpu_says_so(tmp_path):
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "gpu_check.sh"
     r = subprocess.run(["bash", str(script), str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "gpu_check: torch sees no CUDA GPU" in r.stderr
+
+
+@pytest.mark.slow
+def test_bench_on_warp_cpu_device_has_the_cpu_rows_and_physics_only(tmp_path, mjw):
+    from robonaldo.bench import run_bench
+    from robonaldo.compose import compose_config
+
+    cfg = compose_config(["sim=warp", "device=cpu", "bench.num_envs=4", "bench.steps=2", "bench.repeats=1"])
+    result = run_bench(cfg, tmp_path)
+    assert list(result["rows"]) == ["raw_rollout", "backend_step", "physics_only", "env_step", "ppo_iteration"]
+    assert result["backend"] == "warp" and result["ratios"]["env_step / physics_only"] > 0
+    assert json.loads((tmp_path / "bench.json").read_text())["rows"]["physics_only"]["env_steps_per_s"] > 0

@@ -130,8 +130,10 @@ class WarpBackend:
         if self._steps % self.overflow_check_steps == 0:
             self.check_overflows()
 
-    def physics_only(self) -> None:
-        """``decimation`` bare ``mjw.step`` calls (a graph on CUDA): the bench's physics_only row."""
+    def physics_only(self, ctrl: torch.Tensor) -> None:
+        """``decimation`` bare ``mjw.step`` calls holding ``ctrl`` (a graph on CUDA; no sensor copies or overflow
+        counts): the bench's physics_only row."""
+        self._t_ctrl.copy_(ctrl.detach())
         self._run("physics", lambda: [mjw.step(self.m, self.d) for _ in range(self.decimation)])
 
     def reset(self, world_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None:
@@ -210,8 +212,7 @@ class WarpBackend:
                 kernels()
                 return
             graph = self._graphs.get(name)
-            if graph is None:
-                kernels()  # warm-up: compiles the kernels (and allocates) outside the capture
+            if graph is None:  # captured on first use (as mjlab does: no eager warm-up, which would step twice)
                 with wp.ScopedCapture() as capture:
                     kernels()
                 graph = self._graphs[name] = capture.graph
