@@ -67,50 +67,50 @@ def run_dir() -> Path:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
+def user_error_types() -> tuple[type[Exception], ...]:
+    """The errors a user's input or machine causes (a bad config, checkpoint, motion, missing extra or GPU): one
+    line, exit 1."""
+    from robonaldo.evaluation import EvalError
+    from robonaldo.features import InvalidCombination, NotImplementedFeature
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.physics import BackendUnavailable
+    from robonaldo.play import PlayError
+    from robonaldo.render import RenderUnavailable
+    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
+
+    return (BackendUnavailable, CheckpointMismatch, EvalError, InvalidCombination, LineageError, MotionFormatError,
+            NotImplementedFeature, PlayError, RenderUnavailable, UnsafeCheckpoint)
+
+
 def bench_job(cfg: DictConfig) -> None:
     from robonaldo.bench import run_bench
-    from robonaldo.motion.format import MotionFormatError
 
     config = typed(cfg)
-    with user_errors("bench", MotionFormatError):
+    with user_errors("bench", *user_error_types()):
         run_bench(config, run_dir())
 
 
 def train_job(cfg: DictConfig) -> None:
-    from robonaldo.features import InvalidCombination, NotImplementedFeature
-    from robonaldo.motion.format import MotionFormatError
-    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
     from robonaldo.train import train
 
     config = typed(cfg)
-    with user_errors("train", CheckpointMismatch, InvalidCombination, LineageError, MotionFormatError,
-                     NotImplementedFeature, UnsafeCheckpoint):
+    with user_errors("train", *user_error_types()):
         train(config, run_dir())
 
 
 def play_job(cfg: DictConfig) -> None:
-    from robonaldo.evaluation import EvalError
-    from robonaldo.features import InvalidCombination, NotImplementedFeature
-    from robonaldo.motion.format import MotionFormatError
-    from robonaldo.play import PlayError, play
-    from robonaldo.render import RenderUnavailable
-    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
+    from robonaldo.play import play
 
     config = typed(cfg)
-    with user_errors("play", EvalError, PlayError, RenderUnavailable, CheckpointMismatch, InvalidCombination,
-                     LineageError, MotionFormatError, NotImplementedFeature, UnsafeCheckpoint):
+    with user_errors("play", *user_error_types()):
         play(config, run_dir())
 
 
 def eval_job(cfg: DictConfig) -> None:
-    from robonaldo.evaluation import EvalError, run_eval
-    from robonaldo.features import InvalidCombination, NotImplementedFeature
-    from robonaldo.motion.format import MotionFormatError
-    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
+    from robonaldo.evaluation import run_eval
 
     config = typed(cfg)
-    with user_errors("eval", EvalError, CheckpointMismatch, InvalidCombination, LineageError, MotionFormatError,
-                     NotImplementedFeature, UnsafeCheckpoint):
+    with user_errors("eval", *user_error_types()):
         try:
             run_eval(config, run_dir())
         except KeyboardInterrupt:
