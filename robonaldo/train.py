@@ -1,6 +1,10 @@
 """``robonaldo train``: rsl-rl PPO on ``SoccerEnv`` with the paper's settings, checkpoints, resume and
 stage-to-stage initialisation (paper Sec. "Curriculum Design": each stage starts from the previous one).
 
+Under ``torchrun --nproc_per_node=N`` (WORLD_SIZE, RANK, LOCAL_RANK) every rank steps its own ``env.num_envs``
+worlds with seed ``seed + rank`` on ``cuda:LOCAL_RANK`` and rsl-rl averages the gradients; rank 0 alone writes
+the run (checkpoints, logs, run.json).
+
 The parent of a stage, the run a ``resume=true`` continues and the record every run and checkpoint carries
 are ``robonaldo.runs``'s; this module only trains.
 """
@@ -8,6 +12,7 @@ are ``robonaldo.runs``'s; this module only trains.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import math
 import os
@@ -23,6 +28,23 @@ from rsl_rl.utils.logger import Logger
 from robonaldo import jsonio, runs
 from robonaldo.config import Config, per_core
 from robonaldo.features import require_implemented
+
+
+def distributed() -> tuple[int, int, int]:
+    """(world size, global rank, local rank) from torchrun's environment; (1, 0, 0) without it."""
+    size = int(os.getenv("WORLD_SIZE", "1"))
+    return (size, int(os.getenv("RANK", "0")), int(os.getenv("LOCAL_RANK", "0"))) if size > 1 else (1, 0, 0)
+
+
+def follower_overrides() -> list[str]:
+    """Hydra overrides of a rank other than 0: no run dir, config copy or log of its own (rank 0 writes them)."""
+    size, rank, _ = distributed()
+    if size == 1 or rank == 0:
+        return []
+    import tempfile
+
+    return ["hydra.output_subdir=null", "hydra/job_logging=disabled", "hydra/hydra_logging=disabled",
+            f"hydra.run.dir={tempfile.gettempdir()}/robonaldo-rank{rank}"]
 
 
 def train_cfg_dict(cfg: Config) -> dict:
@@ -52,7 +74,8 @@ ETA_WINDOW = 20             # iterations: the ETA is the median iteration time o
 
 class ProgressLogger(Logger):
     """rsl-rl's logger, printing one progress line per iteration; rsl-rl's own block goes to
-    ``<run dir>/train.log`` and each line's numbers to ``<run dir>/progress.jsonl``."""
+    ``<run dir>/train.log`` and each line's numbers to ``<run dir>/progress.jsonl`` (rank 0 only; env steps count
+    all ranks)."""
 
     def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, max_episode_length: int,
                  **kwargs):
@@ -74,6 +97,8 @@ class ProgressLogger(Logger):
         block = io.StringIO()
         with contextlib.redirect_stdout(block):
             super().log(**kw)
+        if self.disable_logs:   # a rank other than 0 under torchrun: rank 0 reports
+            return
         it, total = kw["it"], kw["total_it"]
 
         def mean(key: str) -> float:  # nan: no episode ended yet
@@ -142,7 +167,8 @@ class RoboNaldoRunner(OnPolicyRunner):
     ``runs.load_checkpoint``), and whose progress is one line per iteration (``ProgressLogger``)."""
 
     def __init__(self, env, train_cfg: dict, log_dir: Optional[str], device: str, *, infos: dict | None = None,
-                 tracking_terms: tuple[str, ...] = (), update_threads: int = 0):
+                 tracking_terms: tuple[str, ...] = (), update_threads: int = 0, dist_backend: str = "auto"):
+        self.dist_backend = dist_backend
         network = io.StringIO()
         with contextlib.redirect_stdout(network):  # rsl-rl prints the networks: they go to the log
             super().__init__(env, train_cfg, log_dir=log_dir, device=device)
@@ -156,8 +182,27 @@ class RoboNaldoRunner(OnPolicyRunner):
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
             gpu_global_rank=self.gpu_global_rank, device=self.device, tracking_terms=list(tracking_terms),
-            steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"],
+            steps_per_iteration=self.env.num_envs * self.cfg["num_steps_per_env"] * self.gpu_world_size,
             max_episode_length=self.env.max_episode_length)
+
+    def _configure_multi_gpu(self) -> None:
+        """rsl-rl's multi-GPU set-up with a configurable backend (rsl-rl fixes nccl and cuda): ``dist_backend``
+        auto is nccl on cuda (the device must be cuda:LOCAL_RANK) and gloo on the CPU."""
+        size, rank, local = distributed()
+        self.gpu_world_size, self.gpu_global_rank, self.gpu_local_rank = size, rank, local
+        self.is_distributed = size > 1
+        if not self.is_distributed:
+            self.cfg["multi_gpu"] = None
+            return
+        self.cfg["multi_gpu"] = {"global_rank": rank, "local_rank": local, "world_size": size}
+        cuda = torch.device(self.device).type == "cuda"
+        if cuda and torch.device(self.device) != torch.device(f"cuda:{local}"):
+            raise ValueError(f"device {self.device} is not cuda:{local}, the device of local rank {local}")
+        backend = self.dist_backend if self.dist_backend != "auto" else ("nccl" if cuda else "gloo")
+        if not torch.distributed.is_initialized():
+            torch.distributed.init_process_group(backend=backend, rank=rank, world_size=size)
+        if cuda:
+            torch.cuda.set_device(local)
 
     def save(self, path: str, infos: dict | None = None) -> None:
         saved = self.alg.save()
@@ -202,6 +247,11 @@ def train(cfg: Config, run_dir: Path) -> Path:
 
     require_implemented(cfg)  # before anything is resolved or written
     started = time.time()
+    size, rank, local = distributed()
+    writer = rank == 0   # the one writer of checkpoints, logs and records
+    if size > 1:  # per-rank worlds: their own seed and GPU; rank 0 keeps the run's seed (its lineage)
+        device = f"cuda:{local}" if cfg.device.startswith("cuda") else cfg.device
+        cfg = dataclasses.replace(cfg, seed=cfg.seed + rank, device=device)
     root = Path(cfg.train.runs_root)
     rid = runs.run_id(run_dir, root)
     print(f"run {rid} in {run_dir}", flush=True)
@@ -215,8 +265,9 @@ def train(cfg: Config, run_dir: Path) -> Path:
     print(f"building {cfg.env.num_envs} worlds on {cfg.sim.backend} ({cfg.device}), motion {cfg.motion.name} ...",
           flush=True)
     env = SoccerEnv(cfg, device=cfg.device)
-    jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")
-    jsonio.write(run_dir / "active_terms.json", env.active_terms())
+    if writer:
+        jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")
+        jsonio.write(run_dir / "active_terms.json", env.active_terms())
     signature = runs.checkpoint_signature(cfg, env)
     record = runs.lineage(cfg, rid, parent=parent, resumed=resumed)
     infos = {"signature": signature, "config": asdict_safe(cfg), "lineage": record}
@@ -225,11 +276,13 @@ def train(cfg: Config, run_dir: Path) -> Path:
     print(f"building PPO ({p.actor_hidden_dims} actor, {p.critic_hidden_dims} critic; the networks are in "
           f"{run_dir / LOG_FILE}) ...", flush=True)
     # rsl-rl saves checkpoints only with a log dir; logger=none writes TensorBoard only
-    runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir), cfg.device, infos=infos, tracking_terms=tracking,
-                             update_threads=cfg.train.update_threads)
+    runner = RoboNaldoRunner(env, train_cfg_dict(cfg), str(run_dir) if writer else None, cfg.device, infos=infos,
+                             tracking_terms=tracking, update_threads=cfg.train.update_threads,
+                             dist_backend=cfg.train.dist_backend)
 
-    print(f"training stage {cfg.stage.id}, seed {cfg.seed}, method {cfg.method.name}, ablation {cfg.ablation.name}, "
-          f"{cfg.train.max_iterations} iterations of {env.num_envs} x {p.num_steps_per_env} steps", flush=True)
+    print(f"{f'rank {rank}/{size}: ' if size > 1 else ''}training stage {cfg.stage.id}, seed {cfg.seed}, method "
+          f"{cfg.method.name}, ablation {cfg.ablation.name}, {cfg.train.max_iterations} iterations of {env.num_envs} x "
+          f"{p.num_steps_per_env} steps", flush=True)
     if resumed is not None:
         runs.check_compatible(runs.load_infos(Path(resumed["checkpoint"])), signature, resumed["checkpoint"])
         runner.load(resumed["checkpoint"])
@@ -244,7 +297,8 @@ def train(cfg: Config, run_dir: Path) -> Path:
         print(f"initialised from {parent['checkpoint']} (run {parent['run']})" + runs.describe_skipped(parent))
     else:
         print("initialised from a random policy")
-    runs.write_run(run_dir, record)
+    if writer:
+        runs.write_run(run_dir, record)
     first = runner.current_learning_iteration
 
     training = [True]  # the first SIGINT/SIGTERM stops training; later ones do not cut the save that follows
@@ -261,14 +315,19 @@ def train(cfg: Config, run_dir: Path) -> Path:
     except Interrupted as e:
         signum = e.args[0]
         path = run_dir / f"model_{runner.current_learning_iteration}.pt"
-        runner.save(str(path))
-        print(f"{signal.Signals(signum).name}: saved {path}; continue with resume=true", flush=True)
+        if writer:
+            runner.save(str(path))
+            print(f"{signal.Signals(signum).name}: saved {path}; continue with resume=true", flush=True)
         raise SystemExit(128 + signum) from None   # the shell's convention: SIGINT 130, SIGTERM 143
     finally:
         for s, h in old.items():
             signal.signal(s, h)
         env.close()
     final = run_dir / f"model_{runner.current_learning_iteration}.pt"
+    if size > 1:
+        torch.distributed.destroy_process_group()
+    if not writer:
+        return final
     print(summary_line(runner.logger.history, runner.logger.steps_per_iteration, final, time.time() - started))
     return final
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Protocol, Sequence
 
+import mujoco
+
 import torch
 
 
@@ -23,7 +25,7 @@ class PhysicsBackend(Protocol):
         """Advance every world by ``decimation`` physics substeps holding ``ctrl`` [N, nu]."""
 
     def reset(self, world_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None:
-        """Set the state of worlds ``world_ids`` and recompute their sensors (no time passes)."""
+        """Set the state of worlds ``world_ids`` and recompute their sensors with zero controls (no time passes)."""
 
     @property
     def qpos(self) -> torch.Tensor:
@@ -56,11 +58,63 @@ class PhysicsBackend(Protocol):
         """Release threads and buffers."""
 
 
+class BackendUnavailable(RuntimeError):
+    """The configured backend or device cannot run here; the message says what to do (no traceback)."""
+
+
 def make_backend(scene, sim_cfg, num_worlds: int, device: str = "cpu") -> PhysicsBackend:
-    """Build the backend named by ``sim.backend``."""
+    """Build the backend named by ``sim.backend`` (``warp`` runs on ``device``: cuda, or Warp's cpu device)."""
     if sim_cfg.backend == "cpu":
+        if sim_cfg.warp is not None:
+            raise ValueError("sim.warp configures sim.backend=warp; this config has sim.backend=cpu (use sim=warp)")
         from robonaldo.physics.cpu import CpuRolloutBackend
 
         return CpuRolloutBackend(scene.model, num_worlds, sim_cfg.decimation, sim_cfg.nthread)
-    raise ValueError(f"sim.backend={sim_cfg.backend!r} is not available; valid backends: ['cpu'] "
-                     "(the MuJoCo Warp backend arrives with the GPU issue)")
+    if sim_cfg.backend == "warp":
+        check_device(device)
+        try:
+            from robonaldo.physics.mjwarp import WarpBackend
+        except ImportError as e:
+            raise BackendUnavailable(f"sim.backend=warp needs MuJoCo Warp ({e.name} is not installed): "
+                                     "pip install -e '.[gpu]' (or sim.backend=cpu)") from None
+        w = sim_cfg.warp
+        return WarpBackend(scene.model, num_worlds, sim_cfg.decimation, device, nconmax=w.nconmax, njmax=w.njmax,
+                           cuda_graph=w.cuda_graph, overflow_check_steps=w.overflow_check_steps)
+    raise ValueError(f"sim.backend={sim_cfg.backend!r} is not available; valid backends: ['cpu', 'warp']")
+
+
+def check_device(device: str) -> None:
+    """A ``cuda`` device needs a GPU that torch (and, for sim.backend=warp, Warp) can see."""
+    if not str(device).startswith("cuda"):
+        return
+    if not torch.cuda.is_available():
+        build = "a CPU-only build" if torch.version.cuda is None else f"built for CUDA {torch.version.cuda}"
+        raise BackendUnavailable(f"device={device} but torch sees no CUDA GPU (torch {torch.__version__} is {build}). "
+                                 "Nothing was run; use device=cpu, or run on a machine with an NVIDIA GPU and a CUDA "
+                                 "build of torch (README: PyTorch)")
+
+
+def scene_buffer_sizes(model: mujoco.MjModel) -> tuple[int, int]:
+    """(nconmax, njmax) per world from the scene: every collidable geom on the floor at once (a fallen robot),
+    with the most contacts its type pair can make, plus one contact of each robot geom with another geom (the
+    ball, its own limbs); rows per contact from the pair's condim and the cone; plus joint limits and equalities."""
+    plane = [g for g in range(model.ngeom) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
+    colliding = [g for g in range(model.ngeom) if (model.geom_contype[g] or model.geom_conaffinity[g])
+                 and g not in plane]
+    per_pair = {mujoco.mjtGeom.mjGEOM_SPHERE: 1, mujoco.mjtGeom.mjGEOM_CAPSULE: 2,
+                mujoco.mjtGeom.mjGEOM_ELLIPSOID: 1, mujoco.mjtGeom.mjGEOM_CYLINDER: 4}
+    elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    def rows(condim: int) -> int:
+        return condim if elliptic else (1 if condim == 1 else 2 * (condim - 1))
+
+    ncon = njmax = 0
+    for g in colliding:
+        for p in plane:
+            c = per_pair.get(int(model.geom_type[g]), 8)
+            ncon += c
+            njmax += c * rows(max(model.geom_condim[g], model.geom_condim[p]))
+        ncon += 1
+        njmax += rows(int(model.geom_condim.max()))
+    njmax += int(model.jnt_limited.sum()) + 6 * model.neq
+    return int(ncon), int(njmax)
