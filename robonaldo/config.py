@@ -38,6 +38,7 @@ class RewardTermCfg(TermCfg):
     weight: float = MISSING
     sigma: Optional[float] = None      # kernel std sigma_0; divided by stage.sigma_alpha
     always_active: bool = False        # ignores the group weight (w_reg) of the stage
+    stages: Optional[List[int]] = None  # the stages where the term is active (default: every stage)
 
 
 @dataclass
@@ -98,13 +99,15 @@ class StageCfg:
 
 @dataclass
 class RewardCfg:
-    """Paper appendix Table "Reward terms": three term tables, each term a function of rewards.py."""
+    """Paper appendix Table "Reward terms": three term tables, each term a function of rewards.py. A variant
+    table inherits another (``defaults``) and removes a term with ``<term>: null``."""
 
+    name: str = MISSING                # the table's option name (conf/reward/<name>.yaml)
     scale_by_dt: bool = MISSING
-    motion: Dict[str, RewardTermCfg] = field(default_factory=dict)
-    task: Dict[str, RewardTermCfg] = field(default_factory=dict)
-    reg: Dict[str, RewardTermCfg] = field(default_factory=dict)
-    loco: Dict[str, RewardTermCfg] = field(default_factory=dict)   # Stage 3's locomotion terms (x stage.w_loco)
+    motion: Dict[str, Optional[RewardTermCfg]] = field(default_factory=dict)
+    task: Dict[str, Optional[RewardTermCfg]] = field(default_factory=dict)
+    reg: Dict[str, Optional[RewardTermCfg]] = field(default_factory=dict)
+    loco: Dict[str, Optional[RewardTermCfg]] = field(default_factory=dict)   # Stage 3's locomotion terms (x w_loco)
     goal_burst_steps: int = MISSING
     goal_reset_delay_steps: int = MISSING
     feet_min_contact_s: float = MISSING
@@ -112,19 +115,22 @@ class RewardCfg:
 
 @dataclass
 class ObservationCfg:
-    """Paper appendix Table "Policy observation vector": the actor's terms in order, the critic's extras."""
+    """Paper appendix Table "Policy observation vector": the actor's terms in order, the critic's extras. A
+    variant table inherits another (``defaults``) and removes a term with ``<term>: null``."""
 
+    name: str = MISSING                # the table's option name (conf/observation/<name>.yaml)
     history: int = MISSING
     actor_dim: int = MISSING           # the paper's total, checked when the environment is built
     critic_dim: int = MISSING
-    actor: Dict[str, ObservationTermCfg] = field(default_factory=dict)
-    critic_extra: Dict[str, ObservationTermCfg] = field(default_factory=dict)
+    actor: Dict[str, Optional[ObservationTermCfg]] = field(default_factory=dict)
+    critic_extra: Dict[str, Optional[ObservationTermCfg]] = field(default_factory=dict)
 
 
 @dataclass
 class EventsCfg:
     """Reset samplers of training episodes (functions of events.py): start frame, robot state, ball, target."""
 
+    name: str = MISSING                # the table's option name (conf/events/<name>.yaml)
     start_frame: TermCfg = MISSING
     robot_state: TermCfg = MISSING
     ball: TermCfg = MISSING
@@ -147,6 +153,7 @@ class AblationCfg:
     name: str = MISSING
     stages: List[int] = MISSING
     removes: List[str] = field(default_factory=list)
+    groups: Dict[str, str] = field(default_factory=dict)   # term tables it selects (group -> option), checked
 
 
 @dataclass
@@ -164,6 +171,15 @@ class ControllerCfg:
     name: str = MISSING
     segments: List[ScriptSegmentCfg] = field(default_factory=list)   # scripted
     trigger_step: int = -1                                            # scripted: the episode step of the kick trigger
+
+
+@dataclass
+class RnnCfg:
+    """rsl-rl's recurrent model: ``num_layers`` x ``hidden_dim`` cells before the MLP (PAiD: LSTM 2 x 128)."""
+
+    type: str = MISSING                # lstm | gru
+    hidden_dim: int = MISSING
+    num_layers: int = MISSING
 
 
 @dataclass
@@ -188,13 +204,40 @@ class PpoCfg:
     activation: str = MISSING
     obs_normalization: bool = MISSING
     init_noise_std: float = MISSING
+    rnn: Optional[RnnCfg] = None    # a recurrent actor-critic (rsl-rl RNNModel) in front of the MLPs
+
+
+@dataclass
+class AmpCfg:
+    """Adversarial motion priors (Peng et al. 2021, baselines.md section 4): an LSGAN discriminator on state
+    transitions (Phi(s), Phi(s')) of the reference vs the policy, gradient penalty on reference samples, style
+    reward max(0, 1 - 0.25 (D - 1)^2), r = task_weight r_task + style_weight r_S."""
+
+    features: List[str] = MISSING      # Phi(s): functions of robonaldo.amp, concatenated in this order
+    key_bodies: List[str] = MISSING    # tracked bodies whose positions (heading frame) Phi carries
+    task_weight: float = MISSING       # w_G
+    style_weight: float = MISSING      # w_S
+    grad_penalty: float = MISSING      # w_gp
+    hidden_dims: List[int] = MISSING   # discriminator MLP (ReLU)
+    learning_rate: float = MISSING     # its own Adam
+    weight_decay: float = MISSING
+    replay_size: int = MISSING         # policy transitions kept for the discriminator
+    obs_normalization: bool = MISSING  # running mean/std on Phi
 
 
 @dataclass
 class MethodCfg:
+    """The learner of a Table-1 row (conf/method/): RoboNaldo, or a baseline on the same environment."""
+
     name: str = MISSING
-    use_reference: bool = MISSING
+    use_reference: bool = MISSING      # false: no reference cue observed and no motion-tracking reward
+    # "stage": the curriculum's group weights, sigma_alpha, reward_scales and proximity relaxation (RoboNaldo);
+    # "table": every term at its table weight and sigma (a baseline's own absolute weights)
+    reward_weights: str = "stage"
+    removes: List[str] = field(default_factory=list)       # what of RoboNaldo's Stage-3 interface it lacks
+    groups: Dict[str, str] = field(default_factory=dict)   # term tables it selects (group -> option), checked
     ppo: PpoCfg = field(default_factory=PpoCfg)
+    amp: Optional[AmpCfg] = None
 
 
 @dataclass
@@ -431,7 +474,7 @@ def _dict_value_type(t: Any) -> Optional[type]:
     import typing
 
     if typing.get_origin(t) in (dict, Dict):
-        vt = typing.get_args(t)[1]
+        vt = _unwrap_optional(typing.get_args(t)[1])
         return vt if dataclasses.is_dataclass(vt) else None
     return None
 

@@ -239,7 +239,7 @@ class SoccerEnv:
                            kick_force=self.kick_contact_force, goal_plane_x=self.goal_plane_x,
                            shot_threshold=self.cfg.stage.shot_threshold, burst_steps=self.cfg.reward.goal_burst_steps,
                            direction_delay=self.cfg.eval.direction_delay_steps,
-                           round_reset_delay=self.round_reset_delay)
+                           round_reset_delay=self.round_reset_delay, anchor_pos=self.robot.anchor_pos_w)
 
         unstable = terminations.instability(self, self.cfg.env.max_qvel)
         self.terminated = self.terminations.compute(self) | unstable

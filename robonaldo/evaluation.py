@@ -82,7 +82,8 @@ def load_policy(env, cfg: Config, ckpt: Path):
 
 
 # what a policy was trained with and is evaluated with: its stage, motion, network, inputs and terminations
-POLICY_GROUPS = ("stage", "motion", "method", "ablation", "robot", "observation", "termination")
+# (the reward and reset tables too, so that a baseline's run is checked and built as what it is)
+POLICY_GROUPS = ("stage", "motion", "method", "ablation", "robot", "observation", "termination", "reward", "events")
 
 
 def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
@@ -183,11 +184,13 @@ EVAL_STATE = "eval_state.json"
 def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
     """The first episode of each of the first ``want`` worlds after a reseeded reset of all worlds."""
     obs = env.reset_all(seed)
+    policy.reset()   # a recurrent policy (PAiD's LSTM) starts every batch from a blank hidden state
     taken = torch.zeros(env.num_envs, dtype=torch.bool)
     taken[want:] = True
     records: dict[str, list] = {}
     while not taken.all():
-        obs, _, _, extras = env.step(policy(obs))
+        obs, _, dones, extras = env.step(policy(obs))
+        policy.reset(dones)   # and every new episode
         eps = extras.get("episodes")
         if eps:
             world = eps["world"].cpu()

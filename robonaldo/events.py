@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from robonaldo.rotations import quat_apply_inverse, quat_from_euler_xyz, quat_mul
+from robonaldo.rotations import quat_apply_inverse, quat_from_euler_xyz, quat_from_yaw, quat_mul, yaw_from_quat
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
@@ -72,6 +72,21 @@ def reference_state_init(env: "SoccerEnv", frames: torch.Tensor, pos_xy: float, 
     qpos = torch.cat([pos, quat, jp], dim=-1)
     qvel = torch.cat([lin, quat_apply_inverse(quat, ang_w), jv], dim=-1)  # free joint: angular in body frame
     return qpos, qvel
+
+
+def default_pose_init(env: "SoccerEnv", frames: torch.Tensor, pos_xy: float, yaw: float, joint_pos: float):
+    """The default standing pose (robot.default_joint_pos at robot.init_height, at rest) where the reference's
+    root stands at ``frames``, facing its heading, plus uniform noise: the start of a method that learns without
+    the reference (baselines.md section 5a, "default-pose init, no reference-state init")."""
+    lib, n, root = env.motion, frames.numel(), env.root_idx
+    pos = lib.body_pos_w(frames)[:, root].clone()
+    pos[:, :2] += sym(env, (n, 2), pos_xy)
+    pos[:, 2] = env.cfg.robot.init_height
+    heading = yaw_from_quat(lib.body_quat_w(frames)[:, root]) + sym(env, (n,), yaw)
+    jp = env.default_joint_pos.expand(n, -1) + sym(env, (n, env.num_actions), joint_pos)
+    jp = torch.maximum(torch.minimum(jp, env.soft_limits[:, 1]), env.soft_limits[:, 0])
+    qpos = torch.cat([pos, quat_from_yaw(heading), jp], dim=-1)
+    return qpos, torch.zeros(n, 6 + env.num_actions, device=env.device)
 
 
 # -- samplers: ball and target -------------------------------------------------------------------------------------

@@ -11,8 +11,12 @@ if TYPE_CHECKING:
 
 # What the code implements today; a stage, method or ablation is added here when its code lands.
 IMPLEMENTED_STAGES = (1, 2, 3)
-IMPLEMENTED_METHODS = ("robonaldo",)
-IMPLEMENTED_ABLATIONS = ("none", "no_planner", "no_stabilization", "no_adaptive_sampling")
+# methods: RoboNaldo and the baselines of Table 1 (baselines.md section 5): pure PPO, AMP, PAiD
+IMPLEMENTED_METHODS = ("robonaldo", "ppo", "amp", "paid")
+IMPLEMENTED_ABLATIONS = ("none", "no_planner", "no_stabilization", "no_adaptive_sampling", "hdmi_reward")
+# term tables with an option name: a run's (stage, method, ablation) must say which one it trained with
+NAMED_TABLES = ("observation", "reward", "events")
+REWARD_WEIGHTS = ("stage", "table")
 IMPLEMENTED = {
     "stage": set(IMPLEMENTED_STAGES),
     "method": set(IMPLEMENTED_METHODS),
@@ -31,8 +35,6 @@ def missing_features(cfg: "Config") -> list[str]:
     values = {"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name,
               "sim.backend": cfg.sim.backend, "motion.after_last_frame": cfg.motion.after_last_frame}
     missing = [f"{k}={v} (implemented: {sorted(IMPLEMENTED[k])})" for k, v in values.items() if v not in IMPLEMENTED[k]]
-    if not cfg.method.use_reference:
-        missing.append("method.use_reference=false (observations without the reference cue)")
     return missing + experiment_mismatch(cfg)
 
 
@@ -57,16 +59,38 @@ class InvalidCombination(ValueError):
 
 
 def combination_problems(cfg: "Config") -> list[str]:
-    """Config groups that do not go together: an ablation given to a stage it does not apply to, or one that
-    removes what the method does not have."""
+    """Config groups that do not go together: an ablation given to a stage it does not apply to, one that
+    removes what the method does not have, a term table that the run's method and ablation do not select (the
+    run would enter another Table-1 row than the one it trained as), or a method without a reference cue whose
+    observation table shows the reference."""
     from robonaldo.modes import REMOVABLE
+    from robonaldo.observations import REFERENCE_TERMS
 
-    ab, out = cfg.ablation, []
+    ab, m, out = cfg.ablation, cfg.method, []
     if cfg.stage.id not in ab.stages:
         out.append(f"ablation={ab.name} applies to stage {' or '.join(map(str, ab.stages))}, not stage={cfg.stage.id}")
-    unknown = sorted(set(ab.removes) - set(REMOVABLE))
+    for what, name, removes in (("ablation", ab.name, ab.removes), ("method", m.name, m.removes)):
+        unknown = sorted(set(removes) - set(REMOVABLE))
+        if unknown:
+            out.append(f"{what}={name} removes {unknown}; what may be removed: {list(REMOVABLE)}")
+    if m.reward_weights not in REWARD_WEIGHTS:
+        out.append(f"method.reward_weights={m.reward_weights!r}; valid: {list(REWARD_WEIGHTS)}")
+    if m.name == "amp" and m.amp is None:
+        out.append("method=amp needs method.amp (the discriminator and style reward settings)")
+    expected = {g: "default" for g in NAMED_TABLES} | dict(m.groups) | dict(ab.groups)
+    unknown = sorted((set(m.groups) | set(ab.groups)) - set(NAMED_TABLES))
     if unknown:
-        out.append(f"ablation={ab.name} removes {unknown}; what an ablation may remove: {list(REMOVABLE)}")
+        out.append(f"method={m.name} / ablation={ab.name} select {unknown}; named term tables: {list(NAMED_TABLES)}")
+    for g in NAMED_TABLES:
+        actual = getattr(cfg, g).name
+        if actual != expected[g]:
+            out.append(f"{g}={actual} does not go with method={m.name} and ablation={ab.name}, which train with "
+                       f"{g}={expected[g]}: the run would be recorded as something it is not")
+    if not m.use_reference:
+        shown = [k for k, t in cfg.observation.actor.items() if t is not None and (t.fn or k) in REFERENCE_TERMS]
+        if shown:
+            out.append(f"method={m.name} observes no reference (method.use_reference=false), but "
+                       f"observation={cfg.observation.name} shows {shown}")
     return out
 
 

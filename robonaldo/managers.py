@@ -72,27 +72,51 @@ class RewardTerm:
     params: dict = field(default_factory=dict)
 
 
+def table_rows(table: dict) -> dict:
+    """The rows of a term table, without those a variant table removed (``<term>: null``)."""
+    return {k: t for k, t in table.items() if t is not None}
+
+
+def group_weights(cfg: "Config") -> tuple[dict[str, float], float]:
+    """The group weights and sigma divisor: the stage's w_<group> and sigma_alpha (RoboNaldo's curriculum), or 1
+    for a method with its own absolute weights (``method.reward_weights=table``). A method without a reference
+    (``method.use_reference=false``) has no motion-tracking reward; the locomotion group tracks the Stage-3
+    command, so it is off without the planner interface."""
+    stage = cfg.stage
+    if cfg.method.reward_weights == "table":
+        weights, alpha = {"motion": 1.0, "task": 1.0, "reg": 1.0, "loco": 1.0}, 1.0
+    else:
+        weights = {"motion": stage.w_motion, "task": stage.w_task, "reg": stage.w_reg, "loco": stage.w_loco}
+        alpha = stage.sigma_alpha
+    if not cfg.method.use_reference:
+        weights["motion"] = 0.0
+    if not planner_active(cfg):
+        weights["loco"] = 0.0
+    return weights, alpha
+
+
 def effective_reward_terms(cfg: "Config", dt: float) -> list[RewardTerm]:
     """The active reward terms with their effective weights (Table "Three-stage curriculum"):
-    weight x stage.w_<group> (except ``always_active`` terms) x stage.reward_scales[name] (x dt); kernel sigmas
-    divided by stage.sigma_alpha (Table "Reward terms": sigma = sigma_0 / alpha). Zero-weight terms drop out.
-    The locomotion group tracks the Stage-3 command, so it is off without the planner interface."""
+    weight x the group weight (except ``always_active`` terms) x stage.reward_scales[name] (x dt); kernel sigmas
+    divided by the sigma divisor (Table "Reward terms": sigma = sigma_0 / alpha); see ``group_weights``. A term
+    with ``stages`` is active in those stages only; zero-weight terms drop out."""
     stage, rcfg = cfg.stage, cfg.reward
     scale = dt if rcfg.scale_by_dt else 1.0
-    w_loco = stage.w_loco
-    group_w = {"motion": stage.w_motion, "task": stage.w_task, "reg": stage.w_reg,
-               "loco": w_loco if planner_active(cfg) else 0.0}
-    known = {n for g in group_w for n in getattr(rcfg, g)}
-    unknown = sorted(set(stage.reward_scales) - known)
+    group_w, alpha = group_weights(cfg)
+    scales = stage.reward_scales if cfg.method.reward_weights == "stage" else {}
+    known = {n for g in group_w for n in table_rows(getattr(rcfg, g))}
+    unknown = sorted(set(scales) - known)
     if unknown:
         raise TermTableError(f"stage.reward_scales names {unknown}, which are not reward terms; valid: {sorted(known)}")
     terms = []
     for group, gw in group_w.items():
-        for name, t in getattr(rcfg, group).items():
-            w = t.weight * (1.0 if t.always_active else gw) * stage.reward_scales.get(name, 1.0)
+        for name, t in table_rows(getattr(rcfg, group)).items():
+            w = t.weight * (1.0 if t.always_active else gw) * scales.get(name, 1.0)
+            if t.stages is not None and stage.id not in t.stages:
+                w = 0.0
             params = dict(t.params)
             if t.sigma is not None:
-                params["sigma"] = t.sigma / stage.sigma_alpha
+                params["sigma"] = t.sigma / alpha
             fn = bind(rewards, f"reward.{group}", name, t.fn, params, leading=1)
             if w != 0.0:
                 terms.append(RewardTerm(name, group, fn, w * scale, params))
@@ -113,16 +137,19 @@ class RewardManager:
         st = cfg.stage
         motion = [t.group == "motion" for t in self.terms]
         self.motion_rows = torch.tensor(motion, dtype=torch.bool, device=device)[:, None]
-        self.relax = st.proximity_relaxation if st.proximity_relaxation is not None and \
+        curriculum = cfg.method.reward_weights == "stage"   # RoboNaldo's shaping; a baseline's weights are its own
+        self.relax = st.proximity_relaxation if curriculum and st.proximity_relaxation is not None and \
             st.proximity_relaxation.enabled else None
         if self.relax is not None:
-            unknown = sorted(set(self.relax.mu) - set(cfg.reward.motion))
+            motion_terms = table_rows(cfg.reward.motion)
+            unknown = sorted(set(self.relax.mu) - set(motion_terms))
             if unknown:
-                raise TermTableError(f"stage.proximity_relaxation.mu names {unknown}; valid: {sorted(cfg.reward.motion)}")
+                raise TermTableError(f"stage.proximity_relaxation.mu names {unknown}; valid: {sorted(motion_terms)}")
             self.mu = torch.tensor([self.relax.mu.get(t.name, 1.0) if m else 1.0 for t, m in zip(self.terms, motion)],
                                    dtype=torch.float32, device=device)[:, None]
         w_loco = st.w_motion_loco
-        self.loco_factor = w_loco / st.w_motion if planner_active(cfg) and w_loco is not None else None
+        self.loco_factor = w_loco / st.w_motion if curriculum and planner_active(cfg) and w_loco is not None else None
+        self.mode = "the stage's group weights" if curriculum else f"method {cfg.method.name}'s table weights"
 
     def compute(self, env: "SoccerEnv") -> torch.Tensor:
         if not self.terms:
@@ -142,7 +169,7 @@ class RewardManager:
 
     def table(self) -> str:
         dt = f" (x dt={self.dt:.3g})" if self.scale_by_dt else ""
-        lines = [f"{'term':<32}{'group':<8}{'weight' + dt:>22}  params"]
+        lines = [f"# weights: {self.mode}", f"{'term':<32}{'group':<8}{'weight' + dt:>22}  params"]
         for t in self.terms:
             lines.append(f"{t.name:<32}{t.group:<8}{t.weight:>22.6g}  {json.dumps(t.params)}")
         return "\n".join(lines)
@@ -179,7 +206,7 @@ class ObservationManager:
         self.env, self.h = env, cfg.history
         def make(table: str, rows: dict) -> list[ObservationTerm]:
             return [ObservationTerm(k, bind(observations, table, k, t.fn, t.params, leading=1), t.history, t.noise)
-                    for k, t in rows.items()]
+                    for k, t in table_rows(rows).items()]
 
         self.actor = make("observation.actor", cfg.actor)
         self.critic_extra = make("observation.critic_extra", cfg.critic_extra)

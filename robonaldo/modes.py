@@ -33,7 +33,8 @@ REMOVABLE = ("planner", "stabilization", "adaptive_sampling")   # what conf/abla
 def planner_active(cfg) -> bool:
     """Whether the config trains or evaluates through the Stage-3 interface (command, trigger, modes)."""
     p = cfg.stage.planner
-    return p is not None and p.enabled and "planner" not in cfg.ablation.removes
+    return (p is not None and p.enabled and "planner" not in cfg.ablation.removes
+            and "planner" not in cfg.method.removes)
 
 
 class KickModes:

@@ -15,6 +15,10 @@ from robonaldo.rotations import quat_apply_inverse, quat_conj, quat_mul, rot6d
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
 
+# terms that show the reference motion (or Stage 3's command in its anchor cue): none of them is observed by a
+# method without a reference (method.use_reference=false, the PPO and AMP baselines)
+REFERENCE_TERMS = ("ref_joint_pos", "ref_joint_vel", "anchor_pos_b", "anchor_ori_b", "ref_anchor_ang_vel_b")
+
 
 def ref_joint_pos(env: "SoccerEnv") -> torch.Tensor:
     return env.ref.joint_pos
@@ -92,3 +96,14 @@ def body_ang_vel_b(env: "SoccerEnv") -> torch.Tensor:
 
 def base_lin_vel(env: "SoccerEnv") -> torch.Tensor:
     return env.imu_lin_vel
+
+
+def projected_gravity(env: "SoccerEnv") -> torch.Tensor:
+    """Gravity direction in the root (pelvis) frame (PAiD's policy observation)."""
+    q = env.robot.body_quat_w[:, env.root_idx]
+    return quat_apply_inverse(q, env.gravity_dir.expand(q.shape[0], 3))
+
+
+def ref_anchor_ang_vel_b(env: "SoccerEnv") -> torch.Tensor:
+    """The reference anchor's angular velocity in the reference anchor frame (PAiD's policy observation)."""
+    return quat_apply_inverse(env.ref.anchor_quat_w, env.ref.body_ang_vel_w[:, env.anchor_idx])

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from robonaldo.rotations import quat_error_angle
+from robonaldo.rotations import quat_apply, quat_apply_inverse, quat_error_angle
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
@@ -32,10 +32,13 @@ def motion_anchor_ori(env: "SoccerEnv", sigma: float) -> torch.Tensor:
     return torch.exp(-err / sigma**2)
 
 
-def motion_body_pos(env: "SoccerEnv", sigma: float) -> torch.Tensor:
-    """Mean over the 14 bodies of |p_i^relref - p_i|^2, with the anchor-relative reference."""
-    err = (env.ref.body_pos_rel_w - env.robot.body_pos_w).square().sum(-1).mean(-1)
-    return torch.exp(-err / sigma**2)
+def motion_body_pos(env: "SoccerEnv", sigma: float, bodies: list[str] | None = None) -> torch.Tensor:
+    """Mean over the 14 bodies (or the tracked ``bodies``: PAiD's Stage-II non-ankle and foot terms) of
+    |p_i^relref - p_i|^2, with the anchor-relative reference."""
+    err = (env.ref.body_pos_rel_w - env.robot.body_pos_w).square().sum(-1)
+    if bodies is not None:
+        err = err[:, env.layout.tracked_indices(bodies)]
+    return torch.exp(-err.mean(-1) / sigma**2)
 
 
 def motion_body_ori(env: "SoccerEnv", sigma: float) -> torch.Tensor:
@@ -152,8 +155,15 @@ def alive(env: "SoccerEnv") -> torch.Tensor:
 
 # -- regularization (x w_reg) ---------------------------------------------------------------------------------
 
-def action_rate(env: "SoccerEnv") -> torch.Tensor:
-    return (env.actions - env.prev_actions).square().sum(-1)
+def action_rate(env: "SoccerEnv", joints: list[str] | None = None, max_value: float | None = None) -> torch.Tensor:
+    """|a_t - a_{t-1}|^2 over all joints (or the named ``joints``: PAiD's waist term), clamped at ``max_value``
+    (PAiD's, 100)."""
+    d = (env.actions - env.prev_actions).square()
+    if joints is not None:
+        names = env.scene.joint_names
+        d = d[:, [names.index(j) for j in joints]]
+    r = d.sum(-1)
+    return r if max_value is None else r.clamp(max=max_value)
 
 
 def action_smoothness(env: "SoccerEnv") -> torch.Tensor:
@@ -225,3 +235,92 @@ def feet_air_time(env: "SoccerEnv", threshold: float, min_command: float) -> tor
     r = ((env.last_air_time - threshold) * env.first_contact).sum(-1)
     moving = _command_xy(env).norm(dim=-1) > min_command
     return torch.where(_locomoting(env) & moving, r, torch.zeros_like(r))
+
+
+# -- PAiD's Stage-II terms (Kong et al. 2026, baselines.md section 2.2; re-implemented from the formulas) ------------
+
+def flat_orientation_l2(env: "SoccerEnv") -> torch.Tensor:
+    """PAiD's pelvis tilt: the squared xy of gravity in the root (pelvis) frame."""
+    q = env.robot.body_quat_w[:, env.root_idx]
+    g = quat_apply_inverse(q, env.gravity_dir.expand(q.shape[0], 3))
+    return g[:, :2].square().sum(-1)
+
+
+def feet_separation(env: "SoccerEnv", min_distance: float, sigma: float) -> torch.Tensor:
+    """PAiD's foot separation: 1 when the feet are >= ``min_distance`` apart (xy), else
+    exp(-(d / min_distance - 1)^2 / sigma^2)."""
+    p = env.robot.body_pos_w[:, env.feet_idx, :2]
+    d = (p[:, 0] - p[:, 1]).norm(dim=-1)
+    return torch.where(d >= min_distance, torch.ones_like(d), torch.exp(-(d / min_distance - 1.0).square() / sigma**2))
+
+
+def target_point_proximity(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+    """PAiD's approach term exp(-|p_anchor,xy - p_ball,xy|^2 / sigma^2), frozen at its value of the first contact."""
+    s = env.soccer
+    anchor = torch.where(s.contacted[:, None], s.anchor_at_contact, env.robot.anchor_pos_w)
+    ball = torch.where(s.contacted[:, None], s.ball_at_contact, env.ball_pos)
+    return torch.exp(-(anchor[:, :2] - ball[:, :2]).square().sum(-1) / sigma**2)
+
+
+def _first_contact_now(env: "SoccerEnv") -> torch.Tensor:
+    return env.soccer.contacted & (env.soccer.contact_step == env.episode_length_buf)
+
+
+def _after_contact(env: "SoccerEnv", steps: int) -> torch.Tensor:
+    """The ``steps`` control steps from the first valid contact on."""
+    since = env.episode_length_buf - env.soccer.contact_step
+    return env.soccer.contacted & (since >= 0) & (since < steps)
+
+
+def target_point_contact(env: "SoccerEnv") -> torch.Tensor:
+    """PAiD's one-shot contact bonus: 1 on the step of the first valid (kick-foot) contact."""
+    return _first_contact_now(env).float()
+
+
+def sideways_kick(env: "SoccerEnv", axis: list[float]) -> torch.Tensor:
+    """PAiD's kick-direction bonus at the first valid contact: the cosine of the kick foot's velocity with the
+    foot frame's ``axis`` (+y for a right kick)."""
+    q = env.robot.body_quat_w[:, env.kick_idx]
+    a = quat_apply(q, torch.as_tensor(axis, dtype=q.dtype, device=q.device).expand(q.shape[0], 3))
+    v = env.kick_foot_vel
+    cos = (v * a).sum(-1) / (v.norm(dim=-1) * a.norm(dim=-1)).clamp(min=1e-6)
+    return torch.where(_first_contact_now(env), cos, torch.zeros_like(cos))
+
+
+def ball_velocity_direction_alignment(env: "SoccerEnv", sigma: float, steps: int) -> torch.Tensor:
+    """PAiD's direction term exp(-theta^2 / sigma^2) for ``steps`` control steps after the first valid contact,
+    theta the angle between the ball's xy velocity and the direction from the ball at contact to the target."""
+    aim = (env.target_pos - env.soccer.ball_at_contact)[:, :2]
+    v = env.ball_vel[:, :2]
+    cos = (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
+    theta = torch.acos(cos.clamp(-1.0, 1.0))
+    r = torch.exp(-theta.square() / sigma**2)
+    return torch.where(_after_contact(env, steps), r, torch.zeros_like(r))
+
+
+def ball_speed_reward(env: "SoccerEnv", sigma: float, steps: int) -> torch.Tensor:
+    """PAiD's speed term 1 - exp(-v_xy^2 / sigma^2) for ``steps`` control steps after the first valid contact."""
+    r = 1.0 - torch.exp(-env.ball_vel[:, :2].square().sum(-1) / sigma**2)
+    return torch.where(_after_contact(env, steps), r, torch.zeros_like(r))
+
+
+# -- HDMI's interaction term (Weng et al. 2025, baselines.md section 3; the formula, not its code) --------------------
+
+def eef_contact_exp(env: "SoccerEnv", sigma_p: float, sigma_f: float, f_thresh: float, gain: float, tol: float,
+                    window: int, offset: list[float]) -> torch.Tensor:
+    """HDMI's position-force product for the kick foot: in the reference contact window c(t) (the reference frame
+    within +-``window`` of the motion's strike frame) gain exp(-e / sigma_p) exp(g / sigma_f), with
+    e = max(|p_eef - p_tgt| - tol, 0), p_eef the kick ankle plus ``offset`` in its frame, p_tgt the ball centre
+    moved back by the ball radius along the shot direction (world frame), g = min(F - f_thresh, 0), F the kick
+    foot-ball contact force; 1 outside the window (r = c gain r_i + 1 - c)."""
+    q = env.robot.body_quat_w[:, env.kick_idx]
+    p_eef = env.kick_foot_pos + quat_apply(q, torch.as_tensor(offset, dtype=q.dtype, device=q.device).expand(q.shape[0], 3))
+    u = env.target_pos - env.ball_pos
+    u = u / u.norm(dim=-1, keepdim=True).clamp(min=1e-6)
+    p_tgt = env.ball_pos - env.ball_radius * u
+    e = ((p_eef - p_tgt).norm(dim=-1) - tol).clamp(min=0.0)
+    g = (env.soccer.kick_force - f_thresh).clamp(max=0.0)
+    r = torch.exp(-e / sigma_p) * torch.exp(g / sigma_f)
+    strike = env.motion.strike_frame
+    c = ((env.frame - strike).abs() <= window) & (strike >= 0)
+    return torch.where(c, gain * r, torch.ones_like(r))

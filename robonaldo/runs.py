@@ -19,6 +19,7 @@ asks these records, ordered by their recorded time, never the file system's.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import json
 import os
@@ -52,7 +53,8 @@ def checkpoint_signature(cfg: Config, env) -> dict:
     obs = env.get_observations()
     return {"actor_obs": int(obs["actor"].shape[-1]), "critic_obs": int(obs["critic"].shape[-1]),
             "num_actions": env.num_actions, "robot": cfg.robot.name, "motion": cfg.motion.name,
-            "hidden": list(cfg.method.ppo.actor_hidden_dims), "method": cfg.method.name}
+            "hidden": list(cfg.method.ppo.actor_hidden_dims), "method": cfg.method.name,
+            "rnn": None if cfg.method.ppo.rnn is None else dataclasses.asdict(cfg.method.ppo.rnn)}
 
 
 def check_compatible(infos: dict | None, signature: dict, path: Path) -> None:

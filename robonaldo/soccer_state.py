@@ -27,13 +27,14 @@ class SoccerState:
     peak_speed_any: torch.Tensor     # [N] peak ball speed over the whole episode (incoming speed included)
     kick_force: torch.Tensor         # [N] max kick-foot/ball contact force over the last step's substeps
     ball_at_contact: torch.Tensor    # [N, 3] ball position at the first contact
+    anchor_at_contact: torch.Tensor  # [N, 3] robot anchor position at the first contact (PAiD's frozen approach)
     direction_cos: torch.Tensor      # [N] PAiD's ball-direction cosine, ``direction_delay`` steps after contact
 
     _fill = {"contact_step": -1, "success_step": -1, "min_dist_all": _INF, "min_dist_post": _INF, "direction_cos": float("nan")}
 
     @classmethod
     def zeros(cls, n: int, device) -> "SoccerState":
-        shapes = {"cross_point": (n, 3), "ball_at_contact": (n, 3)}
+        shapes = {"cross_point": (n, 3), "ball_at_contact": (n, 3), "anchor_at_contact": (n, 3)}
         dtypes = {"contacted": torch.bool, "crossed": torch.bool, "success": torch.bool,
                   "contact_step": torch.long, "success_step": torch.long,
                   "burst_left": torch.long}
@@ -47,13 +48,16 @@ class SoccerState:
 
     def update(self, *, step: torch.Tensor, ball_pos: torch.Tensor, ball_vel: torch.Tensor, target: torch.Tensor,
                kick_contact_found: torch.Tensor, kick_force: torch.Tensor, goal_plane_x: float,
-               shot_threshold: float, burst_steps: int, direction_delay: int = 5, round_reset_delay: int = 0) -> None:
+               shot_threshold: float, burst_steps: int, direction_delay: int = 5, round_reset_delay: int = 0,
+               anchor_pos: torch.Tensor | None = None) -> None:
         """Fold one control step into the state (per world, no Python loop). ``round_reset_delay`` > 0: that
         many steps after a success the shot round is cleared (paper "delay 100"), so a later shot can score."""
         self.kick_force = kick_force
         new_contact = kick_contact_found & ~self.contacted
         self.contact_step = torch.where(new_contact, step, self.contact_step)
         self.ball_at_contact = torch.where(new_contact[:, None], ball_pos, self.ball_at_contact)
+        if anchor_pos is not None:
+            self.anchor_at_contact = torch.where(new_contact[:, None], anchor_pos, self.anchor_at_contact)
         self.contacted = self.contacted | kick_contact_found
         dist = (ball_pos - target).norm(dim=-1)
         speed = ball_vel.norm(dim=-1)
@@ -79,7 +83,7 @@ class SoccerState:
             self.reset_round(self.success & (step >= self.success_step + round_reset_delay))
 
     ROUND = ("contacted", "contact_step", "min_dist_all", "min_dist_post", "crossed", "cross_point", "success",
-             "success_step", "peak_speed", "ball_at_contact", "direction_cos")
+             "success_step", "peak_speed", "ball_at_contact", "anchor_at_contact", "direction_cos")
 
     def reset_round(self, mask: torch.Tensor) -> None:
         """Clear the shot round (contact, minima, crossing, success) where ``mask``; the burst runs out."""

@@ -26,10 +26,14 @@ from robonaldo.features import require_implemented
 
 
 def train_cfg_dict(cfg: Config) -> dict:
-    """rsl-rl's train config of the paper's PPO settings (``method.ppo``)."""
+    """rsl-rl's train config of the method's PPO settings (``method.ppo``; AMP: ``method.amp``)."""
     p = cfg.method.ppo
     logger = {"wandb": {"class_name": "WandbLogWriter", "project_name": cfg.train.experiment},
               "tensorboard": "tensorboard", "none": "tensorboard"}[cfg.logger.value]
+    # a recurrent actor-critic (PAiD's LSTM) is rsl-rl's RNNModel: the cells, then the MLP
+    model = {"class_name": "MLPModel"} if p.rnn is None else {
+        "class_name": "RNNModel", "rnn_type": p.rnn.type, "rnn_hidden_dim": p.rnn.hidden_dim,
+        "rnn_num_layers": p.rnn.num_layers}
     return {
         "num_steps_per_env": p.num_steps_per_env, "save_interval": cfg.train.save_interval,
         "obs_groups": {"actor": ["actor"], "critic": ["critic"]}, "logger": logger, "check_for_nan": True,
@@ -38,10 +42,10 @@ def train_cfg_dict(cfg: Config) -> dict:
                       "num_learning_epochs": p.num_learning_epochs, "num_mini_batches": p.num_mini_batches,
                       "learning_rate": p.learning_rate, "schedule": p.schedule, "desired_kl": p.desired_kl,
                       "gamma": p.gamma, "lam": p.lam, "max_grad_norm": p.max_grad_norm},
-        "actor": {"class_name": "MLPModel", "hidden_dims": list(p.actor_hidden_dims), "activation": p.activation,
+        "actor": {**model, "hidden_dims": list(p.actor_hidden_dims), "activation": p.activation,
                   "obs_normalization": p.obs_normalization,
                   "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_noise_std}},
-        "critic": {"class_name": "MLPModel", "hidden_dims": list(p.critic_hidden_dims), "activation": p.activation,
+        "critic": {**model, "hidden_dims": list(p.critic_hidden_dims), "activation": p.activation,
                    "obs_normalization": p.obs_normalization},
     }
 

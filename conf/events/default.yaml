@@ -1,5 +1,6 @@
 # Reset samplers of training episodes, functions of robonaldo/events.py. An evaluation regime (conf/regime)
 # replaces some of them with its own.
+name: default
 start_frame: {fn: sampled_start_frame}        # motion.sampling: adaptive | uniform | start
 # Reference-state initialisation with BeyondMimic's noise (the paper follows BeyondMimic for Stage 1).
 robot_state:

@@ -2,6 +2,7 @@
 # + 5x(3+3) = 547; the privileged critic adds noise-free extras, 760 in all. Each key is a function of
 # robonaldo/observations.py. noise: uniform bound of the actor's noise, drawn once per sample (a history keeps
 # its noisy samples); the paper gives none, these are the official code's (its section 3).
+name: default
 history: 5
 actor_dim: 547
 critic_dim: 760

@@ -3,6 +3,7 @@
 # Effective weight = weight x the stage's group weight (conf/stage) x stage.reward_scales[term] (x dt).
 # sigma: base std sigma_0, divided by stage.sigma_alpha. A term whose effective weight is 0 is not evaluated.
 # scale_by_dt: every term is multiplied by the control step (0.02 s), as in Isaac Lab / mjlab.
+name: default
 scale_by_dt: true
 motion:
   motion_anchor_pos:    {weight: 0.1, sigma: 0.3}
