@@ -154,6 +154,12 @@ class SoccerEnv:
         self._read_state()
         self._reset(self.all_ids)
         self._plan()
+        self.amp = cfg.method.amp   # AMP's Phi (robonaldo.amp): the "amp" observation group and extras["amp_next"]
+        if self.amp is not None:
+            from robonaldo.amp import check_features
+
+            check_features(self.amp.features)
+            self.amp_key = lay.tracked_indices(self.amp.key_bodies)
         self.observations = ObservationManager(self, cfg.observation)
         self.actor_layout, self.critic_layout = self.observations.actor_layout, self.observations.critic_layout
         self._obs = self._compute_obs(torch.ones(n, dtype=torch.bool, device=self.device))
@@ -231,6 +237,7 @@ class SoccerEnv:
         self.backend.step(self.ctrl)
         self.stalled = (self.backend.time - t_before).to(self.device) < 0.5 * self.step_dt
         self._read_state()
+        amp_next = self.amp_features() if self.amp is not None else None   # Phi(s'), before any reset
         self._update_feet_contact()
         self.episode_length_buf += 1
         self._update_reference()
@@ -258,6 +265,8 @@ class SoccerEnv:
         self.events.interval(self)
         dones = self.terminated | time_out
         self.extras = {"time_outs": time_out, "log": {"/Metrics/instabilities_total": self.instabilities}}
+        if amp_next is not None:
+            self.extras["amp_next"] = amp_next
         done_ids = dones.nonzero().flatten()  # the step's one host sync: which worlds to reset
         if done_ids.numel():
             if self.evaluation:
@@ -341,7 +350,30 @@ class SoccerEnv:
     def _compute_obs(self, reset: torch.Tensor) -> TensorDict:
         self.observations.push(reset)
         actor, critic = self.observations.compute()
-        return TensorDict({"actor": actor, "critic": critic}, batch_size=[self.num_envs], device=self.device)
+        groups = {"actor": actor, "critic": critic}
+        if self.amp is not None:
+            groups["amp"] = self.amp_features()
+        return TensorDict(groups, batch_size=[self.num_envs], device=self.device)
+
+    def amp_features(self) -> torch.Tensor:
+        """AMP's Phi of the robot's current state [N, D] (``method.amp.features``)."""
+        from robonaldo.amp import KinematicState, features
+
+        r = self.robot
+        state = KinematicState(self.joint_pos, self.joint_vel, r.body_pos_w, r.body_quat_w, r.body_lin_vel_w,
+                               r.body_ang_vel_w)
+        return features(state, self.amp.features, self.root_idx, self.amp_key)
+
+    def amp_reference(self) -> torch.Tensor:
+        """AMP's Phi of every reference frame in order [F, D]: the reference kick's transitions are consecutive
+        frames at the control step."""
+        from robonaldo.amp import KinematicState, features
+
+        lib = self.motion
+        f = torch.arange(lib.num_frames, device=self.device)
+        state = KinematicState(lib.joint_pos(f), lib.joint_vel(f), lib.body_pos_w(f), lib.body_quat_w(f),
+                               lib.body_lin_vel_w(f), lib.body_ang_vel_w(f))
+        return features(state, self.amp.features, self.root_idx, self.amp_key)
 
     def active_terms(self) -> dict:
         """The run's active term tables with effective weights (written beside every training run)."""

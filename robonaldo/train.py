@@ -34,10 +34,18 @@ def train_cfg_dict(cfg: Config) -> dict:
     model = {"class_name": "MLPModel"} if p.rnn is None else {
         "class_name": "RNNModel", "rnn_type": p.rnn.type, "rnn_hidden_dim": p.rnn.hidden_dim,
         "rnn_num_layers": p.rnn.num_layers}
+    algorithm = {"class_name": "PPO"}
+    if cfg.method.amp is not None:   # AMP on rsl-rl's PPO (robonaldo.amp); its style reward is x dt as the task's
+        a = cfg.method.amp
+        algorithm = {"class_name": "robonaldo.amp:AMPPPO", "amp_cfg": {
+            "task_weight": a.task_weight, "style_weight": a.style_weight, "grad_penalty": a.grad_penalty,
+            "hidden_dims": list(a.hidden_dims), "learning_rate": a.learning_rate, "weight_decay": a.weight_decay,
+            "replay_size": a.replay_size, "obs_normalization": a.obs_normalization,
+            "reward_dt": cfg.sim.timestep * cfg.sim.decimation if cfg.reward.scale_by_dt else 1.0}}
     return {
         "num_steps_per_env": p.num_steps_per_env, "save_interval": cfg.train.save_interval,
         "obs_groups": {"actor": ["actor"], "critic": ["critic"]}, "logger": logger, "check_for_nan": True,
-        "algorithm": {"class_name": "PPO", "clip_param": p.clip_param, "entropy_coef": p.entropy_coef,
+        "algorithm": {**algorithm, "clip_param": p.clip_param, "entropy_coef": p.entropy_coef,
                       "value_loss_coef": p.value_loss_coef, "use_clipped_value_loss": p.use_clipped_value_loss,
                       "num_learning_epochs": p.num_learning_epochs, "num_mini_batches": p.num_mini_batches,
                       "learning_rate": p.learning_rate, "schedule": p.schedule, "desired_kl": p.desired_kl,

@@ -1,0 +1,29 @@
+# @package _global_
+# Paper Table "Simulation results and ablations", AMP rows: adversarial motion priors (Peng et al. 2021;
+# baselines.md sections 4.1 and 5b) on RoboNaldo's environment: the task and regularisation rewards (the stage's
+# w_task, w_reg) mixed with a style reward from a discriminator on transitions of the same reference kick; no
+# tracking reward and no reference input, from the default pose and a random policy (`stage.init_from_stage=null`),
+# RoboNaldo's PPO settings. No Stage-3 interface.
+defaults:
+  - /method/robonaldo@method
+  - override /observation: no_reference
+  - override /events: default_pose
+  - _self_
+method:
+  name: amp
+  use_reference: false
+  removes: [planner]
+  groups: {observation: no_reference, events: default_pose}
+  amp:
+    # Phi(s) for the G1 (baselines.md 4.1): joints (29 + 29), root velocities in the root frame (3 + 3), root tilt
+    # (3), root height (1), ankle and wrist positions in the heading frame (12): 80 dims per state
+    features: [joint_pos, joint_vel, base_lin_vel_b, base_ang_vel_b, projected_gravity, root_height, key_body_pos_h]
+    key_bodies: [left_ankle_roll_link, right_ankle_roll_link, left_wrist_yaw_link, right_wrist_yaw_link]
+    task_weight: 0.5          # w_G (Peng et al.: w_G = w_S = 0.5)
+    style_weight: 0.5         # w_S
+    grad_penalty: 10.0        # w_gp, on reference samples
+    hidden_dims: [1024, 512]  # ReLU
+    learning_rate: 1.0e-4     # the discriminator's own Adam
+    weight_decay: 1.0e-4
+    replay_size: 1000000      # policy transitions
+    obs_normalization: true
