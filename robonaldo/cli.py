@@ -118,6 +118,41 @@ def report(results: Annotated[list[str], typer.Argument(help="Eval run/sweep dir
     typer.echo(f"wrote {out}/table1.tex, report.tex, paper_comparison.csv, {len(result['figures'])} heatmap files")
 
 
+REPRODUCE_KEYS = {"table": "main", "rows": None, "seeds": "3", "launcher": "joblib", "out": None, "bench": None}
+
+
+@app.command(context_settings=HYDRA_STYLE)
+def reproduce(ctx: typer.Context,
+              dry_run: Annotated[bool, typer.Option("--dry-run", help="Print the job graph and exit.")] = False):
+    """Train, evaluate and report every Table-1 row: table=main [rows=a,b] [seeds=3] [launcher=joblib|basic|
+    submitit_local|submitit_slurm] [out=DIR] [bench=bench.json] [OVERRIDES for every job, e.g. train=quick]. Finished
+    jobs are skipped by lineage, so a killed reproduce continues; --dry-run prints the jobs, their env steps and an
+    estimated time at the bench's measured throughput."""
+    from robonaldo.compose import ConfigError
+    from robonaldo.reproduce import ReproduceError, bench_throughput, describe, make_plan, run
+
+    opts, overrides = dict(REPRODUCE_KEYS), []
+    for a in ctx.args:
+        key, sep, value = a.partition("=")
+        (opts.__setitem__(key, value) if sep and key in REPRODUCE_KEYS else overrides.append(a))
+    try:
+        seeds = int(opts["seeds"])
+    except ValueError:
+        fail("reproduce", f"seeds={opts['seeds']}: a number of training seeds", code=2)
+    out = Path(opts["out"] or f"outputs/reproduce/{opts['table']}")
+    try:
+        plan = make_plan(opts["table"], opts["rows"].split(",") if opts["rows"] else None, seeds, overrides)
+        if dry_run:
+            from robonaldo.compose import compose_config
+
+            root = Path(compose_config(overrides).train.runs_root)
+            typer.echo(describe(plan, bench_throughput(Path(opts["bench"]) if opts["bench"] else None), root, out))
+            return
+        run(plan, out, opts["launcher"])
+    except (ReproduceError, ConfigError) as e:
+        fail("reproduce", e)
+
+
 @app.command()
 def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: train.runs_root, outputs/train).")] = None,
          as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):

@@ -347,6 +347,7 @@ class ChainStepCfg:
     stage: int = MISSING
     method: str = MISSING
     ablation: str = MISSING
+    budget: int = 1        # train.max_iterations x budget: a one-step baseline gets the stages' budget it replaces
 
 
 @dataclass

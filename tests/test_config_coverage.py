@@ -134,19 +134,31 @@ def build_and_step(cfg, seen: set) -> None:
     train_cfg_dict(track(cfg, "", seen))
 
 
+def owner_of(group: str, option: str) -> list[str]:
+    """A term table that a method or an ablation selects (``groups``) is built with it (the tables must agree)."""
+    from robonaldo.compose import compose_config
+
+    for owner in ("method", "ablation"):
+        for g, o in group_options():
+            if g == owner and compose_config([f"{g}={o}"]).__getattribute__(g).groups.get(group) == option:
+                return [f"{g}={o}"]
+    return []
+
+
 @pytest.mark.parametrize("group,option", group_options())
 def test_every_group_option_builds_and_every_key_is_read(group, option):
     from robonaldo.compose import compose_config
 
-    # a controller drives Stage 3's interface: build it there
-    cfg = compose_config([f"{group}={option}"] + (["stage=3"] if group == "controller" else []))
+    # a controller drives Stage 3's interface: build it there; a baseline's table with its method or ablation
+    extra = (["stage=3"] if group == "controller" else []) + owner_of(group, option)
+    cfg = compose_config([f"{group}={option}"] + extra)
     if cfg.stage.id not in cfg.ablation.stages:   # an ablation of another stage: refused by name, then built there
         from robonaldo.env import SoccerEnv
         from robonaldo.features import InvalidCombination
 
-        with pytest.raises(InvalidCombination, match=f"ablation={option} applies to stage"):
+        with pytest.raises(InvalidCombination, match=f"ablation={cfg.ablation.name} applies to stage"):
             SoccerEnv(cfg, num_envs=1)
-        cfg = compose_config([f"{group}={option}", f"stage={cfg.ablation.stages[0]}"])
+        cfg = compose_config([f"{group}={option}", f"stage={cfg.ablation.stages[0]}"] + extra)
     if group == "motion" and not motion_available(cfg):
         pytest.skip(f"motion={option} needs `robonaldo motion fetch` (not in this cache)")
     seen: set = interpolated()
@@ -182,7 +194,8 @@ def test_every_experiment_row_builds_its_last_stage_or_is_refused_by_name(row):
             build_and_step(cfg, seen)
         assert all(m in str(e.value) for m in missing)
         return
-    cfg = compose_config([f"experiment={row}", f"stage={last.stage}", f"ablation={last.ablation}"])
+    cfg = compose_config([f"experiment={row}", f"stage={last.stage}", f"method={last.method}",
+                          f"ablation={last.ablation}"])
     build_and_step(cfg, seen)
     unread = unread_keys(cfg, seen)
     assert not unread, f"experiment={row}: config keys that nothing reads: {unread}"
@@ -194,7 +207,8 @@ def test_an_experiment_the_config_does_not_carry_is_refused(cfg):
 
     with pytest.raises(NotImplementedFeature, match="experiment=stage0_to_2 is S2, but this config is stage 1"):
         SoccerEnv(compose_config(["experiment=stage0_to_2", "stage=1"]), num_envs=1)
-    with pytest.raises(NotImplementedFeature, match="experiment=amp_free_kick needs method amp"):
+    with pytest.raises(NotImplementedFeature, match="experiment=amp_free_kick is S2 \\(amp\\), but this config is stage 2 "
+                                                    "with method robonaldo"):
         SoccerEnv(compose_config(["experiment=amp_free_kick", "stage=2"]), num_envs=1)
 
 
@@ -204,6 +218,12 @@ def test_a_configured_but_unbuilt_feature_is_refused_by_name(cfg):
     off = dataclasses.replace(cfg, stage=dataclasses.replace(cfg.stage, id=4))
     with pytest.raises(NotImplementedFeature, match=r"stage=4 \(implemented: \[1, 2, 3\]\)"):
         SoccerEnv(off, num_envs=1)
+    off = dataclasses.replace(cfg, method=dataclasses.replace(cfg.method, name="dagger"))
+    with pytest.raises(NotImplementedFeature, match=r"method=dagger \(implemented: \['amp', 'paid', 'ppo', 'robonaldo'\]\)"):
+        SoccerEnv(off, num_envs=1)
+    # a method without the reference whose table still shows it is refused, never run with the reference in view
+    from robonaldo.features import InvalidCombination
+
     no_ref = dataclasses.replace(cfg, method=dataclasses.replace(cfg.method, use_reference=False))
-    with pytest.raises(NotImplementedFeature, match="method.use_reference=false"):
+    with pytest.raises(InvalidCombination, match="use_reference=false.*shows .*ref_joint_pos"):
         SoccerEnv(no_ref, num_envs=1)

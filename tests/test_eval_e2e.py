@@ -125,7 +125,7 @@ def test_eval_errors(workdir, monkeypatch):
     r = runner.invoke(app, ["eval", "experiment=stage3_moving"])
     assert r.exit_code == 1 and "trained as S1 -> S2 -> S3; none under" in r.output
     r = runner.invoke(app, ["eval", "experiment=amp_free_kick"])
-    assert r.exit_code == 1 and "needs method amp, which is not implemented yet" in r.output
+    assert r.exit_code == 1 and "trained as S2 (amp); none under" in r.output
     r = runner.invoke(app, ["eval", "experiment=stage2_free_kick", "regime=moving"])
     assert r.exit_code == 1 and "is evaluated in regime free_kick" in r.output
     r = runner.invoke(app, ["eval", "checkpoint=/nope.pt"])

@@ -73,10 +73,10 @@ def test_registry_has_the_papers_17_rows_in_order_as_chains():
     assert chain_key(by["stage0_to_2"].chain) == ((2, "robonaldo", "none"),)  # Stage 2 from a random policy
     assert chain_key(by["stage1_to_3"].chain) == ((1, "robonaldo", "none"), (3, "robonaldo", "none"))
     assert chain_key(by["hdmi_reward"].chain)[-1] == (2, "robonaldo", "hdmi_reward")
-    # derived from the code's registry, not flags in conf: stages 1-3 of robonaldo and the Stage-3 ablations
-    assert sorted(r.row for r in reg if is_implemented(r)) == [
-        "no_adaptive_sampling", "no_stabilization", "stage0_to_2", "stage1_free_kick", "stage1_to_3", "stage2_free_kick",
-        "stage2_to_3_no_planner", "stage2_zero_shot_moving", "stage3_free_kick", "stage3_moving"]
+    # derived from the code's registry, not flags in conf: since the baselines landed, every row
+    assert [r.row for r in reg if not is_implemented(r)] == []
+    assert chain_key(by["ppo_free_kick"].chain) == ((2, "ppo", "none"),) and by["ppo_free_kick"].chain[0].budget == 2
+    assert chain_key(by["paid_moving"].chain) == ((1, "paid", "none"), (3, "paid", "none"))
 
 
 def test_results_are_placed_by_lineage_and_regime(tmp_path):

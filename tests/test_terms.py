@@ -79,6 +79,9 @@ def test_motion_body_pos_is_the_mean_over_bodies_of_the_relative_reference():
              body_pos_w=t([[[9.0, 9.0, 9.0], [9.0, 9.0, 9.0]]]))  # the absolute reference must not be used
     env = NS(ref=ref, robot=robot)
     close(rewards.motion_body_pos(env, sigma=0.3), [math.exp(-0.025 / 0.09)])
+    # PAiD's subsets: body 1 alone -> 0.04
+    env.layout = NS(tracked_indices=lambda names: [["b0", "b1"].index(n) for n in names])
+    close(rewards.motion_body_pos(env, sigma=0.3, bodies=["b1"]), [math.exp(-0.04 / 0.09)])
 
 
 def test_motion_body_ori_is_the_mean_squared_angle_against_the_relative_reference():
@@ -220,6 +223,10 @@ def test_alive():
 def test_action_rate():
     env = NS(actions=t([[1.0, 2.0, 0.0]]), prev_actions=t([[0.5, 2.5, 0.0]]))
     close(rewards.action_rate(env), [0.5])
+    # PAiD's variants: the named joints only (0.25), and the clamp (0.5 -> 0.3)
+    env.scene = NS(joint_names=["a_joint", "b_joint", "c_joint"])
+    close(rewards.action_rate(env, joints=["a_joint", "c_joint"]), [0.25])
+    close(rewards.action_rate(env, max_value=0.3), [0.3])
 
 
 def test_action_smoothness():
@@ -541,16 +548,104 @@ def test_bind_rejects_wrong_parameters_naming_what_the_term_takes():
     close(fn(env), [0.8])
 
 
+# -- PAiD's Stage-II terms and HDMI's interaction term (baselines.md sections 2.2 and 3) -----------------------------
+
+def test_flat_orientation_l2_is_the_squared_tilt_of_gravity_in_the_root_frame():
+    # root pitched 30 deg about y: gravity in the root frame (sin 30 ... ) -> xy^2 = sin^2(30) = 0.25; upright: 0
+    robot = bodies([[[0.0, 0.0, 0.8]], [[0.0, 0.0, 0.8]]], quat=[[q_axis("y", 30)], [q_axis("z", 70)]])
+    env = NS(robot=robot, root_idx=0, gravity_dir=t([0.0, 0.0, -1.0]))
+    close(rewards.flat_orientation_l2(env), [0.25, 0.0], atol=1e-6)
+
+
+def test_feet_separation_is_one_beyond_the_minimum_and_a_gaussian_below():
+    # feet 0.3 m apart -> 1; 0.12 m -> exp(-(0.5 - 1)^2 / 0.5^2) = exp(-1); the height difference is ignored
+    robot = bodies([[[0.0, 0.15, 0.0], [0.0, -0.15, 0.0]], [[0.0, 0.06, 0.0], [0.0, -0.06, 0.4]]])
+    env = NS(robot=robot, feet_idx=[0, 1])
+    close(rewards.feet_separation(env, min_distance=0.24, sigma=0.5), [1.0, math.exp(-1.0)])
+
+
+def _soccer(contacted, contact_step, ball_at_contact=None, anchor_at_contact=None, kick_force=None):
+    n = len(contacted)
+    return NS(contacted=t(contacted, torch.bool), contact_step=t(contact_step, torch.long),
+              ball_at_contact=t(ball_at_contact or [[0.0, 0.0, 0.0]] * n),
+              anchor_at_contact=t(anchor_at_contact or [[0.0, 0.0, 0.0]] * n),
+              kick_force=t(kick_force or [0.0] * n))
+
+
+def test_target_point_proximity_is_frozen_at_the_first_contact():
+    # world 0, no contact: anchor-ball 2 m (xy) -> exp(-4 / 16); world 1: contacted when 1 m apart -> exp(-1 / 16)
+    # although the anchor is now 3 m away
+    robot = NS(anchor_pos_w=t([[0.0, 0.0, 0.8], [3.0, 0.0, 0.8]]))
+    env = NS(robot=robot, ball_pos=t([[2.0, 0.0, 0.1], [0.0, 0.0, 0.1]]),
+             soccer=_soccer([False, True], [-1, 3], ball_at_contact=[[0, 0, 0], [1.0, 0.0, 0.1]],
+                            anchor_at_contact=[[0, 0, 0], [0.0, 0.0, 0.8]]))
+    close(rewards.target_point_proximity(env, sigma=4.0), [math.exp(-4 / 16), math.exp(-1 / 16)])
+
+
+def test_target_point_contact_and_sideways_kick_pay_once_at_the_first_contact():
+    # step 7: world 0 touched now, world 1 touched at step 5, world 2 never. Foot yawed 90 deg: its +y is world -x;
+    # world 0's foot moves along (-1, 1)/sqrt2 -> cos 45 deg
+    q = q_axis("z", 90)
+    robot = bodies([[[0.0, 0.0, 0.0]]] * 3, quat=[[q]] * 3)
+    env = NS(robot=robot, kick_idx=0, kick_foot_vel=t([[-1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]),
+             episode_length_buf=t([7, 7, 7], torch.long), soccer=_soccer([True, True, False], [7, 5, -1]))
+    close(rewards.target_point_contact(env), [1.0, 0.0, 0.0])
+    close(rewards.sideways_kick(env, axis=[0.0, 1.0, 0.0]), [math.cos(math.radians(45)), 0.0, 0.0], atol=1e-6)
+
+
+def test_ball_direction_and_speed_terms_last_steps_control_steps_after_contact():
+    # contact at step 10 with the ball at the origin, target along +x. Step 14 (5-step window: 10..14):
+    # world 0: ball moves at 60 deg off the aim, 2 m/s -> exp(-(pi/3)^2 / 0.8^2), 1 - exp(-4 / 1.44)
+    # world 1: contacted at step 9 -> out of the window at step 14 -> 0
+    c60, s60 = math.cos(math.radians(60)), math.sin(math.radians(60))
+    env = NS(target_pos=t([[5.0, 0.0, 0.5]] * 2), ball_vel=t([[2 * c60, 2 * s60, 3.0]] * 2),
+             episode_length_buf=t([14, 14], torch.long), soccer=_soccer([True, True], [10, 9]))
+    close(rewards.ball_velocity_direction_alignment(env, sigma=0.8, steps=5),
+          [math.exp(-(math.pi / 3) ** 2 / 0.64), 0.0], atol=1e-5)
+    close(rewards.ball_speed_reward(env, sigma=1.2, steps=5), [1 - math.exp(-4 / 1.44), 0.0], atol=1e-6)
+
+
+def test_eef_contact_exp_against_a_hand_computed_contact_window():
+    # strike frame 100, window +-3: frames 97 and 103 are inside, 96 and 104 outside (-> 1 whatever the state).
+    # Ball at the origin, target along +x: p_tgt = (-0.115, 0, 0). Foot (no rotation) at (-0.365, 0, 0) + offset
+    # (0.05, 0, 0) -> 0.2 m from p_tgt; tol 0.05 -> e = 0.15. Force 4 N < F_th 10 -> g = -6.
+    # inside: 5 exp(-0.15 / 0.3) exp(-6 / 40); world 3 (inside, 25 N, foot on p_tgt - offset): 5 exp(0) exp(0) = 5
+    n = 5
+    robot = bodies([[[0.0, 0.0, 0.0]]] * n)
+    foot = [[-0.365, 0.0, 0.0]] * 3 + [[-0.165, 0.0, 0.0], [-0.365, 0.0, 0.0]]
+    env = NS(robot=robot, kick_idx=0, kick_foot_pos=t(foot), ball_pos=t([[0.0, 0.0, 0.0]] * n), ball_radius=R_BALL,
+             target_pos=t([[5.0, 0.0, 0.0]] * n), frame=t([97, 103, 96, 100, 104], torch.long),
+             motion=NS(strike_frame=100), soccer=_soccer([False] * n, [-1] * n, kick_force=[4.0, 4.0, 4.0, 25.0, 4.0]))
+    inside = 5 * math.exp(-0.15 / 0.3) * math.exp(-6 / 40)
+    r = rewards.eef_contact_exp(env, sigma_p=0.3, sigma_f=40.0, f_thresh=10.0, gain=5.0, tol=0.05, window=3,
+                                offset=[0.05, 0.0, 0.0])
+    close(r, [inside, inside, 1.0, 5.0, 1.0], atol=1e-5)
+    # a motion without a strike frame has no contact window: 1 everywhere
+    env.motion = NS(strike_frame=-1)
+    close(rewards.eef_contact_exp(env, 0.3, 40.0, 10.0, 5.0, 0.05, 3, [0.05, 0.0, 0.0]), [1.0] * n)
+
+
+def test_projected_gravity_and_reference_anchor_angular_velocity_in_their_frames():
+    # root yawed 90 deg: gravity stays (0, 0, -1); reference anchor yawed 90 deg spinning about world x -> its -y
+    robot = bodies([[[0.0, 0.0, 0.8]]], quat=[[q_axis("z", 90)]])
+    ref = bodies([[[0.0, 0.0, 0.8]]], quat=[[q_axis("z", 90)]], ang=[[[2.0, 0.0, 0.0]]])
+    env = NS(robot=robot, ref=ref, root_idx=0, anchor_idx=0, gravity_dir=t([0.0, 0.0, -1.0]))
+    close(observations.projected_gravity(env), [[0.0, 0.0, -1.0]], atol=1e-6)
+    close(observations.ref_anchor_ang_vel_b(env), [[0.0, -2.0, 0.0]], atol=1e-6)
+
+
 TESTED = {
     rewards: {"motion_anchor_pos", "motion_anchor_ori", "motion_body_pos", "motion_body_ori", "motion_body_lin_vel",
               "motion_body_ang_vel", "motion_feet_lin_vel", "error_ball_to_target", "predicted_error_ball_to_target",
               "goal_reward_burst", "robot_ball_contact", "contact_orientation", "ankle_ball_distance",
               "torso_ball_distance", "ball_velocity", "alive", "action_rate", "action_smoothness", "feet_slip",
               "no_fly", "joint_velocity", "joint_torque", "joint_limit", "undesired_contacts", "feet_contact_time",
-              "proximity_relaxation", "kick_ankle_ball_distance", "velocity_tracking", "feet_air_time"},
+              "proximity_relaxation", "kick_ankle_ball_distance", "velocity_tracking", "feet_air_time",
+              "flat_orientation_l2", "feet_separation", "target_point_proximity", "target_point_contact",
+              "sideways_kick", "ball_velocity_direction_alignment", "ball_speed_reward", "eef_contact_exp"},
     observations: {"ref_joint_pos", "ref_joint_vel", "anchor_pos_b", "anchor_ori_b", "base_ang_vel", "joint_pos_rel",
                    "joint_vel", "last_action", "ball_pos_b", "target_pos_b", "body_pos_b", "body_ori_b",
-                   "body_lin_vel_b", "body_ang_vel_b", "base_lin_vel"},
+                   "body_lin_vel_b", "body_ang_vel_b", "base_lin_vel", "projected_gravity", "ref_anchor_ang_vel_b"},
     terminations: {"anchor_height", "anchor_orientation", "end_effector_height", "instability"},
 }
 
@@ -561,7 +656,7 @@ def test_every_term_has_a_hand_computed_test(module):
     assert terms - TESTED[module] == set(), f"terms without a hand-computed test in {__file__}"
     assert TESTED[module] - terms == set(), "tested terms that no longer exist"
     if module is rewards:
-        assert len(terms) == 29
+        assert len(terms) == 37
 
 
 # -- Stage 3: proximity relaxation and the locomotion terms ----------------------------------------------------------
