@@ -2,9 +2,9 @@
 
 The plan is data from the rows (``conf/experiment/``): one train job per (seed, chain prefix), so rows that share
 a parent share its run (one Stage 1 per seed for every row that starts with it); one eval job per (row, seed); one
-report. Levels run in order (train depth 1, 2, 3, then the evals); each level is one Hydra multirun whose jobs are
-listed by the ``plan`` sweeper (``hydra_plugins.robonaldo_plan_sweeper``) and run by Hydra's launcher (joblib
-locally, submitit locally or on SLURM). Finished jobs are found by lineage, never by file times: a train job is
+report. Levels run in order (train depth 1, 2, 3, then the evals); each level is one Hydra multirun over its jobs,
+each written as a config of a ``plan`` group (``+plan=job0,job1,...``), run by Hydra's launcher (joblib locally,
+submitit locally or on SLURM). Finished jobs are found by lineage, never by file times: a train job is
 done when the one training of its chain, seed, motion and train.experiment has reached its iterations (an
 unfinished one is resumed), an eval job when an eval of that exact checkpoint, regime, seed and size exists, so
 a killed reproduce continues where it stopped.
@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Optional
 
 from robonaldo import jsonio, runs
-from robonaldo.compose import compose_config, config_groups, quote_numeric_group_choices
+from robonaldo.compose import compose_config, config_groups
 from robonaldo.experiments import chain_key, describe_chain, missing_features, table_rows
 
 TABLES = {"main": "Table 1, \"Simulation results and ablations\" (conf/experiment/)"}
@@ -252,17 +252,46 @@ def _stamp() -> str:
     return datetime.datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
 
 
+def job_file(overrides: list[str]) -> str:
+    """One job as a Hydra config (``# @package _global_``): group choices as defaults-list overrides, values
+    merged last (a later value of a key wins)."""
+    import yaml
+
+    groups, values = [], {}
+    for o in overrides:
+        key, _, value = o.partition("=")
+        key = key.lstrip("+~")
+        if key in config_groups():
+            groups.append({f"override /{key}": value})
+            continue
+        node, *path = key.split(".")
+        d = values
+        for part in [node, *path][:-1]:
+            d = d.setdefault(part, {})
+        d[([node, *path])[-1]] = yaml.safe_load(value) if value != "" else ""
+    return "# @package _global_\n" + yaml.safe_dump({"defaults": [*groups, "_self_"], **values}, sort_keys=False)
+
+
 def launch(command: str, jobs: list[list[str]], common: list[str], launcher: str, out: Path, extra: list[str]) -> None:
-    """One Hydra multirun of ``robonaldo <command>``: the ``plan`` sweeper lists ``jobs``, ``launcher`` runs them."""
-    groups = config_groups()
-    jobs_file = out / "jobs" / f"{command}-{_stamp()}.json"
-    jsonio.write(jobs_file, [quote_numeric_group_choices(j, groups) for j in jobs])
-    argv = [sys.executable, "-m", "robonaldo.cli", command, "-m", "hydra/sweeper=plan",
-            f"hydra.sweeper.jobs={jobs_file.resolve()}", f"hydra/launcher={LAUNCHERS[launcher]}", *extra, *common]
-    print(f"launching {len(jobs)} {command} job(s): {' '.join(argv[3:])}", flush=True)
+    """One Hydra multirun of ``robonaldo <command>``: each job is a config of the ``plan`` group in a search-path
+    dir (the plan's overrides, then the job's), swept by Hydra's basic sweeper (``+plan=job0,job1,...``) and run by
+    ``launcher``. Hydra's own overrides (``hydra.*``, e.g. a SLURM partition) stay on the command line."""
+    level = out / "jobs" / f"{command}-{_stamp()}"
+    (level / "plan").mkdir(parents=True, exist_ok=True)
+    names = []
+    for i, job in enumerate(jobs):
+        name = f"job{i}"
+        own = [o for o in common if not o.startswith("hydra")] + job
+        jsonio.write_text(level / "plan" / f"{name}.yaml", job_file(own))
+        names.append(name)
+    hydra_common = [o for o in common if o.startswith("hydra")]
+    argv = [sys.executable, "-m", "robonaldo.cli", command, "-m", f"hydra.searchpath=[file://{level.resolve()}]",
+            f"+plan={','.join(names)}", f"hydra/launcher={LAUNCHERS[launcher]}", *extra, *hydra_common]
+    print(f"launching {len(jobs)} {command} job(s) ({level / 'plan'}): {' '.join(argv[3:])}", flush=True)
     rc = subprocess.run(argv).returncode
     if rc != 0:
-        raise ReproduceError(f"robonaldo {command} exited {rc} (jobs in {jobs_file}); run reproduce again to continue")
+        raise ReproduceError(f"robonaldo {command} exited {rc} (jobs in {level / 'plan'}); run reproduce again to "
+                             "continue")
 
 
 def run(plan: Plan, out: Path, launcher: str = "joblib") -> dict:

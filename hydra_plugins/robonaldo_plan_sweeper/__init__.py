@@ -1,1 +1,0 @@
-"""A Hydra sweeper that launches a given list of jobs, each with its own overrides (``robonaldo reproduce``)."""
