@@ -145,7 +145,9 @@ def reproduce(ctx: typer.Context,
         if dry_run:
             from robonaldo.compose import compose_config
 
-            root = Path(compose_config(overrides).train.runs_root)
+            from robonaldo.reproduce import config_overrides
+
+            root = Path(compose_config(config_overrides(overrides)).train.runs_root)
             typer.echo(describe(plan, bench_throughput(Path(opts["bench"]) if opts["bench"] else None), root, out))
             return
         run(plan, out, opts["launcher"])

@@ -119,10 +119,18 @@ def make_plan(table: str = "main", rows: Optional[list[str]] = None, seeds: int 
 
 # --- what each job costs ----------------------------------------------------------------------------------------
 
+def config_overrides(overrides: list[str]) -> list[str]:
+    """The overrides of the run's config (Hydra's own, ``hydra.*``, go to the launcher)."""
+    return [o for o in overrides if not o.startswith("hydra")]
+
+
 def job_config(plan: Plan, job: TrainJob):
     """The job's config: the plan's overrides, the job's, and its budget in iterations."""
-    cfg = compose_config([*plan.overrides, *job.overrides()])
-    return compose_config([*plan.overrides, *job.overrides(), f"train.max_iterations={cfg.train.max_iterations * job.budget}"])
+    import dataclasses
+
+    cfg = compose_config([*config_overrides(plan.overrides), *job.overrides()])
+    return dataclasses.replace(cfg, train=dataclasses.replace(cfg.train,
+                                                              max_iterations=cfg.train.max_iterations * job.budget))
 
 
 def train_env_steps(cfg) -> int:
@@ -195,7 +203,7 @@ def describe(plan: Plan, throughput: Optional[dict], root: Optional[Path] = None
                          f"{cfg.train.max_iterations} it x {cfg.env.num_envs} worlds x {cfg.method.ppo.num_steps_per_env}"
                          f" = {n:,} env steps, ~{_duration(secs)}{state} | rows: {', '.join(job.rows) or '-'}")
     lines.append(f"level {len(plan.levels()) + 1}: eval, {len(plan.evals)} jobs")
-    ecfg = compose_config(plan.overrides)
+    ecfg = compose_config(config_overrides(plan.overrides))
     for e in plan.evals:
         n = eval_env_steps(ecfg)
         secs = n / throughput["eval"] if throughput else None
@@ -298,7 +306,7 @@ def run(plan: Plan, out: Path, launcher: str = "joblib") -> dict:
     """Train every level, evaluate every row and seed, and report; skips what lineage says is done."""
     if launcher not in LAUNCHERS:
         raise ReproduceError(f"launcher={launcher}: valid: {sorted(LAUNCHERS)}")
-    base = compose_config(plan.overrides)
+    base = compose_config(config_overrides(plan.overrides))
     root = Path(base.train.runs_root)
     out.mkdir(parents=True, exist_ok=True)
     configs: dict = {}
