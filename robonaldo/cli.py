@@ -128,8 +128,8 @@ def reproduce(ctx: typer.Context,
     submitit_local|submitit_slurm] [out=DIR] [bench=bench.json] [OVERRIDES for every job, e.g. train=quick]. Finished
     jobs are skipped by lineage, so a killed reproduce continues; --dry-run prints the jobs, their env steps and an
     estimated time at the bench's measured throughput."""
-    from robonaldo.compose import ConfigError
-    from robonaldo.reproduce import ReproduceError, bench_throughput, describe, make_plan, run
+    from robonaldo.compose import ConfigError, compose_config
+    from robonaldo.reproduce import ReproduceError, bench_throughput, config_overrides, describe, make_plan, run
 
     opts, overrides = dict(REPRODUCE_KEYS), []
     for a in ctx.args:
@@ -141,12 +141,9 @@ def reproduce(ctx: typer.Context,
         fail("reproduce", f"seeds={opts['seeds']}: a number of training seeds", code=2)
     out = Path(opts["out"] or f"outputs/reproduce/{opts['table']}")
     try:
-        plan = make_plan(opts["table"], opts["rows"].split(",") if opts["rows"] else None, seeds, overrides)
+        plan = make_plan(compose_config, config_groups(), opts["table"], opts["rows"].split(",") if opts["rows"] else None,
+                         seeds, overrides)
         if dry_run:
-            from robonaldo.compose import compose_config
-
-            from robonaldo.reproduce import config_overrides
-
             root = Path(compose_config(config_overrides(overrides)).train.runs_root)
             typer.echo(describe(plan, bench_throughput(Path(opts["bench"]) if opts["bench"] else None), root, out))
             return

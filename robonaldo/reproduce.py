@@ -18,10 +18,9 @@ import subprocess
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 from robonaldo import jsonio, runs
-from robonaldo.compose import compose_config, config_groups
 from robonaldo.experiments import chain_key, describe_chain, missing_features, table_rows
 
 TABLES = {"main": "Table 1, \"Simulation results and ablations\" (conf/experiment/)"}
@@ -76,15 +75,18 @@ class Plan:
     train: dict                # key -> TrainJob, in level order
     evals: list
     overrides: list            # given to every train and eval job
+    compose: Callable          # overrides -> the typed Config (the CLI layer's composition)
+    groups: set                # the config groups (a job's group choices become defaults-list overrides)
 
     def levels(self) -> list[list[TrainJob]]:
         depth = max((j.level for j in self.train.values()), default=0)
         return [[j for j in self.train.values() if j.level == d] for d in range(1, depth + 1)]
 
 
-def make_plan(table: str = "main", rows: Optional[list[str]] = None, seeds: int = 3,
+def make_plan(compose: Callable, groups: set, table: str = "main", rows: Optional[list[str]] = None, seeds: int = 3,
               overrides: Optional[list[str]] = None) -> Plan:
-    """The job graph of ``rows`` (default: every row of ``table``) over seeds 0..seeds-1."""
+    """The job graph of ``rows`` (default: every row of ``table``) over seeds 0..seeds-1; ``compose`` and ``groups``
+    come from the CLI layer (robonaldo.compose), which alone composes configs."""
     if table not in TABLES:
         raise ReproduceError(f"table={table}: known tables: {sorted(TABLES)}")
     if seeds < 1:
@@ -114,7 +116,7 @@ def make_plan(table: str = "main", rows: Optional[list[str]] = None, seeds: int 
             evals.append(EvalJob(r, registry[r].regime, seed, (seed, key)))
     ordered = dict(sorted(train.items(), key=lambda kv: (len(kv[0][1]), kv[0][0], chosen.index(kv[1].rows[0])
                                                           if kv[1].rows else 0)))
-    return Plan(table, chosen, list(range(seeds)), ordered, evals, list(overrides or []))
+    return Plan(table, chosen, list(range(seeds)), ordered, evals, list(overrides or []), compose, set(groups))
 
 
 # --- what each job costs ----------------------------------------------------------------------------------------
@@ -128,7 +130,7 @@ def job_config(plan: Plan, job: TrainJob):
     """The job's config: the plan's overrides, the job's, and its budget in iterations."""
     import dataclasses
 
-    cfg = compose_config([*config_overrides(plan.overrides), *job.overrides()])
+    cfg = plan.compose([*config_overrides(plan.overrides), *job.overrides()])
     return dataclasses.replace(cfg, train=dataclasses.replace(cfg.train,
                                                               max_iterations=cfg.train.max_iterations * job.budget))
 
@@ -203,7 +205,7 @@ def describe(plan: Plan, throughput: Optional[dict], root: Optional[Path] = None
                          f"{cfg.train.max_iterations} it x {cfg.env.num_envs} worlds x {cfg.method.ppo.num_steps_per_env}"
                          f" = {n:,} env steps, ~{_duration(secs)}{state} | rows: {', '.join(job.rows) or '-'}")
     lines.append(f"level {len(plan.levels()) + 1}: eval, {len(plan.evals)} jobs")
-    ecfg = compose_config(config_overrides(plan.overrides))
+    ecfg = plan.compose(config_overrides(plan.overrides))
     for e in plan.evals:
         n = eval_env_steps(ecfg)
         secs = n / throughput["eval"] if throughput else None
@@ -260,27 +262,27 @@ def _stamp() -> str:
     return datetime.datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
 
 
-def job_file(overrides: list[str]) -> str:
+def job_file(overrides: list[str], groups: set) -> str:
     """One job as a Hydra config (``# @package _global_``): group choices as defaults-list overrides, values
     merged last (a later value of a key wins)."""
     import yaml
 
-    groups, values = [], {}
+    choices, values = [], {}
     for o in overrides:
         key, _, value = o.partition("=")
         key = key.lstrip("+~")
-        if key in config_groups():
-            groups.append({f"override /{key}": value})
+        if key in groups:
+            choices.append({f"override /{key}": value})
             continue
         node, *path = key.split(".")
         d = values
         for part in [node, *path][:-1]:
             d = d.setdefault(part, {})
         d[([node, *path])[-1]] = yaml.safe_load(value) if value != "" else ""
-    return "# @package _global_\n" + yaml.safe_dump({"defaults": [*groups, "_self_"], **values}, sort_keys=False)
+    return "# @package _global_\n" + yaml.safe_dump({"defaults": [*choices, "_self_"], **values}, sort_keys=False)
 
 
-def launch(command: str, jobs: list[list[str]], common: list[str], launcher: str, out: Path, extra: list[str]) -> None:
+def launch(plan: Plan, command: str, jobs: list[list[str]], launcher: str, out: Path, extra: list[str]) -> None:
     """One Hydra multirun of ``robonaldo <command>``: each job is a config of the ``plan`` group in a search-path
     dir (the plan's overrides, then the job's), swept by Hydra's basic sweeper (``+plan=job0,job1,...``) and run by
     ``launcher``. Hydra's own overrides (``hydra.*``, e.g. a SLURM partition) stay on the command line."""
@@ -289,10 +291,9 @@ def launch(command: str, jobs: list[list[str]], common: list[str], launcher: str
     names = []
     for i, job in enumerate(jobs):
         name = f"job{i}"
-        own = [o for o in common if not o.startswith("hydra")] + job
-        jsonio.write_text(level / "plan" / f"{name}.yaml", job_file(own))
+        jsonio.write_text(level / "plan" / f"{name}.yaml", job_file(config_overrides(plan.overrides) + job, plan.groups))
         names.append(name)
-    hydra_common = [o for o in common if o.startswith("hydra")]
+    hydra_common = [o for o in plan.overrides if o.startswith("hydra")]
     argv = [sys.executable, "-m", "robonaldo.cli", command, "-m", f"hydra.searchpath=[file://{level.resolve()}]",
             f"+plan={','.join(names)}", f"hydra/launcher={LAUNCHERS[launcher]}", *extra, *hydra_common]
     print(f"launching {len(jobs)} {command} job(s) ({level / 'plan'}): {' '.join(argv[3:])}", flush=True)
@@ -306,7 +307,7 @@ def run(plan: Plan, out: Path, launcher: str = "joblib") -> dict:
     """Train every level, evaluate every row and seed, and report; skips what lineage says is done."""
     if launcher not in LAUNCHERS:
         raise ReproduceError(f"launcher={launcher}: valid: {sorted(LAUNCHERS)}")
-    base = compose_config(config_overrides(plan.overrides))
+    base = plan.compose(config_overrides(plan.overrides))
     root = Path(base.train.runs_root)
     out.mkdir(parents=True, exist_ok=True)
     configs: dict = {}
@@ -331,7 +332,7 @@ def run(plan: Plan, out: Path, launcher: str = "joblib") -> dict:
                 own = [*own, f"init_from={parent.id}"]
             todo.append(own)
         if todo:
-            launch("train", todo, plan.overrides, launcher, out, [])
+            launch(plan, "train", todo, launcher, out, [])
     eval_root = out / "eval"
     done_dirs = [p.parent for p in eval_root.rglob("summary.json")] if eval_root.is_dir() else []
     todo, results = [], []
@@ -348,7 +349,7 @@ def run(plan: Plan, out: Path, launcher: str = "joblib") -> dict:
             continue
         todo.append([f"experiment={e.row}", f"checkpoint={Path(ckpt).resolve()}", f"seed={e.seed}"])
     if todo:
-        launch("eval", todo, plan.overrides, launcher, out, [f"hydra.sweep.dir={(eval_root / _stamp()).resolve()}"])
+        launch(plan, "eval", todo, launcher, out, [f"hydra.sweep.dir={(eval_root / _stamp()).resolve()}"])
         done_dirs = [p.parent for p in eval_root.rglob("summary.json")]
         for e in plan.evals:
             job = plan.train[e.train]

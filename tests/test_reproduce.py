@@ -10,8 +10,12 @@ from typer.testing import CliRunner
 
 from robonaldo import runs
 from robonaldo.cli import app
-from robonaldo.compose import compose_config
-from robonaldo.reproduce import ReproduceError, TrainJob, job_file, make_plan, train_status
+from robonaldo.compose import compose_config, config_groups
+from robonaldo.reproduce import ReproduceError, TrainJob, job_file, make_plan as plan_of, train_status
+
+
+def make_plan(*args, **kwargs):
+    return plan_of(compose_config, config_groups(), *args, **kwargs)
 
 runner = CliRunner()
 S1 = (1, "robonaldo", "none")
@@ -70,7 +74,7 @@ def test_dry_run_prints_the_job_graph_with_env_steps_and_times(tmp_path, monkeyp
 
 def test_a_job_is_a_config_of_group_choices_and_values():
     text = job_file(["train=quick", "stage=2", "method=ppo", "seed=3", "stage.init_from_stage=null",
-                     "method.ppo.actor_hidden_dims=[16]", "init_from=2026-12-15/10-00-00-000000/0"])
+                     "method.ppo.actor_hidden_dims=[16]", "init_from=2026-12-15/10-00-00-000000/0"], config_groups())
     assert text.startswith("# @package _global_\n")
     cfg = yaml.safe_load(text)
     assert cfg["defaults"] == [{"override /train": "quick"}, {"override /stage": "2"}, {"override /method": "ppo"},
