@@ -48,22 +48,34 @@ def follower_overrides() -> list[str]:
 
 
 def train_cfg_dict(cfg: Config) -> dict:
-    """rsl-rl's train config of the paper's PPO settings (``method.ppo``)."""
+    """rsl-rl's train config of the method's PPO settings (``method.ppo``; AMP: ``method.amp``)."""
     p = cfg.method.ppo
     logger = {"wandb": {"class_name": "WandbLogWriter", "project_name": cfg.train.experiment},
               "tensorboard": "tensorboard", "none": "tensorboard"}[cfg.logger.value]
+    # a recurrent actor-critic (PAiD's LSTM) is rsl-rl's RNNModel: the cells, then the MLP
+    model = {"class_name": "MLPModel"} if p.rnn is None else {
+        "class_name": "RNNModel", "rnn_type": p.rnn.type, "rnn_hidden_dim": p.rnn.hidden_dim,
+        "rnn_num_layers": p.rnn.num_layers}
+    algorithm = {"class_name": "PPO"}
+    if cfg.method.amp is not None:   # AMP on rsl-rl's PPO (robonaldo.amp); its style reward is x dt as the task's
+        a = cfg.method.amp
+        algorithm = {"class_name": "robonaldo.amp:AMPPPO", "amp_cfg": {
+            "task_weight": a.task_weight, "style_weight": a.style_weight, "grad_penalty": a.grad_penalty,
+            "hidden_dims": list(a.hidden_dims), "learning_rate": a.learning_rate, "weight_decay": a.weight_decay,
+            "replay_size": a.replay_size, "obs_normalization": a.obs_normalization,
+            "reward_dt": cfg.sim.timestep * cfg.sim.decimation if cfg.reward.scale_by_dt else 1.0}}
     return {
         "num_steps_per_env": p.num_steps_per_env, "save_interval": cfg.train.save_interval,
         "obs_groups": {"actor": ["actor"], "critic": ["critic"]}, "logger": logger, "check_for_nan": True,
-        "algorithm": {"class_name": "PPO", "clip_param": p.clip_param, "entropy_coef": p.entropy_coef,
+        "algorithm": {**algorithm, "clip_param": p.clip_param, "entropy_coef": p.entropy_coef,
                       "value_loss_coef": p.value_loss_coef, "use_clipped_value_loss": p.use_clipped_value_loss,
                       "num_learning_epochs": p.num_learning_epochs, "num_mini_batches": p.num_mini_batches,
                       "learning_rate": p.learning_rate, "schedule": p.schedule, "desired_kl": p.desired_kl,
                       "gamma": p.gamma, "lam": p.lam, "max_grad_norm": p.max_grad_norm},
-        "actor": {"class_name": "MLPModel", "hidden_dims": list(p.actor_hidden_dims), "activation": p.activation,
+        "actor": {**model, "hidden_dims": list(p.actor_hidden_dims), "activation": p.activation,
                   "obs_normalization": p.obs_normalization,
                   "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_noise_std}},
-        "critic": {"class_name": "MLPModel", "hidden_dims": list(p.critic_hidden_dims), "activation": p.activation,
+        "critic": {**model, "hidden_dims": list(p.critic_hidden_dims), "activation": p.activation,
                    "obs_normalization": p.obs_normalization},
     }
 
