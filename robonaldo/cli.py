@@ -20,7 +20,6 @@ HYDRA_STYLE = {"allow_extra_args": True, "ignore_unknown_options": True, "help_o
 
 def groups_epilog() -> str:
     """The config groups and their options, for ``robonaldo --help``."""
-
     root = resources.files("robonaldo.conf")
     lines = ["Config groups (override as group=option, e.g. stage=3 ablation=no_planner):"]
     for group in sorted(config_groups()):
