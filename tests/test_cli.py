@@ -21,9 +21,9 @@ def test_help_lists_commands():
     for cmd in ("train", "eval", "report", "bench", "motion", "scene", "play", "experiments"):
         assert cmd in r.output
     # and the config groups with their options
-    assert "Config groups" in r.output
-    assert "ablation: no_adaptive_sampling, no_planner, no_stabilization, none" in r.output
-    assert "stage: 1, 2, 3" in r.output
+    text = " ".join(r.output.split())   # rich wraps the epilog
+    assert "Config groups" in text and "stage: 1, 2, 3" in text
+    assert "ablation: hdmi_reward, no_adaptive_sampling, no_planner, no_stabilization, none" in text
 
 
 def test_report_without_arguments_reads_outputs_here_or_says_what_to_do(tmp_path):
