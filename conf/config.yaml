@@ -16,6 +16,7 @@ defaults:
   - robot: g1
   - scene: soccer
   - experiment: none
+  - deploy: default           # robonaldo export / sim2sim (conf/deploy/default.yaml)
   - train: default            # paper scale; train=quick: a bounded CPU run (conf/train/quick.yaml)
   - _self_
 

@@ -135,6 +135,29 @@ def play(ctx: typer.Context,
     run_hydra(hydra_jobs.play_job, hydra_argv("play", [*ctx.args, *extra]))
 
 
+@app.command(context_settings=HYDRA_STYLE)
+def export(ctx: typer.Context,
+           out: Annotated[Path, typer.Option("--out", "-o", help="The ONNX file to write.")] = Path("policy.onnx"),
+           joint_order: Annotated[str, typer.Option("--joint-order", help="mujoco (depth-first, this project) | "
+                                                    "isaaclab (breadth-first, the official deploy stack).")] = "mujoco"):
+    """Export checkpoint=PATH|RUN_ID's actor (with its observation normaliser, deterministic mean action) to ONNX
+    with the deploy metadata, and check onnxruntime against torch on recorded observations."""
+    from robonaldo.compose import compose_config
+    from robonaldo.evaluation import EvalError
+    from robonaldo.export import DeployError, export_onnx
+    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
+
+    check_override_keys("export", ctx.args)
+    try:
+        result = export_onnx(compose_config(ctx.args), out, joint_order)
+    except (DeployError, EvalError, CheckpointMismatch, LineageError, UnsafeCheckpoint) as e:
+        fail("export", e)
+    typer.echo(f"exported {result['checkpoint']} -> {result['onnx']} ({result['joint_order']} joint order, "
+               f"obs {result['obs_dim']}, normaliser {'in' if result['normaliser'] else 'off'})")
+    typer.echo(f"parity: max |onnxruntime - torch| = {result['parity_max_abs']:.2e} over {result['observations']} "
+               f"recorded observations")
+
+
 def fail(command: str, message: object, code: int = 1) -> None:
     """Print ``robonaldo <command>: <message>`` in red on stderr and exit (no traceback)."""
     typer.secho(f"robonaldo {command}: {message}", err=True, fg="red")

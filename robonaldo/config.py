@@ -359,6 +359,92 @@ class ReportCfg:
 
 
 @dataclass
+class PerceptionCfg:
+    """Simulated ball and target perception (paper appendix "Deployment Details", Perception)."""
+
+    enabled: bool = MISSING            # false: the true ball and target every control step, as in training
+    rate_hz: float = MISSING           # measurement rate (paper: ~10 Hz point clouds)
+    noise_m: float = MISSING           # std of a ball measurement per axis (m)
+    dropout: float = MISSING           # probability that a measurement is lost
+    stale_s: float = MISSING           # an estimate without a measurement for longer is flagged invalid (s)
+    target_noise_m: float = MISSING    # std of a target (AprilTag) measurement per axis (m)
+
+
+@dataclass
+class KalmanCfg:
+    """The constant-velocity Kalman filter of the ball (official deploy fuser, official-robonaldo-code.md s. 10)."""
+
+    process_pos: float = MISSING       # Q position diagonal (m^2 per s of prediction)
+    process_vel: float = MISSING       # Q velocity diagonal ((m/s)^2 per s)
+    measurement: float = MISSING       # R diagonal (m^2)
+    initial: float = MISSING           # P0 diagonal
+    gate_m: float = MISSING            # innovation beyond this re-initialises the filter (m)
+    dt_min: float = MISSING            # prediction step clip (s)
+    dt_max: float = MISSING
+
+
+@dataclass
+class FsmCfg:
+    """The on-robot finite-state machine: stand, policy, damping (paper appendix "Initialization and control loop")."""
+
+    stand_s: float = MISSING           # time in stand before the policy starts (the operator's start button) (s)
+    stand_ramp_s: float = MISSING      # stand blends the measured pose into the default pose over this time (s)
+    damping_kd: float = MISSING        # joint damping of the damping (passive) state (N m s/rad)
+    damping_tilt_deg: float = MISSING  # tilt of the pelvis beyond which damping is entered (the safety button)
+
+
+@dataclass
+class MovingGateCfg:
+    """Moving ball with a reference-clock policy: the clock holds ``hold_frame`` until the filtered ball is
+    predicted at the strike spot within ``lead_s`` (closer than ``radius_m``), then jumps to the frame ``lead_s``
+    before the strike (the official deploy's ball gate, official-robonaldo-code.md s. 10)."""
+
+    hold_frame: int = MISSING
+    lead_s: float = MISSING
+    radius_m: float = MISSING
+
+
+@dataclass
+class TrialsCfg:
+    """The hardware protocol in simulation (paper Sec. "Experimental Results", Table "Real-world shooting results")."""
+
+    seed: int = MISSING
+    per_target: int = MISSING          # free-kick trials per target
+    targets_y: Dict[str, float] = MISSING   # target y (m, world; +y is the robot's left) per side
+    kick_distance_m: float = MISSING   # ball to target plane along x (paper: free kicks from 3 m)
+    target_z: float = MISSING          # target height (m): the paper's low targets
+    ball_jitter_m: float = MISSING     # free-kick ball placed within +-this of the strike spot (by hand)
+    moving: int = MISSING              # moving-ball trials
+    pass_distance_m: float = MISSING   # the pass starts this far from the strike spot (m)
+    pass_speed_mps: List[float] = MISSING   # pass speed range [lo, hi] (m/s)
+    pass_angle_deg: float = MISSING    # pass direction within +-this of straight at the robot
+    moving_target_y: List[float] = MISSING  # moving-ball targets: y uniform in this range (paper: random)
+    duration_s: float = MISSING        # policy-state time per trial (s)
+    fall_height_m: float = MISSING     # alive: the pelvis stays above this height (m)
+    video_trial: int = MISSING         # which trial (row of the CSV) is rendered
+
+
+@dataclass
+class DeployCfg:
+    """``robonaldo export`` / ``sim2sim`` (paper appendix "Deployment Details"; where it is silent, the official
+    deploy stack's values, official-robonaldo-code.md section 10)."""
+
+    control_hz: float = MISSING        # paper: 50 Hz
+    warmup_steps: int = MISSING        # paper: 10-step linear warm-up into the first policy output
+    zero_fill_history: bool = MISSING  # paper: history zero-filled on entry (training repeats the first sample)
+    odometry: bool = MISSING           # the base position estimate: the simulated odometry, or held at entry
+    joint_order: Optional[str] = MISSING    # sim2sim: the order the ONNX file must have (null: what it says)
+    per_joint_terms: List[str] = MISSING    # observation terms in joint order (permuted for the isaaclab order)
+    parity_steps: int = MISSING        # export: control steps of recorded observations for the parity check
+    parity_tolerance: float = MISSING  # export: max |onnxruntime - torch| allowed
+    perception: PerceptionCfg = field(default_factory=PerceptionCfg)
+    kalman: KalmanCfg = field(default_factory=KalmanCfg)
+    fsm: FsmCfg = field(default_factory=FsmCfg)
+    moving_gate: MovingGateCfg = field(default_factory=MovingGateCfg)
+    trials: TrialsCfg = field(default_factory=TrialsCfg)
+
+
+@dataclass
 class Config:
     seed: int = MISSING
     device: str = MISSING
@@ -387,6 +473,7 @@ class Config:
     experiment: ExperimentCfg = field(default_factory=ExperimentCfg)
     report: ReportCfg = field(default_factory=ReportCfg)
     play: PlayCfg = field(default_factory=PlayCfg)
+    deploy: DeployCfg = field(default_factory=DeployCfg)
 
 
 def register() -> None:

@@ -71,14 +71,19 @@ def summarize(df: pd.DataFrame) -> dict:
     return out
 
 
-def load_policy(env, cfg: Config, ckpt: Path):
+def load_runner(env, cfg: Config, ckpt: Path):
+    """The rsl-rl runner of ``ckpt``, after checking that it was trained with this config's signature."""
     from robonaldo.train import RoboNaldoRunner, train_cfg_dict
 
     runs.check_compatible(runs.load_infos(ckpt), runs.checkpoint_signature(cfg, env), ckpt)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the networks
         runner = RoboNaldoRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device)
         runner.load(str(ckpt))
-    return runner.get_inference_policy(cfg.device)
+    return runner
+
+
+def load_policy(env, cfg: Config, ckpt: Path):
+    return load_runner(env, cfg, ckpt).get_inference_policy(cfg.device)
 
 
 # what a policy was trained with and is evaluated with: its stage, motion, network, inputs and terminations
