@@ -158,6 +158,41 @@ def export(ctx: typer.Context,
                f"recorded observations")
 
 
+@app.command(context_settings=HYDRA_STYLE)
+def sim2sim(ctx: typer.Context,
+            policy: Annotated[Path, typer.Argument(help="An ONNX policy of robonaldo export.")],
+            out: Annotated[Optional[Path], typer.Option(help="Output directory (default: outputs/sim2sim/<time>).")] = None,
+            video: Annotated[Optional[str], typer.Option(help="Video of one trial (deploy.trials.video_trial): .mp4 "
+                                                              "(the video extra) or .gif; 'none' for no video. "
+                                                              "Default: <out>/trial.mp4.")] = None):
+    """The hardware protocol in simulation: the exported policy through the deploy loop (sensors, 10 Hz perception
+    with a Kalman filter, warm-up, stand/policy/damping), free kicks at left/centre/right targets and moving-ball
+    passes (deploy.trials.*, deploy.perception.enabled=false for perfect perception); writes the trials CSV
+    (robonaldo report --trials), the hardware table and a trial video."""
+    import datetime
+
+    from robonaldo.compose import compose_config
+    from robonaldo.export import DeployError, read_policy_file
+    from robonaldo.play import PlayError
+    from robonaldo.render import RenderUnavailable
+    from robonaldo.sim2sim import run_sim2sim
+
+    check_override_keys("sim2sim", ctx.args)
+    try:
+        meta = read_policy_file(policy)
+        overrides = ctx.args if any(a.startswith("motion=") for a in ctx.args) else \
+            [f"motion={meta.motion['name']}", *ctx.args]
+        cfg = compose_config(overrides)
+        out = out or Path("outputs/sim2sim") / datetime.datetime.now().strftime("%Y-%m-%d/%H-%M-%S-%f")
+        chosen = None if video == "none" else Path(video) if video else out / "trial.mp4"
+        result = run_sim2sim(policy, cfg, out, chosen)
+    except (DeployError, PlayError, RenderUnavailable) as e:
+        fail("sim2sim", e)
+    typer.echo(result["latex"])
+    typer.echo(f"wrote {out}/trials.csv ({result['trials']} trials), hardware_table.tex, summary.json"
+               + (f", {result['video']} and {result['frame']}" if "video" in result else ""))
+
+
 def fail(command: str, message: object, code: int = 1) -> None:
     """Print ``robonaldo <command>: <message>`` in red on stderr and exit (no traceback)."""
     typer.secho(f"robonaldo {command}: {message}", err=True, fg="red")

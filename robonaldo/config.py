@@ -389,6 +389,7 @@ class FsmCfg:
 
     stand_s: float = MISSING           # time in stand before the policy starts (the operator's start button) (s)
     stand_ramp_s: float = MISSING      # stand blends the measured pose into the default pose over this time (s)
+    stand_gain_scale: float = MISSING  # stand's PD gains: the policy's (the file's) times this
     damping_kd: float = MISSING        # joint damping of the damping (passive) state (N m s/rad)
     damping_tilt_deg: float = MISSING  # tilt of the pelvis beyond which damping is entered (the safety button)
 

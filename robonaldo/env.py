@@ -24,26 +24,8 @@ from robonaldo.managers import EventManager, ObservationManager, RewardManager, 
 from robonaldo.modes import KickModes, planner_active
 from robonaldo.physics import make_backend
 from robonaldo.scene import actuator_params, build_scene, default_joint_pos, joint_names
+from robonaldo.scene.soccer import BodyStates
 from robonaldo.soccer_state import SoccerState
-
-
-@dataclass
-class BodyStates:
-    """Tracked-body states in the world frame: [N, B, .], plus the anchor (torso)."""
-
-    body_pos_w: torch.Tensor
-    body_quat_w: torch.Tensor
-    body_lin_vel_w: torch.Tensor
-    body_ang_vel_w: torch.Tensor
-    anchor_idx: int
-
-    @property
-    def anchor_pos_w(self) -> torch.Tensor:
-        return self.body_pos_w[:, self.anchor_idx]
-
-    @property
-    def anchor_quat_w(self) -> torch.Tensor:
-        return self.body_quat_w[:, self.anchor_idx]
 
 
 @dataclass

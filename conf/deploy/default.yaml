@@ -29,6 +29,8 @@ kalman:                       # official deploy fuser (3-D constant velocity)
 fsm:
   stand_s: 1.0                # ours: the operator starts the policy after 1 s of stand
   stand_ramp_s: 0.5           # ours: stand blends the measured pose into the default pose
+  stand_gain_scale: 10.0      # ours: stand holds the default pose with 10x the policy's gains (the policy's own
+                              # gains are too soft to hold a static pose; the official stack's FixedPose has its own)
   damping_kd: 3.0             # ours (paper: "an immediate damping (passive) mode"): joint damping in damping
   damping_tilt_deg: 60.0      # ours: the safety operator presses damping when the pelvis tilts beyond this
 moving_gate:                  # official deploy's Score gate (defaults radius 0.5 m, horizon 0.5 s; trigger 13

@@ -57,6 +57,26 @@ class SceneReading:
 
 
 @dataclass
+class BodyStates:
+    """Tracked-body states in the world frame: [N, B, .], plus the anchor (torso); the environment's, and the
+    deploy loop's by forward kinematics."""
+
+    body_pos_w: torch.Tensor
+    body_quat_w: torch.Tensor
+    body_lin_vel_w: torch.Tensor
+    body_ang_vel_w: torch.Tensor
+    anchor_idx: int
+
+    @property
+    def anchor_pos_w(self) -> torch.Tensor:
+        return self.body_pos_w[:, self.anchor_idx]
+
+    @property
+    def anchor_quat_w(self) -> torch.Tensor:
+        return self.body_quat_w[:, self.anchor_idx]
+
+
+@dataclass
 class SceneLayout:
     """Where everything is: the sensor blocks of sensordata and the name-to-index maps of the robot's bodies.
     The only place that decodes sensors or turns a body name into an index."""
