@@ -21,7 +21,7 @@ COPY robonaldo ./robonaldo
 COPY conf ./conf
 COPY tests ./tests
 COPY benchmarks ./benchmarks
-RUN pip install '.[test,video,launchers]'
+RUN pip install '.[test,video,launchers,deploy]'
 RUN mkdir -p /work/outputs && chown -R robonaldo /work /opt/robonaldo
 USER robonaldo
 WORKDIR /work

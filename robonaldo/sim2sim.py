@@ -175,13 +175,14 @@ def run_sim2sim(policy_path: Path, cfg: Config, out: Path, video: Path | None) -
                "perception": cfg.deploy.perception.enabled, "trials": len(df),
                "table": jsonio.finite_or_none(rw.to_dict(orient="index"))}
     if video is not None and recorded:
-        summary.update(write_trial_video(recorded, cfg, video, rows[which], motion.strike_frame))
+        summary.update(write_trial_video(recorded, cfg, video, rows[which]))
     jsonio.write(out / SUMMARY_NAME, summary)
     return {**summary, "latex": tex, "out": str(out)}
 
 
-def write_trial_video(steps: list[dict], cfg: Config, video: Path, row: dict, strike_frame: int) -> dict:
-    """The trial's video (``play.video_frames`` / ``write_video``) and a PNG of its contact (or strike) frame."""
+def write_trial_video(steps: list[dict], cfg: Config, video: Path, row: dict) -> dict:
+    """The trial's video (``play.video_frames`` / ``write_video``) and a PNG of its contact frame (without a contact:
+    the end of the warm-up)."""
     from PIL import Image
 
     from robonaldo.play import video_frames, write_video
@@ -189,8 +190,8 @@ def write_trial_video(steps: list[dict], cfg: Config, video: Path, row: dict, st
     frames = video_frames(steps, cfg)
     path = write_video(frames, video, cfg.deploy.control_hz)
     stand = int(round(cfg.deploy.fsm.stand_s * cfg.deploy.control_hz))
-    strike = row["contact_step"] if row["contact_step"] >= 0 else stand + strike_frame
-    i = int(min(max(strike, 0), len(frames) - 1))
+    shown = row["contact_step"] if row["contact_step"] >= 0 else stand + cfg.deploy.warmup_steps
+    i = int(min(max(shown, 0), len(frames) - 1))
     png = Path(video).with_name(Path(video).stem + "_frame.png")
     Image.fromarray(frames[i]).save(png)
     return {"video": str(path), "frame": str(png), "video_trial": int(row["trial"]), "frame_step": i}

@@ -297,3 +297,24 @@ def test_sim2sim_writes_the_hardware_table_trials_csv_and_a_video(exported, tmp_
         with Image.open(tmp_path / "trial.gif") as im:
             assert im.n_frames == int(round((0.6 + 0.3) * 50)) and im.size == (80, 60)
         assert (tmp_path / "trial_frame.png").is_file()
+
+
+def test_both_orders_drive_the_robot_identically_through_the_loop(exported):
+    """The same trial with the mujoco and the isaaclab file (perception on, same seed): the loop's packing and
+    remapping undo the file's permutation exactly, so the trials agree."""
+    from robonaldo.compose import compose_config
+    from robonaldo.scene import build_scene
+    from robonaldo.sim2sim import check_motion, run_trial, trial_plan
+
+    files, _, _ = exported
+    cfg = compose_config(["deploy.trials.per_target=1", "deploy.trials.moving=0", "deploy.trials.duration_s=0.5",
+                          "deploy.fsm.stand_s=0.2"])
+    scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
+    rows = []
+    for order in ("mujoco", "isaaclab"):
+        policy = read_policy_file(files[order])
+        row, steps = run_trial(policy, cfg, scene, check_motion(policy, cfg), trial_plan(cfg)[1], record=True)
+        rows.append((row, np.stack([s["qpos"] for s in steps])))
+    (a, qa), (b, qb) = rows
+    assert np.abs(qa - qb).max() < 1e-6 and np.abs(qa[-1] - qa[0]).max() > 1e-3   # the same motion; it moved
+    assert {k: a[k] for k in ("contact", "alive", "shot_error")} == {k: b[k] for k in ("contact", "alive", "shot_error")}
