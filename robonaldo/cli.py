@@ -147,10 +147,14 @@ def export(ctx: typer.Context,
     from robonaldo.export import DeployError, export_onnx
     from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
 
+    from robonaldo.features import InvalidCombination, NotImplementedFeature
+    from robonaldo.motion.format import MotionFormatError
+
     check_override_keys("export", ctx.args)
     try:
         result = export_onnx(compose_config(ctx.args), out, joint_order)
-    except (DeployError, EvalError, CheckpointMismatch, LineageError, UnsafeCheckpoint) as e:
+    except (DeployError, EvalError, CheckpointMismatch, LineageError, UnsafeCheckpoint, MotionFormatError,
+            InvalidCombination, NotImplementedFeature) as e:
         fail("export", e)
     typer.echo(f"exported {result['checkpoint']} -> {result['onnx']} ({result['joint_order']} joint order, "
                f"obs {result['obs_dim']}, normaliser {'in' if result['normaliser'] else 'off'})")
@@ -173,6 +177,7 @@ def sim2sim(ctx: typer.Context,
 
     from robonaldo.compose import compose_config
     from robonaldo.export import DeployError, read_policy_file
+    from robonaldo.motion.format import MotionFormatError
     from robonaldo.play import PlayError
     from robonaldo.render import RenderUnavailable
     from robonaldo.sim2sim import run_sim2sim
@@ -186,7 +191,7 @@ def sim2sim(ctx: typer.Context,
         out = out or Path("outputs/sim2sim") / datetime.datetime.now().strftime("%Y-%m-%d/%H-%M-%S-%f")
         chosen = None if video == "none" else Path(video) if video else out / "trial.mp4"
         result = run_sim2sim(policy, cfg, out, chosen)
-    except (DeployError, PlayError, RenderUnavailable) as e:
+    except (DeployError, PlayError, RenderUnavailable, MotionFormatError) as e:
         fail("sim2sim", e)
     typer.echo(result["latex"])
     typer.echo(f"wrote {out}/trials.csv ({result['trials']} trials), hardware_table.tex, summary.json"

@@ -264,6 +264,8 @@ def read_policy_file(path: Path, expect_order: str | None = None) -> PolicyFile:
     import onnx
 
     path = Path(path)
+    if expect_order is not None and expect_order not in ORDERS:
+        raise DeployError(f"deploy.joint_order={expect_order!r}: valid orders are {', '.join(ORDERS)} (or null)")
     if not path.is_file():
         raise DeployError(f"{path}: no such file; export one with robonaldo export checkpoint=... --out {path.name}")
     try:
