@@ -29,6 +29,7 @@ READ_ELSEWHERE = {
     "stage.name": "a label for people (run tables)",
     "regime.name": "the evaluation summary's label (robonaldo eval)",
     "robot.name": "the checkpoint signature (robonaldo train)",
+    "play.": "robonaldo play (video, viewer, camera)",
     "deploy.": "robonaldo export / sim2sim (robonaldo.export, robonaldo.deploy, robonaldo.sim2sim)",
     "controller.": "the Stage-3 high-level controller (robonaldo.planner), read with the planner interface on",
 }
