@@ -7,6 +7,7 @@ Experiment commands (``train``, ``eval``, ``bench``) take Hydra overrides as arg
 from __future__ import annotations
 
 import sys
+from importlib import resources
 from pathlib import Path
 from typing import Annotated, Callable, Optional
 
@@ -19,7 +20,6 @@ HYDRA_STYLE = {"allow_extra_args": True, "ignore_unknown_options": True, "help_o
 
 def groups_epilog() -> str:
     """The config groups and their options, for ``robonaldo --help``."""
-    from importlib import resources
 
     root = resources.files("robonaldo.conf")
     lines = ["Config groups (override as group=option, e.g. stage=3 ablation=no_planner):"]
@@ -224,7 +224,10 @@ def report(results: Annotated[Optional[list[str]], typer.Argument(
                            f"{Path.cwd()}; run robonaldo eval first, or pass eval run dirs")
     cfg = compose_config([])
     try:
-        result = make_report(results, out, cfg.report, cfg.scene.target_area, trials)
+        stages = sorted(int(f.name[:-5]) for f in resources.files("robonaldo.conf").joinpath("stage").iterdir()
+                        if f.name.endswith(".yaml"))
+        result = make_report(results, out, cfg.report, cfg.scene.target_area, trials,
+                             stage_defaults={s: compose_config([f"stage={s}"]) for s in stages})
     except ReportError as e:
         fail("report", e)
     typer.echo(f"{result['runs']} results -> rows {result['rows_with_results']}")

@@ -425,9 +425,10 @@ def _slug(name: str) -> str:
 
 
 def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area: list[float],
-                trials_csv: Path | None = None) -> dict:
+                trials_csv: Path | None = None, stage_defaults: dict | None = None) -> dict:
     """Everything ``robonaldo report`` writes into ``out``. ``settings``: conf's ``report``; ``target_area``:
-    the goal-plane target area (``scene.target_area``, width and height in m)."""
+    the goal-plane target area (``scene.target_area``, width and height in m); ``stage_defaults``: the packaged
+    config of each stage, for the appendix tables' stages without a reported run."""
     trials = read_trials_csv(trials_csv) if trials_csv is not None else None   # before any work
     out.mkdir(parents=True, exist_ok=True)
     results = find_results(patterns)
@@ -465,7 +466,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     related = related_work_latex(dict(settings.related_work), list(settings.related_concurrent),
                                  settings.related_ours)
     appendix = appendix_tables(stage_configs([r.summary.get("checkpoint") for r in results
-                                              if r.summary.get("checkpoint")]))
+                                              if r.summary.get("checkpoint")], stage_defaults))
     jsonio.write_text(out / "appendix_tables.tex", appendix)
     comp_tex = comp.style.format(precision=3).hide(axis="index").to_latex(
         hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""

@@ -117,14 +117,15 @@ def with_ancestors(checkpoints: list[Path]) -> list[Path]:
     return out
 
 
-def stage_configs(checkpoints: list[Path]) -> dict[int, tuple[Config, str]]:
-    """The training config of each stage (1-3) among ``checkpoints`` (the first found), else the packaged default:
-    ``{stage: (config, source)}``."""
+def stage_configs(checkpoints: list[Path], defaults: dict[int, Config] | None = None) -> dict[int, tuple[Config, str]]:
+    """The training config of each stage among ``checkpoints`` and their ancestors (the first found), else the
+    stage's entry of ``defaults`` (the packaged configs, from the CLI): ``{stage: (config, source)}``. A saved
+    config is laid over its stage's default, so keys a newer version added keep their defaults."""
     from omegaconf import OmegaConf
 
     from robonaldo import runs
-    from robonaldo.compose import compose_config
 
+    defaults = defaults or {}
     found: dict[int, tuple[Config, str]] = {}
     for ckpt in with_ancestors(checkpoints):
         try:
@@ -134,12 +135,15 @@ def stage_configs(checkpoints: list[Path]) -> dict[int, tuple[Config, str]]:
         if not saved or saved.get("stage", {}).get("id") in found:
             continue
         stage = int(saved["stage"]["id"])
-        base = OmegaConf.structured(compose_config([f"stage={stage}"]))
-        merged = OmegaConf.merge(base, {k: v for k, v in saved.items() if k in base})
-        found[stage] = (OmegaConf.to_object(merged), f"run {Path(ckpt).parent.name}")
-    for stage in (1, 2, 3):
+        base = OmegaConf.structured(defaults[stage] if stage in defaults else Config)
+        try:
+            merged = OmegaConf.to_object(OmegaConf.merge(base, {k: v for k, v in saved.items() if k in base}))
+        except Exception:  # noqa: BLE001 - a config of another version that does not fit: its stage falls back
+            continue
+        found[stage] = (merged, f"run {Path(ckpt).parent.name}")
+    for stage, cfg in defaults.items():
         if stage not in found:
-            found[stage] = (compose_config([f"stage={stage}"]), "packaged default (no reported run)")
+            found[stage] = (cfg, "packaged default (no reported run)")
     return dict(sorted(found.items()))
 
 
@@ -155,6 +159,8 @@ def appendix_tables(configs: dict[int, tuple[Config, str]]) -> str:
     """Appendix tables from ``stage_configs``: each says which run (or default) each stage column comes from."""
     from robonaldo.managers import effective_reward_terms
 
+    if not configs:
+        return "% no configs: no reported run and no defaults\n"
     sources = "; ".join(f"S{s}: {src}" for s, (_, src) in configs.items())
     out = []
     # rewards: effective weights per stage (x the group weight and stage scale, before dt)
