@@ -139,6 +139,69 @@ def play(ctx: typer.Context,
     run_hydra(hydra_jobs.play_job, hydra_argv("play", [*ctx.args, *extra]))
 
 
+@app.command(context_settings=HYDRA_STYLE)
+def export(ctx: typer.Context,
+           out: Annotated[Path, typer.Option("--out", "-o", help="The ONNX file to write.")] = Path("policy.onnx"),
+           joint_order: Annotated[str, typer.Option("--joint-order", help="mujoco (depth-first, this project) | "
+                                                    "isaaclab (breadth-first, the official deploy stack).")] = "mujoco"):
+    """Export checkpoint=PATH|RUN_ID's actor (with its observation normaliser, deterministic mean action) to ONNX
+    with the deploy metadata, and check onnxruntime against torch on recorded observations."""
+    from robonaldo.compose import compose_config
+    from robonaldo.evaluation import EvalError
+    from robonaldo.export import DeployError, export_onnx
+    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint
+
+    from robonaldo.features import InvalidCombination, NotImplementedFeature
+    from robonaldo.motion.format import MotionFormatError
+
+    check_override_keys("export", ctx.args)
+    try:
+        result = export_onnx(compose_config(ctx.args), out, joint_order)
+    except (DeployError, EvalError, CheckpointMismatch, LineageError, UnsafeCheckpoint, MotionFormatError,
+            InvalidCombination, NotImplementedFeature) as e:
+        fail("export", e)
+    typer.echo(f"exported {result['checkpoint']} -> {result['onnx']} ({result['joint_order']} joint order, "
+               f"obs {result['obs_dim']}, normaliser {'in' if result['normaliser'] else 'off'})")
+    typer.echo(f"parity: max |onnxruntime - torch| = {result['parity_max_abs']:.2e} over {result['observations']} "
+               f"recorded observations")
+
+
+@app.command(context_settings=HYDRA_STYLE)
+def sim2sim(ctx: typer.Context,
+            policy: Annotated[Path, typer.Argument(help="An ONNX policy of robonaldo export.")],
+            out: Annotated[Optional[Path], typer.Option(help="Output directory (default: outputs/sim2sim/<time>).")] = None,
+            video: Annotated[Optional[str], typer.Option(help="Video of one trial (deploy.trials.video_trial): .mp4 "
+                                                              "(the video extra) or .gif; 'none' for no video. "
+                                                              "Default: <out>/trial.mp4.")] = None):
+    """The hardware protocol in simulation: the exported policy through the deploy loop (sensors, 10 Hz perception
+    with a Kalman filter, warm-up, stand/policy/damping), free kicks at left/centre/right targets and moving-ball
+    passes (deploy.trials.*, deploy.perception.enabled=false for perfect perception); writes the trials CSV
+    (robonaldo report --trials), the hardware table and a trial video."""
+    import datetime
+
+    from robonaldo.compose import compose_config
+    from robonaldo.export import DeployError, read_policy_file
+    from robonaldo.motion.format import MotionFormatError
+    from robonaldo.play import PlayError
+    from robonaldo.render import RenderUnavailable
+    from robonaldo.sim2sim import run_sim2sim
+
+    check_override_keys("sim2sim", ctx.args)
+    try:
+        meta = read_policy_file(policy)
+        overrides = ctx.args if any(a.startswith("motion=") for a in ctx.args) else \
+            [f"motion={meta.motion['name']}", *ctx.args]
+        cfg = compose_config(overrides)
+        out = out or Path("outputs/sim2sim") / datetime.datetime.now().strftime("%Y-%m-%d/%H-%M-%S-%f")
+        chosen = None if video == "none" else Path(video) if video else out / "trial.mp4"
+        result = run_sim2sim(policy, cfg, out, chosen)
+    except (DeployError, PlayError, RenderUnavailable, MotionFormatError) as e:
+        fail("sim2sim", e)
+    typer.echo(result["latex"])
+    typer.echo(f"wrote {out}/trials.csv ({result['trials']} trials), hardware_table.tex, summary.json"
+               + (f", {result['video']} and {result['frame']}" if "video" in result else ""))
+
+
 def fail(command: str, message: object, code: int = 1) -> None:
     """Print ``robonaldo <command>: <message>`` in red on stderr and exit (no traceback)."""
     typer.secho(f"robonaldo {command}: {message}", err=True, fg="red")
