@@ -215,7 +215,9 @@ class Bench:
         bad = [c for r in good_runs(root) for c, _ in r.skipped_checkpoints] + list(root.rglob(".*.partial"))
         lost = max(logged_iterations(root) - saved_iterations(root), 0)
         stopped = p.rc == 128 + int(sig) and "continue with resume=true" in p.out   # SIGINT 130, SIGTERM 143
-        finished = p.rc == 0 and "done:" in p.out  # a random moment after the last iteration
+        # a random moment after the last iteration: the run ended (its summary printed), and a signal that lands
+        # while the interpreter exits ends it with the signal's default action; nothing is left to lose
+        finished = "done:" in p.out and p.rc in (0, -int(sig))
         ok, note = self.resume_train(d, root, procs) if stopped else (finished, "the run had finished")
         return self.trial(kind, ok and not bad and (stopped or finished), lost, "iterations", procs, t0,
                           f"exit {p.rc}; {len(bad)} torn or partial files; {note}", d)

@@ -309,9 +309,14 @@ def train(cfg: Config, run_dir: Path) -> Path:
         print(f"initialised from {parent['checkpoint']} (run {parent['run']})" + runs.describe_skipped(parent))
     else:
         print("initialised from a random policy")
+    first = runner.current_learning_iteration
+    if resumed is not None and first >= cfg.train.max_iterations:   # nothing left: no new run, no new checkpoint
+        env.close()
+        print(f"the run has done its {cfg.train.max_iterations} iterations; nothing to do (raise "
+              f"train.max_iterations to train on)", flush=True)
+        return Path(resumed["checkpoint"])
     if writer:
         runs.write_run(run_dir, record)
-    first = runner.current_learning_iteration
 
     training = [True]  # the first SIGINT/SIGTERM stops training; later ones do not cut the save that follows
 
@@ -321,27 +326,29 @@ def train(cfg: Config, run_dir: Path) -> Path:
             raise Interrupted(signum)
 
     old = {s: signal.signal(s, on_signal) for s in jsonio.STOP_SIGNALS}
-    try:
-        runner.learn(max(cfg.train.max_iterations - first, 0), init_at_random_ep_len=not cfg.resume)
-        training[0] = False
-    except Interrupted as e:
-        signum = e.args[0]
-        path = run_dir / f"model_{runner.current_learning_iteration}.pt"
-        if writer:
-            runner.save(str(path))
-            print(f"{signal.Signals(signum).name}: saved {path}; continue with resume=true", flush=True)
-        raise SystemExit(128 + signum) from None   # the shell's convention: SIGINT 130, SIGTERM 143
+    try:  # the handlers stay until the run has ended: a signal after training is ignored (training[0] False)
+        try:
+            runner.learn(max(cfg.train.max_iterations - first, 0), init_at_random_ep_len=not cfg.resume)
+            training[0] = False
+        except Interrupted as e:
+            signum = e.args[0]
+            path = run_dir / f"model_{runner.current_learning_iteration}.pt"
+            if writer:
+                runner.save(str(path))
+                print(f"{signal.Signals(signum).name}: saved {path}; continue with resume=true", flush=True)
+            raise SystemExit(128 + signum) from None   # the shell's convention: SIGINT 130, SIGTERM 143
+        finally:
+            env.close()
+        final = run_dir / f"model_{runner.current_learning_iteration}.pt"
+        if size > 1:
+            torch.distributed.destroy_process_group()
+        if not writer:
+            return final
+        print(summary_line(runner.logger.history, runner.logger.steps_per_iteration, final, time.time() - started))
+        return final
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-        env.close()
-    final = run_dir / f"model_{runner.current_learning_iteration}.pt"
-    if size > 1:
-        torch.distributed.destroy_process_group()
-    if not writer:
-        return final
-    print(summary_line(runner.logger.history, runner.logger.steps_per_iteration, final, time.time() - started))
-    return final
 
 
 def summary_line(history: list[dict], steps_per_iteration: int, checkpoint: Path, seconds: float) -> str:

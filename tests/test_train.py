@@ -215,3 +215,13 @@ def test_two_process_gloo_training_has_one_writer(tmp_path):
     assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_0.pt", "model_1.pt"]
     assert json.loads((run / "run.json").read_text())["seed"] == 0
     assert [p for p in tmp_path.iterdir() if p.name != "ddp"] == []   # nothing of rank 1 in the runs root
+
+
+def test_resuming_a_finished_run_does_nothing_and_writes_nothing(in_tmp):
+    assert train("stage=1").exit_code == 0
+    before = sorted(p.relative_to(in_tmp) for p in in_tmp.rglob("*.pt"))
+    r = train("stage=1", "resume=true")
+    assert r.exit_code == 0, r.output
+    assert "the run has done its 2 iterations; nothing to do" in r.output
+    assert sorted(p.relative_to(in_tmp) for p in in_tmp.rglob("*.pt")) == before   # no model_2.pt
+    assert len(run_records(in_tmp)) == 1                                               # no new run record
