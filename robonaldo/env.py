@@ -10,7 +10,7 @@ advance the reference -> interval events -> resets -> observations. All state is
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable
 
 import torch
@@ -49,10 +49,6 @@ class Reference(BodyStates):
         if self._rel is None:
             self._rel = self.relative()
         return self._rel[1]
-
-
-_FLOAT_READINGS = ("body_pos_w", "body_quat_w", "body_lin_vel_w", "body_ang_vel_w", "imu_ang_vel", "imu_lin_vel",
-                   "ball_pos", "ball_vel", "kick_contact_force")
 
 
 def _zero_nonfinite(*xs: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
@@ -161,13 +157,13 @@ class SoccerEnv:
     # -- state -------------------------------------------------------------------------------------------
     def _read_state(self) -> None:
         b = self.backend
-        r = self.layout.read(b.sensordata.to(self.device), b.sensordata_substeps.to(self.device))
-        # a world with a NaN/inf state or reading is read as zeros, terminated (nonfinite_state, instability) and
-        # reset this step: nothing non-finite reaches the other worlds, the rewards, the observations or PPO
-        self.state_finite, (self.qpos_full, self.qvel_full, *readings) = _zero_nonfinite(
+        # a world with a NaN/inf state or sensor is read as zeros, terminated (nonfinite_state, instability) and
+        # reset this step: nothing non-finite reaches the other worlds, the rewards, the observations or PPO. The
+        # backend's raw arrays are sanitized, before any decoding (every reading is a slice of them)
+        self.state_finite, (self.qpos_full, self.qvel_full, sens, substeps) = _zero_nonfinite(
             b.qpos.to(self.device, torch.float32), b.qvel.to(self.device, torch.float32),
-            *(getattr(r, k) for k in _FLOAT_READINGS))
-        r = replace(r, **dict(zip(_FLOAT_READINGS, readings)))
+            b.sensordata.to(self.device, torch.float32), b.sensordata_substeps.to(self.device, torch.float32))
+        r = self.layout.read(sens, substeps)
         self.robot = BodyStates(r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w, self.anchor_idx)
         self.ball_pos, self.ball_vel = r.ball_pos, r.ball_vel
         self.imu_ang_vel, self.imu_lin_vel = r.imu_ang_vel, r.imu_lin_vel
@@ -200,10 +196,11 @@ class SoccerEnv:
                              lambda: lib.relative_body_poses(f, robot.anchor_pos_w, robot.anchor_quat_w))
 
     def _plan(self) -> None:
-        """Stage 3: the high-level controller's command and triggers for the next observation."""
+        """The reference for the next observation; in Stage 3 after the high-level controller's command and
+        triggers (which may snap the clock)."""
         if self.modes is not None:
             self.modes.plan(self)
-            self._update_reference()
+        self._update_reference()
 
     @property
     def anchor_cue(self) -> tuple[torch.Tensor, torch.Tensor]:
@@ -272,8 +269,6 @@ class SoccerEnv:
                 self.extras["episodes"] = self.episode_records(done_ids)
             self._log_episodes(done_ids)
             self._reset(done_ids)
-        elif self.modes is None:
-            self._update_reference()
         self._plan()
         self._obs = self._compute_obs(dones)
         return self._obs, reward, dones, self.extras
@@ -307,8 +302,7 @@ class SoccerEnv:
         self._read_state()  # pure reads: the other worlds' contact timers are not advanced again
         self.feet_contact[ids] = False
         self.short_contact_liftoff[ids] = False
-        self._update_reference()
-        self.ctrl = self.target_hist[0].clone()
+        self.ctrl = self.target_hist[0].clone()   # the reference follows in _plan, after every reset
 
     def reset_all(self, seed: int) -> TensorDict:
         """Reseed and reset every world (a new evaluation batch starts from the same state on any run)."""

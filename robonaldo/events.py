@@ -102,14 +102,14 @@ def stage_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, spawn_xy: float, 
     return ball, vel
 
 
-def regime_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, square: float, speed, incoming_half_angle_deg: float,
+def regime_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, half_width: float, speed, incoming_half_angle_deg: float,
                 arrival_jitter_s: float, arrival_s: float | None = None):
     """A launched ball (paper "Setup and metrics"; Stage 3's training ball): aimed at a random point of a
-    ``square`` around the nominal ball, launched at U(speed) from within +-incoming_half_angle of -x, arriving
+    square of +-``half_width`` around the nominal ball, launched at U(speed) from within +-incoming_half_angle of -x, arriving
     ``arrival_s`` after the episode start (None: at the reference's strike time from ``frames``), +- jitter.
     A zero speed gives the free kick's stationary ball at the aim point."""
     aim = env.ball_nominal.repeat(n, 1)
-    aim[:, :2] += sym(env, (n, 2), square / 2)
+    aim[:, :2] += sym(env, (n, 2), half_width)
     v = uniform(env, (n,), speed[0], speed[1])
     heading = math.pi + sym(env, (n,), math.radians(incoming_half_angle_deg))
     direction = torch.stack([torch.cos(heading), torch.sin(heading), torch.zeros_like(heading)], -1)

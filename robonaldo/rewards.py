@@ -207,16 +207,9 @@ def feet_contact_time(env: "SoccerEnv") -> torch.Tensor:
 # -- Stage-3 locomotion (x w_loco, locomotion mode only) --------------------------------------------------------
 
 def _command_xy(env: "SoccerEnv") -> torch.Tensor:
-    """The observed command's horizontal displacement from the anchor [N, 2] (zero without the planner)."""
-    if env.modes is None:
-        return torch.zeros(env.num_envs, 2, device=env.device)
+    """The observed command's horizontal displacement from the anchor [N, 2] (these terms are active only with
+    the planner interface: ``effective_reward_terms`` drops the loco group without it)."""
     return env.modes.command.pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]
-
-
-def _locomoting(env: "SoccerEnv") -> torch.Tensor:
-    if env.modes is None:
-        return torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
-    return env.modes.locomoting
 
 
 def velocity_tracking(env: "SoccerEnv", sigma: float, gain: float, max_dist: float) -> torch.Tensor:
@@ -226,7 +219,7 @@ def velocity_tracking(env: "SoccerEnv", sigma: float, gain: float, max_dist: flo
     dist = dp.norm(dim=-1, keepdim=True)
     v_star = gain * dist.clamp(max=max_dist) * dp / dist.clamp(min=1e-6)
     err = (env.robot.body_lin_vel_w[:, env.root_idx, :2] - v_star).square().sum(-1)
-    return torch.where(_locomoting(env), torch.exp(-err / sigma**2), torch.zeros_like(err))
+    return torch.where(env.modes.locomoting, torch.exp(-err / sigma**2), torch.zeros_like(err))
 
 
 def feet_air_time(env: "SoccerEnv", threshold: float, min_command: float) -> torch.Tensor:
@@ -234,7 +227,7 @@ def feet_air_time(env: "SoccerEnv", threshold: float, min_command: float) -> tor
     the command asks to move more than ``min_command`` m."""
     r = ((env.last_air_time - threshold) * env.first_contact).sum(-1)
     moving = _command_xy(env).norm(dim=-1) > min_command
-    return torch.where(_locomoting(env) & moving, r, torch.zeros_like(r))
+    return torch.where(env.modes.locomoting & moving, r, torch.zeros_like(r))
 
 
 # -- PAiD's Stage-II terms (Kong et al. 2026, baselines.md section 2.2; re-implemented from the formulas) ------------

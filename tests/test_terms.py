@@ -456,12 +456,12 @@ def _regime_env(strike=50):
 def test_regime_ball_with_zero_speed_is_a_stationary_ball_at_the_aim_point():
     env = _regime_env()
     frames = t([0, 10, 49, 50, 80], torch.long)
-    ball, vel = events.regime_ball(env, 5, frames, square=0.0, speed=[0.0, 0.0], incoming_half_angle_deg=60.0,
+    ball, vel = events.regime_ball(env, 5, frames, half_width=0.0, speed=[0.0, 0.0], incoming_half_angle_deg=60.0,
                                    arrival_jitter_s=0.25)
     close(ball, [[1.0, -0.2, R_BALL]] * 5)
     close(vel, torch.zeros(5, 3))
     # with a square: anywhere within +-0.5 of the nominal ball, still at rest on the ground
-    ball, vel = events.regime_ball(env, 2000, torch.zeros(2000, dtype=torch.long), square=1.0, speed=[0.0, 0.0],
+    ball, vel = events.regime_ball(env, 2000, torch.zeros(2000, dtype=torch.long), half_width=0.5, speed=[0.0, 0.0],
                                    incoming_half_angle_deg=0.0, arrival_jitter_s=0.0)
     assert (ball[:, 0] - 1.0).abs().max() <= 0.5 and (ball[:, 1] + 0.2).abs().max() <= 0.5
     assert (ball[:, 0] - 1.0).abs().max() > 0.45 and (ball[:, 1] + 0.2).abs().max() > 0.45
@@ -473,7 +473,7 @@ def test_regime_ball_rolls_at_the_robot_and_arrives_at_the_strike():
     # straight incoming (-x) at 2 m/s, strike at frame 50 (dt 0.02): from frame 40 the ball starts 0.2 s, i.e.
     # 0.4 m, beyond the aim point; from frames 50 and 60 it starts at the aim point
     env = _regime_env()
-    ball, vel = events.regime_ball(env, 3, t([40, 50, 60], torch.long), square=0.0, speed=[2.0, 2.0],
+    ball, vel = events.regime_ball(env, 3, t([40, 50, 60], torch.long), half_width=0.0, speed=[2.0, 2.0],
                                    incoming_half_angle_deg=0.0, arrival_jitter_s=0.0)
     close(ball, [[1.4, -0.2, R_BALL], [1.0, -0.2, R_BALL], [1.0, -0.2, R_BALL]])
     close(vel, [[-2.0, 0.0, 0.0]] * 3)
@@ -481,7 +481,7 @@ def test_regime_ball_rolls_at_the_robot_and_arrives_at_the_strike():
 
 def test_regime_ball_incoming_directions_stay_within_the_half_angle():
     env = _regime_env()
-    ball, vel = events.regime_ball(env, 2000, torch.zeros(2000, dtype=torch.long), square=0.0, speed=[3.0, 3.0],
+    ball, vel = events.regime_ball(env, 2000, torch.zeros(2000, dtype=torch.long), half_width=0.0, speed=[3.0, 3.0],
                                    incoming_half_angle_deg=60.0, arrival_jitter_s=0.0)
     angle = torch.rad2deg(torch.atan2(vel[:, 1], -vel[:, 0]))  # 0 = straight at the robot (-x)
     assert angle.abs().max() <= 60.0 + 1e-3 and angle.abs().max() > 55.0

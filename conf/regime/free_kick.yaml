@@ -3,4 +3,4 @@
 name: free_kick
 events:
   start_frame: {fn: fixed_start_frame, params: {frame: 0}}
-  ball: {fn: regime_ball, params: {square: 1.0, speed: [0.0, 0.0], incoming_half_angle_deg: 0.0, arrival_jitter_s: 0.0}}
+  ball: {fn: regime_ball, params: {half_width: 0.5, speed: [0.0, 0.0], incoming_half_angle_deg: 0.0, arrival_jitter_s: 0.0}}

@@ -8,4 +8,4 @@
 name: moving
 events:
   start_frame: {fn: frames_before_strike, params: {lead_s: 1.1}}
-  ball: {fn: regime_ball, params: {square: 2.0, speed: [0.0, 5.0], incoming_half_angle_deg: 60.0, arrival_s: 1.1, arrival_jitter_s: 0.25}}
+  ball: {fn: regime_ball, params: {half_width: 1.0, speed: [0.0, 5.0], incoming_half_angle_deg: 60.0, arrival_s: 1.1, arrival_jitter_s: 0.25}}

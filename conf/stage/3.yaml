@@ -19,12 +19,12 @@ anchor_dz_termination: 0.5
 shot_threshold: 0.35      # m, d_threshold in Stage 3
 init_from_stage: 2
 # The training ball: launched at U(0, ball_speed_xy) toward a random point within +-ball_spawn_xy of the nominal
-# ball (square = 2 x ball_spawn_xy), with randomized arrival timing. Not given by the paper: incoming directions
+# ball, with randomized arrival timing. Not given by the paper: incoming directions
 # within +-90 deg of straight at the robot and arrival 0.95-1.2 s after the episode starts (the official code's
 # come_t; its ball also comes toward the robot).
 ball:
   fn: regime_ball
-  params: {square: 2.0, speed: [0.0, "${stage.ball_speed_xy}"], incoming_half_angle_deg: 90.0, arrival_s: 1.075,
+  params: {half_width: "${stage.ball_spawn_xy}", speed: [0.0, "${stage.ball_speed_xy}"], incoming_half_angle_deg: 90.0, arrival_s: 1.075,
            arrival_jitter_s: 0.125}
 # Eq. prox_relax: g_i(d) = mu_i + (1 - mu_i) clamp((d - d_near) / (d_far - d_near), 0, 1) multiplies each
 # motion-tracking term; d is the kick ankle's distance to the ball centre (the table's d_ball).
