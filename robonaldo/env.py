@@ -51,10 +51,16 @@ class Reference(BodyStates):
         return self._rel[1]
 
 
-def _zero_nonfinite(*xs: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
-    """[N] bool, each world's values all finite; and ``xs`` [N, ...] with NaN/inf replaced by 0 (no host sync)."""
-    finite = torch.stack([torch.isfinite(x).reshape(x.shape[0], -1).all(-1) for x in xs]).all(0)
-    return finite, [torch.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0) for x in xs]
+def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,
+                    ) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """[N] bool, each world's values all finite (one row sum per array: a NaN or inf anywhere makes it non-finite);
+    and ``xs`` [N, ...] as float32 on ``device`` with NaN/inf replaced by 0. On the CPU a host read is free, so
+    the arrays are sanitized only when something is non-finite; elsewhere always (no host sync)."""
+    finite = torch.stack([torch.isfinite(x.reshape(x.shape[0], -1).sum(-1)) for x in xs]).all(0).to(device)
+    out = [x.to(device, torch.float32) for x in xs]
+    if device.type != "cpu" or not bool(finite.all()):
+        out = [torch.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0) for x in out]
+    return finite, out
 
 
 class SoccerEnv:
@@ -151,19 +157,27 @@ class SoccerEnv:
             self.amp_key = lay.tracked_indices(self.amp.key_bodies)
         self.observations = ObservationManager(self, cfg.observation)
         self.actor_layout, self.critic_layout = self.observations.actor_layout, self.observations.critic_layout
-        self._obs = self._compute_obs(torch.ones(n, dtype=torch.bool, device=self.device))
+        self._obs = self._compute_obs(self.all_ids)
         self.extras: dict = {}
 
     # -- state -------------------------------------------------------------------------------------------
-    def _read_state(self) -> None:
+    def _read_state(self, ids: torch.Tensor | None = None) -> None:
+        """Read the backend: every world, or after a reset only the worlds ``ids`` (their rows are replaced, the
+        rest is kept). A world with a NaN/inf state or sensor is read as zeros, terminated (nonfinite_state,
+        instability) and reset this step: nothing non-finite reaches the other worlds, the rewards, the
+        observations or PPO. The backend's raw arrays are sanitized before any decoding (every reading is a view
+        of them, or computed from them)."""
         b = self.backend
-        # a world with a NaN/inf state or sensor is read as zeros, terminated (nonfinite_state, instability) and
-        # reset this step: nothing non-finite reaches the other worlds, the rewards, the observations or PPO. The
-        # backend's raw arrays are sanitized, before any decoding (every reading is a slice of them)
-        self.state_finite, (self.qpos_full, self.qvel_full, sens, substeps) = _zero_nonfinite(
-            b.qpos.to(self.device, torch.float32), b.qvel.to(self.device, torch.float32),
-            b.sensordata.to(self.device, torch.float32), b.sensordata_substeps.to(self.device, torch.float32))
-        r = self.layout.read(sens, substeps)
+        raw = (b.qpos, b.qvel, b.sensordata, self.layout.substep_columns(b.sensordata_substeps))
+        if ids is None:
+            self.state_finite, (self.qpos_full, self.qvel_full, self._sens, self._kick_sub) = \
+                _finite_float32(raw, self.device)
+        else:
+            finite, rows = _finite_float32(tuple(x[ids.to(x.device)] for x in raw), self.device)
+            self.state_finite[ids] = finite
+            for buf, x in zip((self.qpos_full, self.qvel_full, self._sens, self._kick_sub), rows):
+                buf[ids] = x
+        r = self.layout.read(self._sens, self._kick_sub)
         self.robot = BodyStates(r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w, self.anchor_idx)
         self.ball_pos, self.ball_vel = r.ball_pos, r.ball_vel
         self.imu_ang_vel, self.imu_lin_vel = r.imu_ang_vel, r.imu_lin_vel
@@ -270,7 +284,7 @@ class SoccerEnv:
             self._log_episodes(done_ids)
             self._reset(done_ids)
         self._plan()
-        self._obs = self._compute_obs(dones)
+        self._obs = self._compute_obs(done_ids)
         return self._obs, reward, dones, self.extras
 
     # -- resets ------------------------------------------------------------------------------------------
@@ -299,7 +313,7 @@ class SoccerEnv:
         if self.modes is not None:
             self.modes.reset(self, ids)
         self.rewards.reset(ids)
-        self._read_state()  # pure reads: the other worlds' contact timers are not advanced again
+        self._read_state(ids)  # pure reads: the other worlds' contact timers are not advanced again
         self.feet_contact[ids] = False
         self.short_contact_liftoff[ids] = False
         self.ctrl = self.target_hist[0].clone()   # the reference follows in _plan, after every reset
@@ -309,7 +323,7 @@ class SoccerEnv:
         self.gen.manual_seed(seed)
         self._reset(self.all_ids)
         self._plan()
-        self._obs = self._compute_obs(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self._obs = self._compute_obs(self.all_ids)
         return self._obs
 
     def episode_records(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -340,8 +354,8 @@ class SoccerEnv:
         for k, v in self.motion.metrics().items():
             log[f"/Motion/{k}"] = v
 
-    def _compute_obs(self, reset: torch.Tensor) -> TensorDict:
-        self.observations.push(reset)
+    def _compute_obs(self, reset_ids: torch.Tensor) -> TensorDict:
+        self.observations.push(reset_ids)
         actor, critic = self.observations.compute()
         groups = {"actor": actor, "critic": critic}
         if self.amp is not None:

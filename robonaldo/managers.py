@@ -199,8 +199,9 @@ def layout(terms: list[ObservationTerm], history: int) -> dict[str, slice]:
 class ObservationManager:
     """The actor (noisy) and critic (clean) vectors of conf/observation. History terms keep ``history``
     samples, oldest first; after a reset a world's history is filled with its first sample. Actor noise is
-    drawn once per sample, so a history keeps the noisy samples the policy saw. All history terms share one
-    [N, history, D] buffer per view, shifted once per step."""
+    drawn once per sample, so a history keeps the noisy samples the policy saw. All history terms share one ring
+    buffer [clean/noisy, N, history, D]; each vector is then one concatenation and one precomputed gather (a
+    permutation into the table's layout, one per ring position)."""
 
     def __init__(self, env: "SoccerEnv", cfg: "ObservationCfg"):
         self.env, self.h = env, cfg.history
@@ -220,44 +221,67 @@ class ObservationManager:
                                  f"critic_dim say {(cfg.actor_dim, cfg.critic_dim)}; fix the table or the sizes")
         n, dev = env.num_envs, env.device
         self.hist = [t for t in self.actor if t.history]
-        self.hist_cols, col = {}, 0
-        for t in self.hist:
-            self.hist_cols[t.name] = slice(col, col + t.dim)
-            col += t.dim
-        self.hist_noise = torch.cat([torch.full((t.dim,), t.noise or 0.0, device=dev) for t in self.hist]) \
-            if self.hist else torch.zeros(0, device=dev)
-        self.clean = torch.zeros(n, self.h, col, device=dev)
-        self.noisy = torch.zeros(n, self.h, col, device=dev)
+        self.now = [t for t in self.actor if not t.history]
+        cols = lambda terms: {t.name: o for t, o in zip(terms, _offsets(terms))}  # noqa: E731
+        hist_col, now_col, extra_col = cols(self.hist), cols(self.now), cols(self.critic_extra)
+        self.col = sum(t.dim for t in self.hist)
+        now_dim = sum(t.dim for t in self.now)
+        bound = lambda terms: torch.tensor([t.noise or 0.0 for t in terms for _ in range(t.dim)],  # noqa: E731
+                                           dtype=torch.float32, device=dev)
+        self.hist_noise, self.now_noise = bound(self.hist), bound(self.now)
+        self.now_noisy = any(t.noise for t in self.now)
+        self.buf = torch.zeros(2, n, self.h, self.col, device=dev)   # [clean, noisy]
+        self.head = self.h - 1                                       # ring slot of the newest sample
+
+        def gather(terms: list[ObservationTerm], head: int) -> torch.Tensor:
+            """Columns of [now terms | ring buffer flattened | critic extras] in the table's order."""
+            idx = []
+            for t in terms:
+                if t.history:
+                    for age in range(self.h):   # oldest first: the slot after the newest is the oldest
+                        slot = (head + 1 + age) % self.h
+                        idx.append(now_dim + slot * self.col + hist_col[t.name] + torch.arange(t.dim))
+                elif t.name in now_col:
+                    idx.append(now_col[t.name] + torch.arange(t.dim))
+                else:
+                    idx.append(now_dim + self.h * self.col + extra_col[t.name] + torch.arange(t.dim))
+            return torch.cat(idx).to(dev)
+
+        self.actor_index = [gather(self.actor, h) for h in range(self.h)]
+        self.critic_index = [gather(self.actor + self.critic_extra, h) for h in range(self.h)]
 
     def _noise(self, shape, bound) -> torch.Tensor:
         return (torch.rand(shape, generator=self.env.gen, device=self.env.device) * 2 - 1) * bound
 
-    def push(self, reset: torch.Tensor | None = None) -> None:
-        """Append the current sample; worlds where ``reset`` [N] bool is true are filled with it."""
+    def push(self, reset_ids: torch.Tensor | None = None) -> None:
+        """Append the current sample; worlds ``reset_ids`` have their whole history filled with it."""
         if not self.hist:
             return
         x = torch.cat([t.fn(self.env) for t in self.hist], dim=-1)
-        xn = x + self._noise(x.shape, self.hist_noise)
-        for name, v in (("clean", x), ("noisy", xn)):
-            buf = torch.cat([getattr(self, name)[:, 1:], v[:, None]], dim=1)
-            if reset is not None:
-                buf = torch.where(reset[:, None, None], v[:, None].expand_as(buf), buf)
-            setattr(self, name, buf)
+        new = torch.stack([x, x + self._noise(x.shape, self.hist_noise)])
+        self.head = (self.head + 1) % self.h
+        self.buf[:, :, self.head] = new
+        if reset_ids is not None and reset_ids.numel():
+            self.buf[:, reset_ids] = new[:, reset_ids, None]
 
     def compute(self) -> tuple[torch.Tensor, torch.Tensor]:
-        actor, critic = [], []
         n = self.env.num_envs
-        for t in self.actor:
-            if t.history:
-                cols = self.hist_cols[t.name]
-                critic.append(self.clean[:, :, cols].reshape(n, -1))
-                actor.append(self.noisy[:, :, cols].reshape(n, -1))
-            else:
-                x = t.fn(self.env)
-                critic.append(x)
-                actor.append(x if t.noise is None else x + self._noise(x.shape, t.noise))
-        critic += [t.fn(self.env) for t in self.critic_extra]
-        return torch.cat(actor, dim=-1), torch.cat(critic, dim=-1)
+        now = [t.fn(self.env) for t in self.now]
+        clean = torch.cat(now, dim=-1) if now else self.buf.new_zeros(n, 0)
+        noisy = clean + self._noise(clean.shape, self.now_noise) if self.now_noisy else clean
+        extra = [t.fn(self.env) for t in self.critic_extra]
+        hist = self.buf.flatten(2)
+        actor = torch.cat([noisy, hist[1]], dim=-1).index_select(1, self.actor_index[self.head])
+        critic = torch.cat([clean, hist[0], *extra], dim=-1).index_select(1, self.critic_index[self.head])
+        return actor, critic
+
+
+def _offsets(terms: list[ObservationTerm]) -> list[int]:
+    out, o = [], 0
+    for t in terms:
+        out.append(o)
+        o += t.dim
+    return out
 
 
 # -- terminations ------------------------------------------------------------------------------------------------------

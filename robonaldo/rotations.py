@@ -52,8 +52,10 @@ def yaw_quat(q: Tensor) -> Tensor:
 
 
 def quat_apply_inverse(q: Tensor, v: Tensor) -> Tensor:
-    """Rotate vectors v by q^-1 (world -> frame of q)."""
-    return quat_apply(quat_conj(q), v)
+    """Rotate vectors v by q^-1 (world -> frame of q): ``quat_apply`` with (w, -u), so t changes sign."""
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * torch.linalg.cross(u, v, dim=-1)
+    return v - w * t + torch.linalg.cross(u, t, dim=-1)
 
 
 def quat_from_euler_xyz(roll: Tensor, pitch: Tensor, yaw: Tensor) -> Tensor:
@@ -66,21 +68,31 @@ def quat_from_euler_xyz(roll: Tensor, pitch: Tensor, yaw: Tensor) -> Tensor:
 
 
 def quat_error_angle(a: Tensor, b: Tensor) -> Tensor:
-    """Angle in [0, pi] of the rotation between a and b: 2 atan2(|vec(a^-1 b)|, |w(a^-1 b)|)."""
-    d = quat_mul(quat_conj(a), b)
-    return 2.0 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())
+    """Angle in [0, pi] of the rotation between a and b: 2 atan2(|vec(a^-1 b)|, |w(a^-1 b)|), with
+    w(a^-1 b) = a . b and vec(a^-1 b) = a_w b_v - b_w a_v - a_v x b_v."""
+    w = (a * b).sum(-1)
+    av, bv = a[..., 1:], b[..., 1:]
+    vec = a[..., :1] * bv - b[..., :1] * av - torch.linalg.cross(av, bv, dim=-1)
+    return 2.0 * torch.atan2(vec.norm(dim=-1), w.abs())
+
+
+def _rotation_entries(q: Tensor, columns: tuple[int, ...]) -> Tensor:
+    """R(q)'s entries of ``columns``, row-major, stacked on the last axis (only those are computed)."""
+    w, x, y, z = q.unbind(-1)
+    entry = {(0, 0): lambda: 1 - 2 * (y * y + z * z), (0, 1): lambda: 2 * (x * y - w * z),
+             (0, 2): lambda: 2 * (x * z + w * y), (1, 0): lambda: 2 * (x * y + w * z),
+             (1, 1): lambda: 1 - 2 * (x * x + z * z), (1, 2): lambda: 2 * (y * z - w * x),
+             (2, 0): lambda: 2 * (x * z - w * y), (2, 1): lambda: 2 * (y * z + w * x),
+             (2, 2): lambda: 1 - 2 * (x * x + y * y)}
+    return torch.stack([entry[r, c]() for r in range(3) for c in columns], dim=-1)
 
 
 def matrix_from_quat(q: Tensor) -> Tensor:
     """Rotation matrices [..., 3, 3] of unit quaternions."""
-    w, x, y, z = q.unbind(-1)
-    return torch.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-                       dim=-1).unflatten(-1, (3, 3))
+    return _rotation_entries(q, (0, 1, 2)).unflatten(-1, (3, 3))
 
 
 def rot6d(q: Tensor) -> Tensor:
     """First two columns of R(q), flattened row-major [R00, R01, R10, R11, R20, R21] (beyondmimic-in-mjlab
     section 4, motion_anchor_ori_b)."""
-    return matrix_from_quat(q)[..., :2].flatten(-2)
+    return _rotation_entries(q, (0, 1))

@@ -115,6 +115,55 @@ def test_actor_history_keeps_the_noisy_samples_it_showed(cfg, motion):
         env.close()
 
 
+def test_history_longer_than_the_ring_is_the_last_samples_oldest_first(cfg, motion):
+    """Past the ring buffer's length (5), a history term still shows its last 5 samples, oldest first, and a world
+    reset at this step shows its first sample 5 times (critic: the clean samples, read back from the term)."""
+    from robonaldo.compose import compose_config
+
+    env = make_env(compose_config(["dr=none"]), motion, n=4)
+    try:
+        sl, h = env.critic_layout["joint_vel"], 5
+        seen, reset_at = [env.joint_vel.clone()], [torch.ones(4, dtype=torch.bool)]
+        for _ in range(8):
+            obs, _, done, _ = env.step(torch.zeros(4, 29))
+            seen.append(env.joint_vel.clone())
+            reset_at.append(done.clone())
+        got = obs["critic"][:, sl].reshape(4, h, -1)
+        recent = torch.stack(reset_at[-h:]).any(0)
+        kept = ~recent
+        torch.testing.assert_close(got[kept], torch.stack(seen[-h:], 1)[kept])
+        fresh = reset_at[-1]
+        torch.testing.assert_close(got[fresh], seen[-1][fresh, None].expand(-1, h, -1))
+        assert kept.any() or fresh.any()
+    finally:
+        env.close()
+
+
+def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
+    """After a step that reset some worlds (their rows re-read from the backend), every decoded reading equals a
+    full read of all worlds."""
+    from robonaldo.compose import compose_config
+
+    env = make_env(compose_config([]), motion, n=6)
+    try:
+        for _ in range(60):
+            done = env.step(torch.zeros(6, 29))[2]
+            if done.any() and not done.all():
+                break
+        assert done.any() and not done.all()
+        names = ("qpos_full", "qvel_full", "ball_pos", "ball_vel", "imu_ang_vel", "imu_lin_vel", "feet_contact_now",
+                 "undesired_contact", "kick_contact_found", "kick_contact_force", "state_finite")
+        partial = {k: getattr(env, k).clone() for k in names}
+        robot = [x.clone() for x in (env.robot.body_pos_w, env.robot.body_quat_w, env.robot.body_lin_vel_w)]
+        env._read_state()
+        for k in names:
+            torch.testing.assert_close(partial[k], getattr(env, k), msg=k)
+        for a, b in zip(robot, (env.robot.body_pos_w, env.robot.body_quat_w, env.robot.body_lin_vel_w)):
+            torch.testing.assert_close(a, b)
+    finally:
+        env.close()
+
+
 def test_goal_round_resets_after_its_delay_in_training_only():
     from robonaldo.soccer_state import SoccerState
 

@@ -102,15 +102,23 @@ class SceneLayout:
         x = sens[..., b.start:b.stop]
         return x.reshape(*x.shape[:-1], b.count, b.dim) if b.count > 1 else x
 
-    def read(self, sens: torch.Tensor, substeps: torch.Tensor) -> SceneReading:
-        """Decode ``sens`` [N, nsensordata] (last substep) and ``substeps`` [N, k, nsensordata] (of which only
-        the kick-foot/ball contact is read), as float32 on the device of ``sens``."""
+    SUBSTEP_BLOCK = "contact_kick_foot_ball"   # the one sensor read at every substep (contacts last only a few)
+
+    def substep_columns(self, substeps: torch.Tensor) -> torch.Tensor:
+        """[N, k, 4] of ``substeps`` [N, k, nsensordata]: the kick-foot/ball contact (found, force xyz), the only
+        block ``read`` needs of every substep (a view: the rest is never copied)."""
+        b = self.blocks[self.SUBSTEP_BLOCK]
+        return substeps[..., b.start:b.stop]
+
+    def read(self, sens: torch.Tensor, kick_substeps: torch.Tensor) -> SceneReading:
+        """Decode ``sens`` [N, nsensordata] (last substep) and ``kick_substeps`` [N, k, 4] (``substep_columns``)
+        as float32 on the device of ``sens``; every field but the contact flags and force is a view of ``sens``."""
         sens = sens.to(torch.float32)
         count = lambda name: self.block(name, sens)[:, 0]  # noqa: E731  (contact sensors: found count first)
         feet = torch.stack([count(f"contact_{i}_foot_floor") > 0 for i in ("left", "right")], -1)
         other = count("contact_robot_floor") - count("contact_left_foot_floor") - count("contact_right_foot_floor") \
             - count("contact_left_hand_floor") - count("contact_right_hand_floor")
-        kick = self.block("contact_kick_foot_ball", substeps).to(sens)  # [N, k, 4]: found, force xyz
+        kick = kick_substeps.to(sens)
         return SceneReading(self.block("body_pos", sens), self.block("body_quat", sens),
                             self.block("body_lin_vel", sens), self.block("body_ang_vel", sens),
                             self.block("imu_ang_vel", sens), self.block("imu_lin_vel", sens),
