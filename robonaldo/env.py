@@ -200,14 +200,23 @@ class SoccerEnv:
         self.feet_contact = contact
 
     def _update_reference(self) -> None:
-        """The reference at ``frame``, re-anchored on the robot's current anchor pose when first needed. In Stage 3
-        it is first placed on the robot (``KickModes.place``)."""
-        lib, f, robot = self.motion, self.frame.clone(), self.robot
+        """The reference at ``frame`` (for the next observation), re-anchored on the robot's anchor pose when first
+        needed. In Stage 3 it is first placed on the robot (``KickModes.place``)."""
+        lib, f = self.motion, self.frame.clone()
         pos, quat, lin, ang = lib.body_pos_w(f), lib.body_quat_w(f), lib.body_lin_vel_w(f), lib.body_ang_vel_w(f)
         if self.modes is not None:
             (pos, quat), lin, ang = self.modes.place(pos, quat), self.modes.rotate(lin), self.modes.rotate(ang)
-        self.ref = Reference(pos, quat, lin, ang, self.anchor_idx, lib.joint_pos(f), lib.joint_vel(f),
-                             lambda: lib.relative_body_poses(f, robot.anchor_pos_w, robot.anchor_quat_w))
+        self.ref = Reference(pos, quat, lin, ang, self.anchor_idx, joint_pos=lib.joint_pos(f),
+                             joint_vel=lib.joint_vel(f))
+        self._ref_frame = f
+        self._reanchor_reference()
+
+    def _reanchor_reference(self) -> None:
+        """After the physics step: the reference the policy observed (same frame, same placement) with its
+        anchor-relative poses recomputed, when first needed, on the robot's new anchor pose."""
+        lib, f, robot = self.motion, self._ref_frame, self.robot
+        self.ref.relative = lambda: lib.relative_body_poses(f, robot.anchor_pos_w, robot.anchor_quat_w)
+        self.ref._rel = None
 
     def _plan(self) -> None:
         """The reference for the next observation; in Stage 3 after the high-level controller's command and
@@ -248,7 +257,7 @@ class SoccerEnv:
         amp_next = self.amp_features() if self.amp is not None else None   # Phi(s'), before any reset
         self._update_feet_contact()
         self.episode_length_buf += 1
-        self._update_reference()
+        self._reanchor_reference()
         self.soccer.update(step=self.episode_length_buf, ball_pos=self.ball_pos, ball_vel=self.ball_vel,
                            target=self.target_pos, kick_contact_found=self.kick_contact_found,
                            kick_force=self.kick_contact_force, goal_plane_x=self.goal_plane_x,
@@ -342,10 +351,11 @@ class SoccerEnv:
     def _log_episodes(self, ids: torch.Tensor) -> None:
         log = self.extras["log"]
         length_s = (self.episode_length_buf[ids].float() * self.step_dt).clamp(min=self.step_dt)
-        for name, v in self.rewards.episode_sums.items():
-            log[f"/Episode_Reward/{name}"] = (v[ids] / length_s).mean()
-        for name, fired in self.terminations.fired.items():
-            log[f"/Episode_Termination/{name}"] = fired[ids].float().mean()
+        per_term = (self.rewards.sums.index_select(1, ids) / length_s).mean(1)
+        log.update({f"/Episode_Reward/{name}": v for name, v in zip(self.rewards.episode_sums, per_term.unbind())})
+        if self.terminations.fired:
+            fired = torch.stack(list(self.terminations.fired.values())).index_select(1, ids).float().mean(1)
+            log.update({f"/Episode_Termination/{name}": v for name, v in zip(self.terminations.fired, fired.unbind())})
         log["/Metrics/contact_rate"] = self.soccer.contacted[ids].float().mean()
         log["/Metrics/success_rate"] = self.soccer.success[ids].float().mean()
         log["/Metrics/termination_rate"] = self.terminated[ids].float().mean()

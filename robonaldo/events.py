@@ -23,12 +23,18 @@ if TYPE_CHECKING:
 
 
 def uniform(env: "SoccerEnv", shape, low, high) -> torch.Tensor:
+    """U(low, high) of ``shape``; scalar bounds stay Python numbers (no tensors made for them)."""
+    u = torch.rand(shape, generator=env.gen, device=env.device)
+    if isinstance(low, (int, float)) and isinstance(high, (int, float)):
+        return u.mul_(high - low).add_(low)
     low = torch.as_tensor(low, dtype=torch.float32, device=env.device)
     high = torch.as_tensor(high, dtype=torch.float32, device=env.device)
-    return low + (high - low) * torch.rand(shape, generator=env.gen, device=env.device)
+    return low + (high - low) * u
 
 
 def sym(env: "SoccerEnv", shape, bound) -> torch.Tensor:
+    if isinstance(bound, (int, float)):
+        return uniform(env, shape, -bound, bound)
     b = torch.as_tensor(bound, dtype=torch.float32, device=env.device)
     return uniform(env, shape, -b, b)
 

@@ -20,7 +20,7 @@ import torch
 from torch import Tensor
 
 from robonaldo.planner import Command, make_controller
-from robonaldo.rotations import quat_apply, quat_conj, quat_mul, yaw_quat
+from robonaldo.rotations import quat_apply, quat_conj, quat_mul, quat_mul_z, yaw_quat
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
@@ -156,9 +156,9 @@ class KickModes:
 
     def place(self, pos: Tensor, quat: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
         """Reference positions [N, B, 3] (and orientations) moved onto the robot: p' = R p + o, q' = R q."""
-        q = self.align_quat[:, None].expand(*pos.shape[:-1], 4)
-        p = quat_apply(q, pos) + self.align_off[:, None]
-        return p, (None if quat is None else quat_mul(q, quat))
+        q = self.align_quat[:, None]
+        p = quat_apply(q.expand(*pos.shape[:-1], 4), pos) + self.align_off[:, None]
+        return p, (None if quat is None else quat_mul_z(q, quat))
 
     def rotate(self, vec: Tensor) -> Tensor:
         return quat_apply(self.align_quat[:, None].expand(*vec.shape[:-1], 4), vec)

@@ -15,6 +15,13 @@ def quat_mul(a: Tensor, b: Tensor) -> Tensor:
                         aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], dim=-1)
 
 
+def quat_mul_z(zq: Tensor, q: Tensor) -> Tensor:
+    """zq * q for a rotation about z only, zq = (c, 0, 0, s) (``yaw_quat``'s): (c w - s z, c x - s y, c y + s x,
+    c z + s w), five tensor ops instead of the general product's thirty."""
+    turned = q.flip(-1) * q.new_tensor([-1.0, -1.0, 1.0, 1.0])
+    return zq[..., :1] * q + zq[..., 3:] * turned
+
+
 def quat_conj(q: Tensor) -> Tensor:
     """Conjugate (the inverse of a unit quaternion)."""
     return torch.cat([q[..., :1], -q[..., 1:]], dim=-1)

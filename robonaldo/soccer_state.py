@@ -89,5 +89,4 @@ class SoccerState:
         """Clear the shot round (contact, minima, crossing, success) where ``mask``; the burst runs out."""
         for name in self.ROUND:
             x = getattr(self, name)
-            fill = torch.full_like(x, self._fill.get(name, 0))
-            setattr(self, name, torch.where(mask.view(-1, *([1] * (x.dim() - 1))), fill, x))
+            x.masked_fill_(mask.view(-1, *([1] * (x.dim() - 1))), self._fill.get(name, 0))

@@ -31,3 +31,12 @@ def test_quaternion_helpers_against_scipy():
     assert np.allclose(heading(yaw), heading(qa), atol=1e-9)
     r6 = rm.rot6d(qa)
     assert torch.allclose(r6, torch.tensor(a.as_matrix()[:, :, :2].reshape(16, 6)), atol=1e-12)
+
+
+def test_the_z_rotation_product_is_the_general_product():
+    a, b = Rotation.random(16, random_state=3), Rotation.random(16, random_state=4)
+    zq = rm.yaw_quat(_wxyz(a))
+    q = _wxyz(b).reshape(4, 4, 4)
+    assert torch.allclose(rm.quat_mul_z(zq.reshape(4, 4, 4)[:, :1], q), rm.quat_mul(zq.reshape(4, 4, 4)[:, :1], q),
+                          atol=1e-12)
+    assert torch.allclose(rm.quat_mul_z(zq, _wxyz(b)), rm.quat_mul(zq, _wxyz(b)), atol=1e-12)

@@ -16,7 +16,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from robonaldo.config import MotionCfg
-from robonaldo.rotations import quat_apply, quat_conj, quat_mul, yaw_quat
+from robonaldo.rotations import quat_apply, quat_conj, quat_mul, quat_mul_z, yaw_quat
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
 
 SAMPLING_MODES = ("adaptive", "uniform", "start")
@@ -57,28 +57,28 @@ class MotionLibrary:
 
     # --- lookup ---------------------------------------------------------------------------------------
     def joint_pos(self, frames: Tensor) -> Tensor:  # [N, 29]
-        return self._data["joint_pos"][frames]
+        return self._data["joint_pos"].index_select(0, frames)
 
     def joint_vel(self, frames: Tensor) -> Tensor:  # [N, 29]
-        return self._data["joint_vel"][frames]
+        return self._data["joint_vel"].index_select(0, frames)
 
     def body_pos_w(self, frames: Tensor) -> Tensor:  # [N, B, 3], tracked bodies
-        return self._data["body_pos_w"][frames]
+        return self._data["body_pos_w"].index_select(0, frames)
 
     def body_quat_w(self, frames: Tensor) -> Tensor:  # [N, B, 4] wxyz
-        return self._data["body_quat_w"][frames]
+        return self._data["body_quat_w"].index_select(0, frames)
 
     def body_lin_vel_w(self, frames: Tensor) -> Tensor:  # [N, B, 3]
-        return self._data["body_lin_vel_w"][frames]
+        return self._data["body_lin_vel_w"].index_select(0, frames)
 
     def body_ang_vel_w(self, frames: Tensor) -> Tensor:  # [N, B, 3]
-        return self._data["body_ang_vel_w"][frames]
+        return self._data["body_ang_vel_w"].index_select(0, frames)
 
     def anchor_pos_w(self, frames: Tensor) -> Tensor:  # [N, 3]
-        return self._data["anchor_pos_w"][frames]
+        return self._data["anchor_pos_w"].index_select(0, frames)
 
     def anchor_quat_w(self, frames: Tensor) -> Tensor:  # [N, 4]
-        return self._data["anchor_quat_w"][frames]
+        return self._data["anchor_quat_w"].index_select(0, frames)
 
     # --- the ball the motion was made for ---------------------------------------------------------------
     @property
@@ -112,7 +112,7 @@ class MotionLibrary:
         dq = yaw_quat(quat_mul(robot_anchor_quat_w, quat_conj(ref_quat))).unsqueeze(1)
         body_pos, body_quat = self.body_pos_w(frames), self.body_quat_w(frames)
         pos = dp.unsqueeze(1) + quat_apply(dq, body_pos - ref_pos.unsqueeze(1))
-        return pos, quat_mul(dq.expand_as(body_quat), body_quat)
+        return pos, quat_mul_z(dq, body_quat)
 
     # --- start frames (section 3.4) -------------------------------------------------------------------
     def sample_start(self, n: int, generator: Optional[torch.Generator] = None) -> Tensor:
@@ -132,11 +132,15 @@ class MotionLibrary:
     def sampling_probabilities(self) -> Tensor:
         """p_b = failed_b + uniform_ratio / B, smoothed by the non-causal kernel w_k = lambda^k / sum
         (right-padded by replication), normalised."""
+        version = (id(self.bin_failed_count), self.bin_failed_count._version)   # computed once per change
+        if getattr(self, "_probabilities", (None, None))[0] == version:
+            return self._probabilities[1]
         k = self.cfg.adaptive_kernel_size
         p = self.bin_failed_count + self.cfg.adaptive_uniform_ratio / self.num_bins
         p = F.pad(p.view(1, 1, -1), (0, k - 1), mode="replicate") if k > 1 else p.view(1, 1, -1)
         p = F.conv1d(p, self._kernel).view(-1)
-        return p / p.sum()
+        self._probabilities = (version, p / p.sum())
+        return self._probabilities[1]
 
     def record_failures(self, frames: Tensor, failed: Optional[Tensor] = None) -> None:
         """Count terminated worlds (not time-outs) by the bin of their frame at failure (``failed``: a bool mask

@@ -102,6 +102,18 @@ class SceneLayout:
         x = sens[..., b.start:b.stop]
         return x.reshape(*x.shape[:-1], b.count, b.dim) if b.count > 1 else x
 
+    FLOOR_COUNTS = (("contact_left_foot_floor", -1.0), ("contact_right_foot_floor", -1.0),
+                    ("contact_robot_floor", 1.0), ("contact_left_hand_floor", -1.0), ("contact_right_hand_floor", -1.0))
+
+    def _floor_counts(self, device) -> tuple[torch.Tensor, torch.Tensor]:
+        """The sensordata columns of the floor contacts' found counts (feet first) and their signs in the count
+        of undesired contacts; made once per device."""
+        cache = self.__dict__.setdefault("_floor_count_cache", {})
+        if device not in cache:
+            cache[device] = (torch.tensor([self.blocks[n].start for n, _ in self.FLOOR_COUNTS], device=device),
+                             torch.tensor([w for _, w in self.FLOOR_COUNTS], device=device))
+        return cache[device]
+
     SUBSTEP_BLOCK = "contact_kick_foot_ball"   # the one sensor read at every substep (contacts last only a few)
 
     def substep_columns(self, substeps: torch.Tensor) -> torch.Tensor:
@@ -114,10 +126,10 @@ class SceneLayout:
         """Decode ``sens`` [N, nsensordata] (last substep) and ``kick_substeps`` [N, k, 4] (``substep_columns``)
         as float32 on the device of ``sens``; every field but the contact flags and force is a view of ``sens``."""
         sens = sens.to(torch.float32)
-        count = lambda name: self.block(name, sens)[:, 0]  # noqa: E731  (contact sensors: found count first)
-        feet = torch.stack([count(f"contact_{i}_foot_floor") > 0 for i in ("left", "right")], -1)
-        other = count("contact_robot_floor") - count("contact_left_foot_floor") - count("contact_right_foot_floor") \
-            - count("contact_left_hand_floor") - count("contact_right_hand_floor")
+        columns, signs = self._floor_counts(sens.device)
+        counts = sens.index_select(-1, columns)    # found counts (a contact sensor's first value)
+        feet = counts[:, :2] > 0
+        other = (counts * signs).sum(-1)            # robot-floor contacts that are not feet or hands
         kick = kick_substeps.to(sens)
         return SceneReading(self.block("body_pos", sens), self.block("body_quat", sens),
                             self.block("body_lin_vel", sens), self.block("body_ang_vel", sens),
