@@ -2,10 +2,13 @@
 solver settings, initial states and controls; medians (with min and max) over ``bench.repeats``.
 
 Rows: raw ``mujoco.rollout`` (one call for all steps), the backend (one call per control step), the full
-environment step, and one PPO iteration split into environment steps, policy inference, storage and the
-update; with ``sim.backend=warp`` also ``physics_only`` (bare ``mjw.step`` calls, a CUDA graph on cuda) and the
-GPU memory. On cuda every timing ends with a device synchronize. Optionally the same with another process busy on a core (``bench.busy``), a scaling table over worlds,
-rollout threads and torch threads (``bench.scaling``), and resident memory per world (``bench.memory``).
+environment step (with the share of its time spent in its own backend calls: the physics it runs), and one PPO
+iteration split into environment steps, policy inference (the actor), value estimates (the critic), the rest of
+PPO's ``act``, storage and the update; with ``sim.backend=warp`` also ``physics_only`` (bare ``mjw.step`` calls,
+a CUDA graph on cuda) and the GPU memory. On cuda every timing ends with a device synchronize. Optionally the
+same with another process busy on a core (``bench.busy``), a scaling table over worlds, rollout threads and
+torch threads (``bench.scaling``), and resident memory per world (``bench.memory``). Issue 9's targets
+(``TARGETS``) are printed as met or not.
 """
 
 from __future__ import annotations
@@ -30,6 +33,13 @@ from robonaldo import jsonio
 from robonaldo.config import Config, per_core
 from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
+
+
+# Issue 9's targets, as ratios measured side by side in one run (medians of the repeats)
+TARGETS = {"backend_step / raw_rollout": (">=", 0.90),
+           "env_step / backend_step (its own backend calls)": (">=", 0.85),
+           "env_step / backend_step (its own backend calls, busy core)": (">=", 0.85),
+           "policy inference / ppo_iteration": ("<=", 0.05)}
 
 
 def _sync(device) -> None:
@@ -113,59 +123,80 @@ def _make_env(cfg: Config, n: int):
     return SoccerEnv(cfg, num_envs=n)
 
 
-def _env_times(cfg: Config, n: int, steps: int, physics: list | None = None) -> list[float]:
+def _env_times(cfg: Config, n: int, steps: int, backend_time: list | None = None) -> list[float]:
     """``steps`` full environment steps with zero actions (observations, rewards, terminations, resets).
-    ``physics``: filled with the seconds spent in the backend's step during each repeat (not on cuda, where the
-    step is asynchronous: timing it would need a synchronize per step)."""
+    ``backend_time``: filled with the seconds spent in the backend's calls (its step and its resets) during each
+    repeat: the environment's own physics, measured side by side with the step that runs it (not on cuda, where
+    the step is asynchronous: timing it would need a synchronize per step)."""
     env = _make_env(cfg, n)
     if env.device.type == "cuda":
-        physics = None
+        backend_time = None
     actions = torch.zeros(n, env.num_actions, device=env.device)
     inside = [0.0]
-    step = env.backend.step
 
-    def timed_step(ctrl):
-        t0 = time.perf_counter()
-        step(ctrl)
-        inside[0] += time.perf_counter() - t0
+    def timed(fn):
+        def call(*args):
+            t0 = time.perf_counter()
+            fn(*args)
+            inside[0] += time.perf_counter() - t0
+        return call
 
-    env.backend.step = timed_step
+    env.backend.step, env.backend.reset = timed(env.backend.step), timed(env.backend.reset)
 
     def run():
         inside[0] = 0.0
         for _ in range(steps):
             env.step(actions)
-        if physics is not None:
-            physics.append(inside[0])
+        if backend_time is not None:
+            backend_time.append(inside[0])
 
     run()
-    if physics is not None:
-        physics.clear()
+    if backend_time is not None:
+        backend_time.clear()
     times = _times(run, cfg.bench.repeats, env.device)
     env.close()
     return times
 
 
 def _ppo_times(cfg: Config, n: int) -> dict[str, list[float]]:
-    """One rsl-rl iteration per repeat, split into env steps, policy inference, storage and the update."""
+    """One rsl-rl iteration per repeat, split into env steps, the policy's inference (the actor: its forward pass
+    and the action sample), the value estimates (the critic's forward pass), the rest of PPO's ``act`` (log-prob
+    and bookkeeping), storage and the update."""
     from robonaldo.train import RoboNaldoRunner, train_cfg_dict
 
     env = _make_env(cfg, n)
     with contextlib.redirect_stdout(io.StringIO()):
         runner = RoboNaldoRunner(env, train_cfg_dict(cfg), log_dir=None, device=cfg.device,
                                  update_threads=cfg.train.update_threads)
-    parts = {"env_step": 0.0, "inference": 0.0, "storage": 0.0, "update": 0.0}
+    parts = {"env_step": 0.0, "act": 0.0, "policy_inference": 0.0, "value_estimates": 0.0, "storage": 0.0,
+             "update": 0.0}
+    acting = [False]
 
-    def timed(name, fn):
+    def timed(name, fn, only_in_act=False):
         def wrapper(*a, **kw):
+            if only_in_act and not acting[0]:
+                return fn(*a, **kw)
+            _sync(env.device)
             t0 = time.perf_counter()
             out = fn(*a, **kw)
+            _sync(env.device)
             parts[name] += time.perf_counter() - t0
             return out
         return wrapper
 
+    def act(fn):
+        def wrapper(*a, **kw):
+            acting[0] = True
+            try:
+                return fn(*a, **kw)
+            finally:
+                acting[0] = False
+        return wrapper
+
     env.step = timed("env_step", env.step)
-    runner.alg.act = timed("inference", runner.alg.act)
+    runner.alg.actor.forward = timed("policy_inference", runner.alg.actor.forward, only_in_act=True)
+    runner.alg.critic.forward = timed("value_estimates", runner.alg.critic.forward, only_in_act=True)
+    runner.alg.act = timed("act", act(runner.alg.act))
     runner.alg.process_env_step = timed("storage", runner.alg.process_env_step)
     runner.alg.update = timed("update", runner.alg.update)
     out: dict[str, list[float]] = {k: [] for k in ("iteration", *parts)}
@@ -181,6 +212,7 @@ def _ppo_times(cfg: Config, n: int) -> dict[str, list[float]]:
             out["iteration"].append(time.perf_counter() - t0)
             for k, v in parts.items():
                 out[k].append(v)
+    out["act_rest"] = [a - p - v for a, p, v in zip(out.pop("act"), out["policy_inference"], out["value_estimates"])]
     env.close()
     return out
 
@@ -250,12 +282,12 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
     def layers(suffix: str = "") -> None:
         for name, times in _raw_and_backend(cfg, n, steps).items():
             rows[name + suffix] = _row(times, n * steps, k)
-        physics: list[float] = []
-        env_times = _env_times(cfg, n, steps, physics)
+        backend_time: list[float] = []
+        env_times = _env_times(cfg, n, steps, backend_time)
         rows["env_step" + suffix] = _row(env_times, n * steps, k)
-        # the env's own physics differs from the backend row's (robots fall, worlds reset): its share of the step
-        rows["env_step" + suffix]["physics_share"] = (statistics.median(p / t for p, t in zip(physics, env_times))
-                                                      if physics else math.nan)
+        # the env's own physics (its robots fall and reset; the backend_step row's stand): its share of the step
+        rows["env_step" + suffix]["backend_share"] = (statistics.median(p / t for p, t in zip(backend_time, env_times))
+                                                      if backend_time else math.nan)
 
     layers()
     ppo = _ppo_times(cfg, n)
@@ -271,23 +303,32 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
     for name, r in rows.items():
         base = rows["raw_rollout" + (" (busy core)" if name.endswith("(busy core)") else "")]["env_steps_per_s"]
         r["ratio_to_raw"] = r["env_steps_per_s"] / base
+    share = breakdown["policy_inference"]["share_of_iteration"]
+    act = share + breakdown["value_estimates"]["share_of_iteration"] + breakdown["act_rest"]["share_of_iteration"]
     ratios = {"backend_step / raw_rollout": rows["backend_step"]["env_steps_per_s"] / raw,
-              "env_step / backend_step": rows["env_step"]["env_steps_per_s"] / rows["backend_step"]["env_steps_per_s"],
-              "inference / ppo_iteration": breakdown["inference"]["share_of_iteration"]}
-    ratios["env_step: physics share of the step"] = rows["env_step"]["physics_share"]
+              "env_step / backend_step (its own backend calls)": rows["env_step"]["backend_share"],
+              "policy inference / ppo_iteration": share,
+              "PPO act (policy + values + bookkeeping) / ppo_iteration": act,
+              "env_step / backend_step row (another workload: standing robots, no resets)":
+                  rows["env_step"]["env_steps_per_s"] / rows["backend_step"]["env_steps_per_s"]}
     if "physics_only" in rows:
         ratios["env_step / physics_only"] = rows["env_step"]["env_steps_per_s"] / rows["physics_only"]["env_steps_per_s"]
     if cfg.bench.busy:
-        ratios["env_step: physics share of the step (busy core)"] = rows["env_step (busy core)"]["physics_share"]
-        ratios["env_step / backend_step (busy core)"] = (rows["env_step (busy core)"]["env_steps_per_s"]
-                                                        / rows["backend_step (busy core)"]["env_steps_per_s"])
+        ratios["backend_step / raw_rollout (busy core)"] = (rows["backend_step (busy core)"]["env_steps_per_s"]
+                                                           / rows["raw_rollout (busy core)"]["env_steps_per_s"])
+        ratios["env_step / backend_step (its own backend calls, busy core)"] = \
+            rows["env_step (busy core)"]["backend_share"]
+    targets = {name: {"value": ratios[name], "target": f"{op} {bound}", "met": bool(ratios[name] >= bound
+                                                                              if op == ">=" else ratios[name] <= bound)}
+               for name, (op, bound) in TARGETS.items() if name in ratios and ratios[name] == ratios[name]}
     result = {"num_envs": n, "steps": steps, "decimation": k, "backend": cfg.sim.backend, "device": cfg.device,
               "nthread": per_core(cfg.sim.nthread),
               "torch_threads": torch.get_num_threads(), "repeats": cfg.bench.repeats, "timestep": cfg.sim.timestep,
               "solver": cfg.sim.solver, "mujoco": mujoco.__version__, "torch": torch.__version__, "rows": rows,
-              "ppo_breakdown": breakdown, "ratios": ratios,
+              "ppo_breakdown": breakdown, "ratios": ratios, "targets": targets,
               "note": "medians over repeats (min/max beside); backend_step includes one reset of all worlds per "
-                      "repeat; env_step is SoccerEnv.step with zero actions; ppo_iteration is one rsl-rl iteration "
+                      "repeat; env_step is SoccerEnv.step with zero actions, its backend share the time in its own "
+                      "backend calls (step and resets) over its time; ppo_iteration is one rsl-rl iteration "
                       "(num_steps_per_env steps with inference, then the update); ratio_to_raw is throughput "
                       "relative to raw rollout measured in the same run"}
     if cfg.bench.scaling:
@@ -325,7 +366,8 @@ def _print(result: dict) -> None:
         b.add_row(part, f"{v['seconds']:.3f}", f"{100 * v['share_of_iteration']:.1f}%")
     con.print(b)
     for k, v in result["ratios"].items():
-        con.print(f"{k}: {v:.3f}")
+        t = result["targets"].get(k)
+        con.print(f"{k}: {v:.3f}" + (f"  (target {t['target']}: {'met' if t['met'] else 'NOT met'})" if t else ""))
     if "scaling" in result:
         s = Table(title="env_step scaling")
         for col in ("worlds", "rollout threads", "torch threads", "env steps/s (min-max)"):

@@ -1,4 +1,5 @@
 import json
+import operator
 from pathlib import Path
 
 import mujoco
@@ -76,6 +77,15 @@ def test_bench_writes_json_in_run_dir(tmp_path):
     result = json.loads(files[0].read_text(), parse_constant=lambda c: pytest.fail(f"{c} in bench.json"))
     assert set(result["rows"]) == {"raw_rollout", "backend_step", "env_step", "ppo_iteration"}
     assert all(row["phys_steps_per_s"] > 0 for row in result["rows"].values())
+    assert 0 < result["rows"]["env_step"]["backend_share"] < 1
+    parts = result["ppo_breakdown"]
+    assert set(parts) == {"env_step", "policy_inference", "value_estimates", "act_rest", "storage", "update"}
+    assert 0.5 < sum(p["share_of_iteration"] for p in parts.values()) <= 1.0 + 1e-9   # parts of one iteration
+    assert set(result["targets"]) == {"backend_step / raw_rollout", "env_step / backend_step (its own backend calls)",
+                                      "policy inference / ppo_iteration"}
+    for t in result["targets"].values():
+        op, bound = t["target"].split()
+        assert t["met"] == {">=": operator.ge, "<=": operator.le}[op](t["value"], float(bound))
     assert (files[0].parent / ".hydra" / "config.yaml").exists()
 
 
