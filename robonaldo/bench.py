@@ -145,8 +145,9 @@ def _env_times(cfg: Config, n: int, steps: int, backend_time: list | None = None
 
     def run():
         inside[0] = 0.0
-        for _ in range(steps):
-            env.step(actions)
+        with torch.inference_mode():   # as rsl-rl's rollout (and eval, play) step it
+            for _ in range(steps):
+                env.step(actions)
         if backend_time is not None:
             backend_time.append(inside[0])
 

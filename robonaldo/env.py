@@ -18,7 +18,7 @@ from tensordict import TensorDict
 
 from robonaldo import terminations
 from robonaldo.config import Config, per_core
-from robonaldo.events import max_delay_steps
+from robonaldo.events import max_delay_steps, may_be_set
 from robonaldo.features import require_implemented
 from robonaldo.managers import EventManager, ObservationManager, RewardManager, TerminationManager
 from robonaldo.modes import KickModes, planner_active
@@ -54,11 +54,11 @@ class Reference(BodyStates):
 def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,
                     ) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """[N] bool, each world's values all finite (one row sum per array: a NaN or inf anywhere makes it non-finite);
-    and ``xs`` [N, ...] as float32 on ``device`` with NaN/inf replaced by 0. On the CPU a host read is free, so
-    the arrays are sanitized only when something is non-finite; elsewhere always (no host sync)."""
+    and ``xs`` [N, ...] as float32 on ``device`` with NaN/inf replaced by 0 (on the CPU only when something is
+    non-finite: ``may_be_set``)."""
     finite = torch.stack([torch.isfinite(x.reshape(x.shape[0], -1).sum(-1)) for x in xs]).all(0).to(device)
     out = [x.to(device, torch.float32) for x in xs]
-    if device.type != "cpu" or not bool(finite.all()):
+    if may_be_set(~finite):
         out = [torch.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0) for x in out]
     return finite, out
 
@@ -169,14 +169,16 @@ class SoccerEnv:
         of them, or computed from them)."""
         b = self.backend
         raw = (b.qpos, b.qvel, b.sensordata, self.layout.substep_columns(b.sensordata_substeps))
-        if ids is None:
-            self.state_finite, (self.qpos_full, self.qvel_full, self._sens, self._kick_sub) = \
-                _finite_float32(raw, self.device)
-        else:
-            finite, rows = _finite_float32(tuple(x[ids.to(x.device)] for x in raw), self.device)
+        if ids is not None:   # the decoded readings are views of the arrays: replacing rows updates them
+            finite, rows = _finite_float32(tuple(x.index_select(0, ids.to(x.device)) for x in raw), self.device)
             self.state_finite[ids] = finite
             for buf, x in zip((self.qpos_full, self.qvel_full, self._sens, self._kick_sub), rows):
                 buf[ids] = x
+            self.feet_contact_now, self.undesired_contact, self.kick_contact_found, self.kick_contact_force = \
+                self.layout.contacts(self._sens, self._kick_sub)
+            return
+        self.state_finite, (self.qpos_full, self.qvel_full, self._sens, self._kick_sub) = \
+            _finite_float32(raw, self.device)
         r = self.layout.read(self._sens, self._kick_sub)
         self.robot = BodyStates(r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w, self.anchor_idx)
         self.ball_pos, self.ball_vel = r.ball_pos, r.ball_vel

@@ -337,6 +337,7 @@ class EventManager:
         for i, fn in enumerate(self.interval_terms):
             self.timers[i] -= env.step_dt
             due = self.timers[i] <= 0
-            fn(env, due)
-            lo, hi = self.intervals[i]
-            self.timers[i] = torch.where(due, events.uniform(env, (env.num_envs,), lo, hi), self.timers[i])
+            if events.may_be_set(due):
+                fn(env, due)
+                lo, hi = self.intervals[i]
+                self.timers[i] = torch.where(due, events.uniform(env, (env.num_envs,), lo, hi), self.timers[i])

@@ -20,7 +20,7 @@ import torch
 from torch import Tensor
 
 from robonaldo.planner import Command, make_controller
-from robonaldo.rotations import quat_apply, quat_conj, quat_mul, quat_mul_z, yaw_quat
+from robonaldo.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, yaw_quat
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
@@ -144,7 +144,7 @@ class KickModes:
         place = (self.mode == LOCO) | trig
         ref_pos, ref_quat = env.motion.anchor_pos_w(env.frame), env.motion.anchor_quat_w(env.frame)
         dq = yaw_quat(quat_mul(robot_quat, quat_conj(ref_quat)))
-        off = robot_pos - quat_apply(dq, ref_pos)
+        off = robot_pos - quat_apply_z(dq, ref_pos)
         off = torch.cat([off[:, :2], torch.zeros_like(off[:, 2:])], -1)
         self.align_quat = torch.where(place[:, None], dq, self.align_quat)
         self.align_off = torch.where(place[:, None], off, self.align_off)
@@ -157,8 +157,8 @@ class KickModes:
     def place(self, pos: Tensor, quat: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
         """Reference positions [N, B, 3] (and orientations) moved onto the robot: p' = R p + o, q' = R q."""
         q = self.align_quat[:, None]
-        p = quat_apply(q.expand(*pos.shape[:-1], 4), pos) + self.align_off[:, None]
+        p = quat_apply_z(q, pos) + self.align_off[:, None]
         return p, (None if quat is None else quat_mul_z(q, quat))
 
     def rotate(self, vec: Tensor) -> Tensor:
-        return quat_apply(self.align_quat[:, None].expand(*vec.shape[:-1], 4), vec)
+        return quat_apply_z(self.align_quat[:, None], vec)

@@ -22,6 +22,16 @@ def quat_mul_z(zq: Tensor, q: Tensor) -> Tensor:
     return zq[..., :1] * q + zq[..., 3:] * turned
 
 
+def quat_apply_z(zq: Tensor, v: Tensor) -> Tensor:
+    """Rotate v [..., 3] by a rotation about z only, zq = (c, 0, 0, s): the xy-plane rotation by the angle with
+    cosine c^2 - s^2 and sine 2cs (``quat_apply`` without its two cross products)."""
+    c, s = zq[..., :1], zq[..., 3:]
+    cos, sin = c * c - s * s, 2.0 * c * s
+    xy = v[..., :2]
+    turned = xy.flip(-1) * xy.new_tensor([-1.0, 1.0])
+    return torch.cat([cos * xy + sin * turned, v[..., 2:]], dim=-1)
+
+
 def quat_conj(q: Tensor) -> Tensor:
     """Conjugate (the inverse of a unit quaternion)."""
     return torch.cat([q[..., :1], -q[..., 1:]], dim=-1)
@@ -63,6 +73,12 @@ def quat_apply_inverse(q: Tensor, v: Tensor) -> Tensor:
     w, u = q[..., :1], q[..., 1:]
     t = 2.0 * torch.linalg.cross(u, v, dim=-1)
     return v - w * t + torch.linalg.cross(u, t, dim=-1)
+
+
+def down_z_in_frame(q: Tensor) -> Tensor:
+    """The z component of world down (0, 0, -1) in the frame of unit q: -R(q)_22 = 2(x^2 + y^2) - 1, i.e.
+    ``quat_apply_inverse(q, down)[..., 2]`` in three tensor ops."""
+    return 2.0 * q[..., 1:3].square().sum(-1) - 1.0
 
 
 def quat_from_euler_xyz(roll: Tensor, pitch: Tensor, yaw: Tensor) -> Tensor:

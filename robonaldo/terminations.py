@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from robonaldo.rotations import quat_apply_inverse
+from robonaldo.rotations import down_z_in_frame
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
@@ -20,10 +20,7 @@ def anchor_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:
 
 def anchor_orientation(env: "SoccerEnv", threshold: float) -> torch.Tensor:
     """|g_z^ref - g_z^rob|: gravity projected into the reference and the robot anchor frames."""
-    down = env.gravity_dir.expand(env.num_envs, 3)
-    g_ref = quat_apply_inverse(env.ref.anchor_quat_w, down)[:, 2]
-    g_rob = quat_apply_inverse(env.robot.anchor_quat_w, down)[:, 2]
-    return (g_ref - g_rob).abs() > threshold
+    return (down_z_in_frame(env.ref.anchor_quat_w) - down_z_in_frame(env.robot.anchor_quat_w)).abs() > threshold
 
 
 def end_effector_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:

@@ -40,3 +40,17 @@ def test_the_z_rotation_product_is_the_general_product():
     assert torch.allclose(rm.quat_mul_z(zq.reshape(4, 4, 4)[:, :1], q), rm.quat_mul(zq.reshape(4, 4, 4)[:, :1], q),
                           atol=1e-12)
     assert torch.allclose(rm.quat_mul_z(zq, _wxyz(b)), rm.quat_mul(zq, _wxyz(b)), atol=1e-12)
+
+
+def test_the_z_rotation_apply_is_the_general_apply():
+    zq = rm.yaw_quat(_wxyz(Rotation.random(16, random_state=5)))
+    v = torch.tensor(np.random.default_rng(1).normal(size=(16, 3)))
+    assert torch.allclose(rm.quat_apply_z(zq, v), rm.quat_apply(zq, v), atol=1e-12)
+    assert torch.allclose(rm.quat_apply_z(zq[:4, None], v.reshape(4, 4, 3)),
+                          rm.quat_apply(zq[:4, None].expand(4, 4, 4), v.reshape(4, 4, 3)), atol=1e-12)
+
+
+def test_down_in_a_frame_is_the_rotated_down_vector():
+    q = _wxyz(Rotation.random(16, random_state=6))
+    down = torch.tensor([[0.0, 0.0, -1.0]] * 16, dtype=torch.float64)
+    assert torch.allclose(rm.down_z_in_frame(q), rm.quat_apply_inverse(q, down)[:, 2], atol=1e-12)

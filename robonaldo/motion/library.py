@@ -16,7 +16,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from robonaldo.config import MotionCfg
-from robonaldo.rotations import quat_apply, quat_conj, quat_mul, quat_mul_z, yaw_quat
+from robonaldo.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, yaw_quat
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
 
 SAMPLING_MODES = ("adaptive", "uniform", "start")
@@ -111,7 +111,7 @@ class MotionLibrary:
         dp = torch.cat([robot_anchor_pos_w[:, :2], ref_pos[:, 2:]], dim=-1)
         dq = yaw_quat(quat_mul(robot_anchor_quat_w, quat_conj(ref_quat))).unsqueeze(1)
         body_pos, body_quat = self.body_pos_w(frames), self.body_quat_w(frames)
-        pos = dp.unsqueeze(1) + quat_apply(dq, body_pos - ref_pos.unsqueeze(1))
+        pos = dp.unsqueeze(1) + quat_apply_z(dq, body_pos - ref_pos.unsqueeze(1))
         return pos, quat_mul_z(dq, body_quat)
 
     # --- start frames (section 3.4) -------------------------------------------------------------------

@@ -124,18 +124,22 @@ class SceneLayout:
 
     def read(self, sens: torch.Tensor, kick_substeps: torch.Tensor) -> SceneReading:
         """Decode ``sens`` [N, nsensordata] (last substep) and ``kick_substeps`` [N, k, 4] (``substep_columns``)
-        as float32 on the device of ``sens``; every field but the contact flags and force is a view of ``sens``."""
+        as float32 on the device of ``sens``; every field but the contacts (``contacts``) is a view of ``sens``."""
         sens = sens.to(torch.float32)
-        columns, signs = self._floor_counts(sens.device)
-        counts = sens.index_select(-1, columns)    # found counts (a contact sensor's first value)
-        feet = counts[:, :2] > 0
-        other = (counts * signs).sum(-1)            # robot-floor contacts that are not feet or hands
-        kick = kick_substeps.to(sens)
         return SceneReading(self.block("body_pos", sens), self.block("body_quat", sens),
                             self.block("body_lin_vel", sens), self.block("body_ang_vel", sens),
                             self.block("imu_ang_vel", sens), self.block("imu_lin_vel", sens),
-                            self.block("ball_pos", sens), self.block("ball_lin_vel", sens), feet, other > 0,
-                            (kick[..., 0] > 0).any(-1), kick[..., 1:].norm(dim=-1).amax(-1))
+                            self.block("ball_pos", sens), self.block("ball_lin_vel", sens),
+                            *self.contacts(sens, kick_substeps))
+
+    def contacts(self, sens: torch.Tensor, kick_substeps: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """(feet on the floor [N, 2], an undesired robot-floor contact [N], the kick foot touched the ball in a
+        substep [N], the largest kick-foot/ball net force over the substeps [N]), computed from the readings."""
+        columns, signs = self._floor_counts(sens.device)
+        counts = sens.index_select(-1, columns).to(torch.float32)    # found counts (a contact sensor's first value)
+        kick = kick_substeps.to(torch.float32)
+        return (counts[:, :2] > 0, (counts * signs).sum(-1) > 0,     # robot-floor contacts not of feet or hands
+                (kick[..., 0] > 0).any(-1), kick[..., 1:].norm(dim=-1).amax(-1))
 
 
 @dataclass
