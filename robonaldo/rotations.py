@@ -7,8 +7,42 @@ import torch
 from torch import Tensor
 
 
+# Small batches (up to _SMALL quaternions) are dominated by per-op overhead, not arithmetic: there the product and
+# the rotation matrix, bilinear and quadratic in the components, are one outer product and one matmul with a
+# constant table (3-4 tensor ops instead of ~30). Larger batches use the explicit formulas, cheaper per element.
+_SMALL = 2048
+# _PRODUCT[(j, k, i)]: coefficient of a_j b_k in (a * b)_i;  _ROT6D[(j, k, r)]: of q_j q_k in rot6d(q)[r] (- I)
+_PRODUCT = {(0, 0, 0): 1, (1, 1, 0): -1, (2, 2, 0): -1, (3, 3, 0): -1, (0, 1, 1): 1, (1, 0, 1): 1, (2, 3, 1): 1,
+            (3, 2, 1): -1, (0, 2, 2): 1, (1, 3, 2): -1, (2, 0, 2): 1, (3, 1, 2): 1, (0, 3, 3): 1, (1, 2, 3): 1,
+            (2, 1, 3): -1, (3, 0, 3): 1}
+_ROT6D = {(2, 2, 0): -2, (3, 3, 0): -2, (1, 2, 1): 2, (0, 3, 1): -2, (1, 2, 2): 2, (0, 3, 2): 2, (1, 1, 3): -2,
+          (3, 3, 3): -2, (1, 3, 4): 2, (0, 2, 4): -2, (2, 3, 5): 2, (0, 1, 5): 2}
+_ROT6D_EYE = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+_TABLES: dict = {}
+
+
+def _table(entries: dict, width: int, like: Tensor) -> Tensor:
+    key = (id(entries), like.dtype, like.device)
+    if key not in _TABLES:
+        t = torch.zeros(16, width, dtype=like.dtype)
+        for (j, k, i), c in entries.items():
+            t[4 * j + k, i] = c
+        _TABLES[key] = t.to(like.device)
+    return _TABLES[key]
+
+
+def _small(*xs: Tensor) -> bool:
+    return max(x.shape[:-1].numel() for x in xs) <= _SMALL
+
+
+def _outer(a: Tensor, b: Tensor) -> Tensor:
+    return (a.unsqueeze(-1) * b.unsqueeze(-2)).flatten(-2)
+
+
 def quat_mul(a: Tensor, b: Tensor) -> Tensor:
     """Hamilton product a * b."""
+    if _small(a, b):
+        return _outer(a, b) @ _table(_PRODUCT, 4, a)
     aw, ax, ay, az = a.unbind(-1)
     bw, bx, by, bz = b.unbind(-1)
     return torch.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
@@ -118,4 +152,6 @@ def matrix_from_quat(q: Tensor) -> Tensor:
 def rot6d(q: Tensor) -> Tensor:
     """First two columns of R(q), flattened row-major [R00, R01, R10, R11, R20, R21] (beyondmimic-in-mjlab
     section 4, motion_anchor_ori_b)."""
+    if _small(q):
+        return _outer(q, q) @ _table(_ROT6D, 6, q) + q.new_tensor(_ROT6D_EYE)
     return _rotation_entries(q, (0, 1))

@@ -54,3 +54,13 @@ def test_down_in_a_frame_is_the_rotated_down_vector():
     q = _wxyz(Rotation.random(16, random_state=6))
     down = torch.tensor([[0.0, 0.0, -1.0]] * 16, dtype=torch.float64)
     assert torch.allclose(rm.down_z_in_frame(q), rm.quat_apply_inverse(q, down)[:, 2], atol=1e-12)
+
+
+def test_small_and_large_batches_give_the_same_products():
+    """Up to rm._SMALL quaternions the product and rot6d use the bilinear tables; above, the explicit formulas."""
+    big = rm._SMALL + 1
+    a, b = _wxyz(Rotation.random(big, random_state=7)), _wxyz(Rotation.random(big, random_state=8))
+    assert torch.allclose(rm.quat_mul(a[:16], b[:16]), rm.quat_mul(a, b)[:16], atol=1e-12)
+    assert torch.allclose(rm.rot6d(a[:16]), rm.rot6d(a)[:16], atol=1e-12)
+    assert torch.allclose(rm.rot6d(a), torch.tensor(Rotation.from_quat(a[:, [1, 2, 3, 0]].numpy()).as_matrix()[:, :, :2]
+                                                    .reshape(big, 6)), atol=1e-12)
