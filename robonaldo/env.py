@@ -18,11 +18,11 @@ from tensordict import TensorDict
 
 from robonaldo import terminations
 from robonaldo.config import Config, per_core
-from robonaldo.events import max_delay_steps, may_be_set
+from robonaldo.events import max_delay_steps
 from robonaldo.features import require_implemented
 from robonaldo.managers import EventManager, ObservationManager, RewardManager, TerminationManager
 from robonaldo.modes import KickModes, planner_active
-from robonaldo.physics import check_device, make_backend
+from robonaldo.physics import check_device, make_backend, may_be_set
 from robonaldo.scene import actuator_params, build_scene, default_joint_pos, joint_names
 from robonaldo.scene.soccer import BodyStates
 from robonaldo.soccer_state import SoccerState

@@ -22,12 +22,6 @@ if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
 
 
-def may_be_set(mask: torch.Tensor) -> bool:
-    """False only when ``mask`` is known to hold no True without a device sync: on the CPU a host read is free,
-    so it is read; on a GPU the answer is always True (the work runs masked)."""
-    return mask.device.type != "cpu" or bool(mask.any())
-
-
 def uniform(env: "SoccerEnv", shape, low, high) -> torch.Tensor:
     """U(low, high) of ``shape``; scalar bounds stay Python numbers (no tensors made for them)."""
     u = torch.rand(shape, generator=env.gen, device=env.device)

@@ -18,6 +18,7 @@ import torch
 
 from robonaldo import events, observations, rewards, terminations
 from robonaldo.modes import planner_active
+from robonaldo.physics import may_be_set
 
 if TYPE_CHECKING:
     from robonaldo.config import Config, ObservationCfg
@@ -337,7 +338,7 @@ class EventManager:
         for i, fn in enumerate(self.interval_terms):
             self.timers[i] -= env.step_dt
             due = self.timers[i] <= 0
-            if events.may_be_set(due):
+            if may_be_set(due):
                 fn(env, due)
                 lo, hi = self.intervals[i]
                 self.timers[i] = torch.where(due, events.uniform(env, (env.num_envs,), lo, hi), self.timers[i])

@@ -9,6 +9,8 @@ from dataclasses import dataclass, fields
 
 import torch
 
+from robonaldo.physics import may_be_set
+
 _INF = float("inf")
 
 
@@ -72,15 +74,17 @@ class SoccerState:
         newly = post & ~self.success & (self.min_dist_post <= shot_threshold)
         self.success = self.success | newly
         self.success_step = torch.where(newly, step, self.success_step)
-        self.burst_left = torch.where(newly, torch.full_like(self.burst_left, burst_steps),
-                                      (self.burst_left - 1).clamp(min=0))
+        self.burst_left = torch.where(newly, burst_steps, (self.burst_left - 1).clamp(min=0))
         at_delay = post & (step == self.contact_step + direction_delay)
-        aim = (target - self.ball_at_contact)[:, :2]
-        v = ball_vel[:, :2]
-        cos = (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
-        self.direction_cos = torch.where(at_delay, cos, self.direction_cos)
+        if may_be_set(at_delay):
+            aim = (target - self.ball_at_contact)[:, :2]
+            v = ball_vel[:, :2]
+            cos = (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
+            self.direction_cos = torch.where(at_delay, cos, self.direction_cos)
         if round_reset_delay > 0:
-            self.reset_round(self.success & (step >= self.success_step + round_reset_delay))
+            done = self.success & (step >= self.success_step + round_reset_delay)
+            if may_be_set(done):
+                self.reset_round(done)
 
     ROUND = ("contacted", "contact_step", "min_dist_all", "min_dist_post", "crossed", "cross_point", "success",
              "success_step", "peak_speed", "ball_at_contact", "anchor_at_contact", "direction_cos")

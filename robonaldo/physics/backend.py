@@ -83,6 +83,12 @@ def make_backend(scene, sim_cfg, num_worlds: int, device: str = "cpu") -> Physic
     raise ValueError(f"sim.backend={sim_cfg.backend!r} is not available; valid backends: ['cpu', 'warp']")
 
 
+def may_be_set(mask: torch.Tensor) -> bool:
+    """False only when ``mask`` is known to hold no True without a device sync: on the CPU a host read is free,
+    so it is read; on a GPU the answer is always True (the work runs masked)."""
+    return mask.device.type != "cpu" or bool(mask.any())
+
+
 def check_device(device: str) -> None:
     """A ``cuda`` device needs a GPU that torch (and, for sim.backend=warp, Warp) can see."""
     if not str(device).startswith("cuda"):
