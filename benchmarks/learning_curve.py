@@ -26,6 +26,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("outputs/learning_curve"))
     ap.add_argument("--runs-root", type=Path, default=Path("outputs/train"), help="train.runs_root of the run")
     ap.add_argument("--baseline", type=Path, default=BASELINE, help="an earlier curve's CSV, plotted beside")
+    ap.add_argument("--baseline-label", default="before the audit fixes", help="the earlier curve's legend")
     ap.add_argument("--eval-episodes", type=int, default=0, help="then evaluate the final checkpoint (free kick)")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
@@ -44,7 +45,8 @@ def main() -> None:
         proc.wait(timeout=300)
     if not (run_dir / "progress.jsonl").exists():
         raise SystemExit(f"the run wrote no progress (see {args.out / 'train_stdout.log'}): {run_dir}")
-    summary = write_curve(run_dir / "progress.jsonl", args.out, args.num_envs, args.minutes, args.baseline)
+    summary = write_curve(run_dir / "progress.jsonl", args.out, args.num_envs, args.minutes, args.baseline,
+                          baseline_label=args.baseline_label)
     if args.eval_episodes:
         summary["eval"] = evaluate(run_dir, args.out, args.eval_episodes, args.num_envs, args.overrides)
         (args.out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False))
@@ -70,7 +72,7 @@ BASELINE_STEPS_PER_ITERATION = 256 * 24   # the baseline's 256 worlds x 24 steps
 
 
 def write_curve(progress: Path, out: Path, num_envs: int, minutes: float, baseline: Path | None = None,
-                steps_per_env: int = 24) -> dict:
+                steps_per_env: int = 24, baseline_label: str = "before the audit fixes") -> dict:
     """CSV, PNG (episode length, tracking reward per term, action std, learning rate, KL; ``baseline``'s curve
     beside where it has the column) and summary.json of a run's progress.jsonl."""
     import matplotlib
@@ -97,9 +99,9 @@ def write_curve(progress: Path, out: Path, num_envs: int, minutes: float, baseli
                 ax.plot(df.minutes, df[t].rolling(10, min_periods=1).mean(), label=t.removeprefix("reward/motion_"))
             ax.legend(fontsize=7)
         else:
-            ax.plot(df.minutes, df[col], label="this run", lw=1)
+            ax.plot(df.minutes, df[col], label="this run", lw=1, zorder=2)
             if base is not None and col in base:
-                ax.plot(base.minutes, base[col], label="before the audit fixes", lw=1, color="0.6")
+                ax.plot(base.minutes, base[col], label=baseline_label, lw=1, color="0.6", zorder=1)
                 ax.legend(fontsize=8)
         if col == "learning_rate":
             ax.axhline(1e-5, ls=":", color="k", lw=0.8)
