@@ -11,7 +11,9 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from robonaldo.rotations import quat_apply, quat_apply_inverse, quat_error_angle
+from robonaldo.observations import projected_gravity
+from robonaldo.rotations import quat_apply, quat_error_angle
+from robonaldo.soccer_state import ball_direction_cos
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
@@ -234,9 +236,7 @@ def feet_air_time(env: "SoccerEnv", threshold: float, min_command: float) -> tor
 
 def flat_orientation_l2(env: "SoccerEnv") -> torch.Tensor:
     """PAiD's pelvis tilt: the squared xy of gravity in the root (pelvis) frame."""
-    q = env.robot.body_quat_w[:, env.root_idx]
-    g = quat_apply_inverse(q, env.gravity_dir.expand(q.shape[0], 3))
-    return g[:, :2].square().sum(-1)
+    return projected_gravity(env)[:, :2].square().sum(-1)
 
 
 def feet_separation(env: "SoccerEnv", min_distance: float, sigma: float) -> torch.Tensor:
@@ -283,9 +283,7 @@ def sideways_kick(env: "SoccerEnv", axis: list[float]) -> torch.Tensor:
 def ball_velocity_direction_alignment(env: "SoccerEnv", sigma: float, steps: int) -> torch.Tensor:
     """PAiD's direction term exp(-theta^2 / sigma^2) for ``steps`` control steps after the first valid contact,
     theta the angle between the ball's xy velocity and the direction from the ball at contact to the target."""
-    aim = (env.target_pos - env.soccer.ball_at_contact)[:, :2]
-    v = env.ball_vel[:, :2]
-    cos = (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
+    cos = ball_direction_cos(env.target_pos, env.soccer.ball_at_contact, env.ball_vel)
     theta = torch.acos(cos.clamp(-1.0, 1.0))
     r = torch.exp(-theta.square() / sigma**2)
     return torch.where(_after_contact(env, steps), r, torch.zeros_like(r))

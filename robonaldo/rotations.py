@@ -7,28 +7,12 @@ import torch
 from torch import Tensor
 
 
-# Small batches (up to _SMALL quaternions) are dominated by per-op overhead, not arithmetic: there the product and
-# the rotation matrix, bilinear and quadratic in the components, are one outer product and one matmul with a
-# constant table (3-4 tensor ops instead of ~30). Larger batches use the explicit formulas, cheaper per element.
+# Small batches (up to _SMALL quaternions) are dominated by per-op overhead, not arithmetic: there the product
+# (bilinear in the components) and rot6d (quadratic, plus a constant) are one outer product and one matmul with a
+# constant table (3-4 tensor ops instead of ~30). The tables are derived once from the explicit formulas, which
+# larger batches use (cheaper per element), so the two paths cannot disagree.
 _SMALL = 2048
-# _PRODUCT[(j, k, i)]: coefficient of a_j b_k in (a * b)_i;  _ROT6D[(j, k, r)]: of q_j q_k in rot6d(q)[r] (- I)
-_PRODUCT = {(0, 0, 0): 1, (1, 1, 0): -1, (2, 2, 0): -1, (3, 3, 0): -1, (0, 1, 1): 1, (1, 0, 1): 1, (2, 3, 1): 1,
-            (3, 2, 1): -1, (0, 2, 2): 1, (1, 3, 2): -1, (2, 0, 2): 1, (3, 1, 2): 1, (0, 3, 3): 1, (1, 2, 3): 1,
-            (2, 1, 3): -1, (3, 0, 3): 1}
-_ROT6D = {(2, 2, 0): -2, (3, 3, 0): -2, (1, 2, 1): 2, (0, 3, 1): -2, (1, 2, 2): 2, (0, 3, 2): 2, (1, 1, 3): -2,
-          (3, 3, 3): -2, (1, 3, 4): 2, (0, 2, 4): -2, (2, 3, 5): 2, (0, 1, 5): 2}
-_ROT6D_EYE = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
 _TABLES: dict = {}
-
-
-def _table(entries: dict, width: int, like: Tensor) -> Tensor:
-    key = (id(entries), like.dtype, like.device)
-    if key not in _TABLES:
-        t = torch.zeros(16, width, dtype=like.dtype)
-        for (j, k, i), c in entries.items():
-            t[4 * j + k, i] = c
-        _TABLES[key] = t.to(like.device)
-    return _TABLES[key]
 
 
 def _small(*xs: Tensor) -> bool:
@@ -39,14 +23,39 @@ def _outer(a: Tensor, b: Tensor) -> Tensor:
     return (a.unsqueeze(-1) * b.unsqueeze(-2)).flatten(-2)
 
 
-def quat_mul(a: Tensor, b: Tensor) -> Tensor:
-    """Hamilton product a * b."""
-    if _small(a, b):
-        return _outer(a, b) @ _table(_PRODUCT, 4, a)
+def _bilinear_table(f, like: Tensor) -> Tensor:
+    """T [16, width] with f(a, b) = outer(a, b) @ T, for f bilinear in two quaternions."""
+    key = (f, like.dtype, like.device)
+    if key not in _TABLES:
+        e = torch.eye(4, dtype=like.dtype)
+        _TABLES[key] = torch.stack([f(e[j], e[k]) for j in range(4) for k in range(4)]).to(like.device)
+    return _TABLES[key]
+
+
+def _quadratic_table(f, like: Tensor) -> tuple[Tensor, Tensor]:
+    """(T [16, width], c [width]) with f(q) = outer(q, q) @ T + c, for f quadratic in one quaternion."""
+    key = (f, like.dtype, like.device)
+    if key not in _TABLES:
+        e, zero = torch.eye(4, dtype=like.dtype), torch.zeros(4, dtype=like.dtype)
+        c = f(zero)
+        t = [(f(e[j]) - c) if j == k else (f(e[j] + e[k]) - f(e[j]) - f(e[k]) + c) / 2
+             for j in range(4) for k in range(4)]
+        _TABLES[key] = (torch.stack(t).to(like.device), c.to(like.device))
+    return _TABLES[key]
+
+
+def _explicit_mul(a: Tensor, b: Tensor) -> Tensor:
     aw, ax, ay, az = a.unbind(-1)
     bw, bx, by, bz = b.unbind(-1)
     return torch.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
                         aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], dim=-1)
+
+
+def quat_mul(a: Tensor, b: Tensor) -> Tensor:
+    """Hamilton product a * b."""
+    if _small(a, b):
+        return _outer(a, b) @ _bilinear_table(_explicit_mul, a)
+    return _explicit_mul(a, b)
 
 
 def quat_mul_z(zq: Tensor, q: Tensor) -> Tensor:
@@ -149,9 +158,14 @@ def matrix_from_quat(q: Tensor) -> Tensor:
     return _rotation_entries(q, (0, 1, 2)).unflatten(-1, (3, 3))
 
 
+def _explicit_rot6d(q: Tensor) -> Tensor:
+    return _rotation_entries(q, (0, 1))
+
+
 def rot6d(q: Tensor) -> Tensor:
     """First two columns of R(q), flattened row-major [R00, R01, R10, R11, R20, R21] (beyondmimic-in-mjlab
     section 4, motion_anchor_ori_b)."""
     if _small(q):
-        return _outer(q, q) @ _table(_ROT6D, 6, q) + q.new_tensor(_ROT6D_EYE)
-    return _rotation_entries(q, (0, 1))
+        table, const = _quadratic_table(_explicit_rot6d, q)
+        return _outer(q, q) @ table + const
+    return _explicit_rot6d(q)

@@ -14,6 +14,13 @@ from robonaldo.physics import may_be_set
 _INF = float("inf")
 
 
+def ball_direction_cos(target: torch.Tensor, ball_at_contact: torch.Tensor, ball_vel: torch.Tensor) -> torch.Tensor:
+    """[N] cosine (xy) between the ball's velocity and the direction from the ball at contact to the target
+    (PAiD's direction metric and reward)."""
+    aim, v = (target - ball_at_contact)[:, :2], ball_vel[:, :2]
+    return (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
+
+
 @dataclass
 class SoccerState:
     contacted: torch.Tensor          # [N] bool: a valid (kick-foot) ball contact happened this episode
@@ -77,9 +84,7 @@ class SoccerState:
         self.burst_left = torch.where(newly, burst_steps, (self.burst_left - 1).clamp(min=0))
         at_delay = post & (step == self.contact_step + direction_delay)
         if may_be_set(at_delay):
-            aim = (target - self.ball_at_contact)[:, :2]
-            v = ball_vel[:, :2]
-            cos = (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
+            cos = ball_direction_cos(target, self.ball_at_contact, ball_vel)
             self.direction_cos = torch.where(at_delay, cos, self.direction_cos)
         if round_reset_delay > 0:
             done = self.success & (step >= self.success_step + round_reset_delay)
