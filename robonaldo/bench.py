@@ -1,5 +1,6 @@
 """``robonaldo bench``: throughput of each layer, measured side by side in one run on the same worlds, model,
-solver settings, initial states and controls; medians (with min and max) over ``bench.repeats``.
+solver settings, initial states and controls; medians (with min and max) over ``bench.repeats`` (raw rollout
+and the backend alternate repeat by repeat).
 
 Rows: raw ``mujoco.rollout`` (one call for all steps), the backend (one call per control step), the full
 environment step (with the share of its time spent in its own backend calls: the physics it runs), and one PPO
@@ -58,6 +59,18 @@ def _times(fn: Callable[[], None], repeats: int, device="cpu") -> list[float]:
     return out
 
 
+def _interleaved(fns: dict[str, Callable[[], None]], repeats: int, device="cpu") -> dict[str, list[float]]:
+    """Times of each function, alternating them repeat by repeat (after one untimed call each), so that a slow
+    stretch of a shared machine falls on all of them rather than on whichever ran then."""
+    for fn in fns.values():
+        fn()
+    out = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            out[name] += _times(fn, 1, device)
+    return out
+
+
 def _row(times: list[float], env_steps: int, decimation: int) -> dict:
     med = statistics.median(times)
     return {"seconds": med, "seconds_min": min(times), "seconds_max": max(times),
@@ -87,13 +100,6 @@ def _raw_and_backend(cfg: Config, n: int, steps: int) -> dict[str, list[float]]:
     raw_state = np.zeros((n, steps * k, init.shape[1]))
     raw_sens = np.zeros((n, steps * k, model.nsensordata))
     datas = [mujoco.MjData(model) for _ in range(nthread)]
-    with rollout.Rollout(nthread=nthread) as pool:
-        def raw():
-            pool.rollout([model] * n, datas, init, raw_ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL,
-                         skip_checks=True, nstep=steps * k, state=raw_state, sensordata=raw_sens)
-
-        raw()
-        t_raw = _times(raw, cfg.bench.repeats)
     dev = backend.device
     q0_t, ctrl_t = torch.from_numpy(q0).to(dev), torch.from_numpy(ctrl).to(dev)
     qd0_t, ids = torch.zeros(n, model.nv, dtype=torch.float64, device=dev), torch.arange(n, device=dev)
@@ -103,8 +109,12 @@ def _raw_and_backend(cfg: Config, n: int, steps: int) -> dict[str, list[float]]:
         for _ in range(steps):
             backend.step(ctrl_t)
 
-    backend_steps()
-    out = {"raw_rollout": t_raw, "backend_step": _times(backend_steps, cfg.bench.repeats, dev)}
+    with rollout.Rollout(nthread=nthread) as pool:
+        def raw():
+            pool.rollout([model] * n, datas, init, raw_ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL,
+                         skip_checks=True, nstep=steps * k, state=raw_state, sensordata=raw_sens)
+
+        out = _interleaved({"raw_rollout": raw, "backend_step": backend_steps}, cfg.bench.repeats, dev)
     if hasattr(backend, "physics_only"):
         def physics():
             backend.reset(ids, q0_t, qd0_t)

@@ -146,17 +146,27 @@ def restitution_to_dampratio(e: torch.Tensor) -> torch.Tensor:
     return torch.where(e > 0, (-ln / torch.sqrt(math.pi**2 + ln**2)).clamp(max=1.0), 1.0)
 
 
+def nominal(env: "SoccerEnv", field: str, index) -> torch.Tensor:
+    """The compiled model's ``field[index]`` as float32 on the env device (what a randomization varies around),
+    converted once per field and index."""
+    cache = env.scene.__dict__.setdefault("_nominal_cache", {})
+    key = (field, tuple(index) if isinstance(index, list) else index, env.device)
+    if key not in cache:
+        cache[key] = torch.as_tensor(getattr(env.scene.model, field)[index], dtype=torch.float32, device=env.device)
+    return cache[key]
+
+
 def randomize_robot_contact(env: "SoccerEnv", ids: torch.Tensor, static_friction, dynamic_friction,
                             restitution) -> None:
     """Robot geoms' friction and bounce. MuJoCo has one sliding coefficient: the dynamic draw, kept <= the
     static one (PhysX's consistent materials); restitution becomes the contact's damping ratio."""
-    n, geoms, m = ids.numel(), env.scene.robot_geoms, env.scene.model
+    n, geoms = ids.numel(), env.scene.robot_geoms
     static = uniform(env, (n, 1), *static_friction)
     mu = torch.minimum(uniform(env, (n, 1), *dynamic_friction), static)
-    friction = torch.as_tensor(m.geom_friction[geoms], dtype=torch.float32, device=env.device).repeat(n, 1, 1)
+    friction = nominal(env, "geom_friction", geoms).repeat(n, 1, 1)
     friction[:, :, 0] = mu
     env.backend.set_model_field("geom_friction", ids, friction, index=geoms)
-    solref = torch.as_tensor(m.geom_solref[geoms], dtype=torch.float32, device=env.device).repeat(n, 1, 1)
+    solref = nominal(env, "geom_solref", geoms).repeat(n, 1, 1)
     solref[:, :, 1] = restitution_to_dampratio(uniform(env, (n, 1), *restitution))
     env.backend.set_model_field("geom_solref", ids, solref, index=geoms)
 
@@ -164,7 +174,7 @@ def randomize_robot_contact(env: "SoccerEnv", ids: torch.Tensor, static_friction
 def randomize_torso_com(env: "SoccerEnv", ids: torch.Tensor, offset) -> None:
     """Torso (anchor body) centre of mass moved by U(+-offset) in its body frame."""
     torso = env.scene.body_id(env.layout.anchor_body)
-    ipos = torch.as_tensor(env.scene.model.body_ipos[torso], dtype=torch.float32, device=env.device)
+    ipos = nominal(env, "body_ipos", torso)
     env.backend.set_model_field("body_ipos", ids, ipos + sym(env, (ids.numel(), 3), offset), index=torso)
 
 

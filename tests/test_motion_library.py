@@ -156,6 +156,19 @@ def test_adaptive_frequencies_follow_failures(motion):
     assert 0 < m["sampling_entropy"] < 1
 
 
+def test_metrics_are_device_tensors_computed_once_per_distribution(motion):
+    """The env logs them on every step with resets: tensors (no host sync on a GPU), recomputed only when the
+    sampling distribution changes."""
+    lib = library(motion)
+    m = lib.metrics()
+    assert all(isinstance(v, torch.Tensor) and v.dim() == 0 for v in m.values())
+    assert lib.metrics() is m
+    lib.record_failures(torch.full((100,), 3 * T // 11 + 5))
+    lib.update()
+    m2 = lib.metrics()
+    assert m2 is not m and m2["sampling_top1_bin"] == pytest.approx(3 / 11) and m2["sampling_entropy"] < m["sampling_entropy"]
+
+
 def test_adaptive_frame_of_a_bin(motion):
     """frame = long((bin + U) / B * (T - 1)): with all mass on the last bin, frames span
     [floor(10 * 499 / 11), 498]; the last frame is never a start."""

@@ -157,12 +157,17 @@ class MotionLibrary:
         self.bin_failed_count.mul_(1.0 - a).add_(a * self._current_bin_failed)
         self._current_bin_failed.zero_()
 
-    def metrics(self) -> dict[str, float]:
-        """Normalised entropy H / ln B, top-1 probability and top-1 bin / B of the sampling distribution."""
+    def metrics(self) -> dict[str, Tensor]:
+        """Normalised entropy H / ln B, top-1 probability and top-1 bin / B of the sampling distribution, as 0-d
+        tensors on the library's device (no host sync), computed once per change of the distribution."""
         p = self.sampling_probabilities()
-        h = -(p * torch.log(p.clamp_min(1e-12))).sum().item()
-        return {"sampling_entropy": h / math.log(self.num_bins) if self.num_bins > 1 else 1.0,
-                "sampling_top1_prob": p.max().item(), "sampling_top1_bin": p.argmax().item() / self.num_bins}
+        if getattr(self, "_metrics", (None, None))[0] is not p:
+            h = -(p * torch.log(p.clamp_min(1e-12))).sum()
+            entropy = h / math.log(self.num_bins) if self.num_bins > 1 else torch.ones((), device=p.device)
+            top1, bin_ = p.max(0)
+            self._metrics = (p, {"sampling_entropy": entropy, "sampling_top1_prob": top1,
+                                 "sampling_top1_bin": bin_.float() / self.num_bins})
+        return self._metrics[1]
 
     # --- Stage 3 kick entry (paper appendix "Heuristic planner") --------------------------------------
     def sample_kick_entry(self, n: int, tau_kick: int, window: int,

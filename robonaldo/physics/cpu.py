@@ -109,6 +109,8 @@ class CpuRolloutBackend:
             self._models = [copy.copy(self.model) for _ in range(self.num_worlds)]
             self._per_world = True
         vals = values.detach().cpu().double().numpy()
+        if isinstance(index, (list, tuple)):
+            index = np.asarray(index)   # converted once, not once per world
         for i, w in enumerate(_ids(world_ids)):  # reset-time only, never on the step path
             arr = getattr(self._models[w], field)
             if index is None:
