@@ -37,6 +37,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from robonaldo import jsonio
+
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "robonaldo.cli"]
 DRIVE = [sys.executable, str(Path(__file__).resolve()), "drive"]
@@ -120,11 +122,7 @@ def logged_iterations(root: Path) -> int:
     """Iterations done by any run under ``root`` (its progress.jsonl)."""
     done = 0
     for f in root.rglob("progress.jsonl"):
-        for line in f.read_text().splitlines():
-            try:
-                done = max(done, json.loads(line)["iteration"] + 1)
-            except (json.JSONDecodeError, KeyError):
-                pass
+        done = max([done] + [r["iteration"] + 1 for r in jsonio.read_lines(f) if "iteration" in r])
     return done
 
 
@@ -229,7 +227,7 @@ class Bench:
         p = run([*DRIVE, "nan", "--step", "12", "--world", "5", *(["--before"] if before_rollout else []), "--",
                  "train", *TRAIN, f"train.max_iterations={iterations}"], d)
         root = d / "outputs" / "train"
-        rows = [json.loads(line) for f in root.rglob("progress.jsonl") for line in f.read_text().splitlines()]
+        rows = [r for f in root.rglob("progress.jsonl") for r in jsonio.read_lines(f)]
         counted = {k: sum(r.get(f"terminations/{k}", 0) for r in rows) for k in ("nonfinite_state", "instability")}
         finite = all(v is not None for r in rows for k, v in r.items() if k.startswith("loss_"))
         want = counted["instability"] >= 1 and (counted["nonfinite_state"] == (0 if before_rollout else 1))

@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from robonaldo import jsonio
+
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -81,7 +83,7 @@ def write_curve(progress: Path, out: Path, num_envs: int, minutes: float, baseli
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    rows = [json.loads(line) for line in progress.read_text().splitlines() if line.strip()]
+    rows = jsonio.read_lines(progress)   # a run killed mid-line leaves its last line out
     df = pd.DataFrame(rows).apply(pd.to_numeric)  # null (no episode ended yet) -> NaN
     df["minutes"] = _elapsed_minutes(df, num_envs * steps_per_env)
     df.to_csv(out / "learning_curve.csv", index=False)

@@ -179,3 +179,25 @@ def append_line(path: Path, obj: Any) -> None:
             f.write(dumps(obj) + "\n")
     except OSError as e:
         raise WriteFailed(e.errno, e.strerror, str(path)) from e
+
+
+def read_lines(path: Path) -> list[Any]:
+    """The objects of a JSON-lines file (``append_line``'s). A last line cut short by a kill (no newline after it)
+    is left out; any other line that is not JSON raises ``ValueError`` naming the file and the line."""
+    text = Path(path).read_text()
+    lines = text.split("\n")
+    torn = lines.pop() if lines else ""   # after the last newline: "" for a whole file, a torn line otherwise
+    out = []
+    for i, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}:{i}: not a JSON line ({e.msg})") from None
+    if torn.strip():
+        try:
+            out.append(json.loads(torn))
+        except json.JSONDecodeError:
+            pass   # the writer was killed mid-line
+    return out

@@ -95,6 +95,20 @@ def test_a_signal_during_a_write_lands_after_the_rename(tmp_path, sig):
     assert seen == [b"new content"] and jsonio.hash_problem(path) is None
 
 
+def test_a_progress_log_cut_mid_line_by_a_kill_reads_without_its_last_line(tmp_path):
+    path = tmp_path / "progress.jsonl"
+    for it in range(3):
+        jsonio.append_line(path, {"iteration": it, "mean_episode_length": float("nan")})
+    assert [r["iteration"] for r in jsonio.read_lines(path)] == [0, 1, 2]
+    with open(path, "a") as f:
+        f.write('{"iteration": 3, "mean_epis')          # SIGKILL in the middle of append_line
+    rows = jsonio.read_lines(path)
+    assert [r["iteration"] for r in rows] == [0, 1, 2] and rows[0]["mean_episode_length"] is None
+    path.write_text('{"iteration": 0}\n{"iteration": 1, "mean\n{"iteration": 2}\n')   # damage inside the file
+    with pytest.raises(ValueError, match=r"progress.jsonl:2: not a JSON line"):
+        jsonio.read_lines(path)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_signals_during_checkpoint_writes_leave_good_checkpoints_and_resume(tmp_path, monkeypatch, sig):
     """A signal mid-write of model_1.pt stops the run after that write; a second one mid-write of the
