@@ -129,3 +129,32 @@ def test_training_on_an_unfetched_motion_says_how_to_get_it():
         pass
     r = runner.invoke(app, ["train", "motion=right_kick", "env.num_envs=2"])
     assert r.exit_code == 1 and "robonaldo motion fetch" in r.output and "motion import" in r.output
+
+
+def test_ctrl_c_before_a_command_handles_it_is_one_line_and_status_130(monkeypatch, capsys):
+    import robonaldo.cli
+    from robonaldo.entry import main
+
+    def interrupted():
+        raise KeyboardInterrupt
+    monkeypatch.setattr(robonaldo.cli, "main", interrupted)
+    with pytest.raises(SystemExit) as e:
+        main()
+    assert e.value.code == 130 and capsys.readouterr().err == "interrupted (Ctrl-C)\n"
+
+
+def test_ctrl_c_while_a_run_is_starting_leaves_no_traceback(tmp_path):
+    """SIGINT a second into ``robonaldo train`` (importing, composing, building the worlds): one line, status 130."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = Path(sys.executable).parent / "robonaldo"
+    p = subprocess.Popen([str(script), "train", "stage=1", "train=quick", "logger=none"], cwd=tmp_path,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, (out, err)
+    assert "Traceback" not in err and "Traceback" not in out

@@ -4,7 +4,7 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "robonaldo"
-CLI_LAYER = {"cli.py", "hydra_jobs.py", "compose.py"}
+CLI_LAYER = {"cli.py", "hydra_jobs.py", "compose.py", "entry.py"}   # entry.py: the console script, the CLI behind a guard
 
 
 def imported_modules(path: Path) -> set[str]:
