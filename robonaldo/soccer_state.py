@@ -71,10 +71,13 @@ class SoccerState:
         dist = (ball_pos - target).norm(dim=-1)
         speed = ball_vel.norm(dim=-1)
         self.min_dist_all = torch.minimum(self.min_dist_all, dist)
+        self.peak_speed_any = torch.maximum(self.peak_speed_any, speed)
         post = self.contacted
+        if not may_be_set(post):   # no world has touched the ball: nothing post-contact to fold in (CPU fast path)
+            self.burst_left = (self.burst_left - 1).clamp(min=0)
+            return
         self.min_dist_post = torch.where(post, torch.minimum(self.min_dist_post, dist), self.min_dist_post)
         self.peak_speed = torch.where(post, torch.maximum(self.peak_speed, speed), self.peak_speed)
-        self.peak_speed_any = torch.maximum(self.peak_speed_any, speed)
         crossing = post & ~self.crossed & (ball_pos[:, 0] >= goal_plane_x)
         self.cross_point = torch.where(crossing[:, None], ball_pos, self.cross_point)
         self.crossed = self.crossed | crossing
@@ -86,7 +89,7 @@ class SoccerState:
         if may_be_set(at_delay):
             cos = ball_direction_cos(target, self.ball_at_contact, ball_vel)
             self.direction_cos = torch.where(at_delay, cos, self.direction_cos)
-        if round_reset_delay > 0:
+        if round_reset_delay > 0:   # a success implies a contact this round: nothing to clear without one
             done = self.success & (step >= self.success_step + round_reset_delay)
             if may_be_set(done):
                 self.reset_round(done)
