@@ -176,6 +176,7 @@ class SoccerEnv:
                 buf[ids] = x
             self.feet_contact_now, self.undesired_contact, self.kick_contact_found, self.kick_contact_force = \
                 self.layout.contacts(self._sens, self._kick_sub)
+            self.robot.derived.clear()
             return
         self.state_finite, (self.qpos_full, self.qvel_full, self._sens, self._kick_sub) = \
             _finite_float32(raw, self.device)

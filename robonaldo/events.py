@@ -24,9 +24,9 @@ if TYPE_CHECKING:
 
 def uniform(env: "SoccerEnv", shape, low, high) -> torch.Tensor:
     """U(low, high) of ``shape``; scalar bounds stay Python numbers (no tensors made for them)."""
-    if isinstance(low, (int, float)) and isinstance(high, (int, float)):
-        return torch.empty(shape, device=env.device).uniform_(low, high, generator=env.gen)
     u = torch.rand(shape, generator=env.gen, device=env.device)
+    if isinstance(low, (int, float)) and isinstance(high, (int, float)):
+        return u.mul_(high - low).add_(low)
     low = torch.as_tensor(low, dtype=torch.float32, device=env.device)
     high = torch.as_tensor(high, dtype=torch.float32, device=env.device)
     return low + (high - low) * u

@@ -70,10 +70,19 @@ def target_pos_b(env: "SoccerEnv", frame_body: str) -> torch.Tensor:
     return _in_body_frame(env, env.target_pos, frame_body)
 
 
-def body_pos_b(env: "SoccerEnv") -> torch.Tensor:
+def _in_anchor_frame(env: "SoccerEnv") -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The tracked bodies' positions (from the anchor) and linear and angular velocities in the robot anchor frame,
+    [N, B, 3] each: one rotation for all three, once per reading of the robot (``BodyStates.derived``)."""
     r = env.robot
-    rel = r.body_pos_w - r.anchor_pos_w[:, None]
-    return quat_apply_inverse(r.anchor_quat_w[:, None].expand_as(r.body_quat_w), rel).flatten(1)
+    if "in_anchor_frame" not in r.derived:
+        v = torch.cat([r.body_pos_w - r.anchor_pos_w[:, None], r.body_lin_vel_w, r.body_ang_vel_w], dim=1)
+        r.derived["in_anchor_frame"] = quat_apply_inverse(r.anchor_quat_w[:, None].expand(-1, v.shape[1], -1),
+                                                          v).chunk(3, dim=1)
+    return r.derived["in_anchor_frame"]
+
+
+def body_pos_b(env: "SoccerEnv") -> torch.Tensor:
+    return _in_anchor_frame(env)[0].flatten(1)
 
 
 def body_ori_b(env: "SoccerEnv") -> torch.Tensor:
@@ -83,15 +92,11 @@ def body_ori_b(env: "SoccerEnv") -> torch.Tensor:
 
 
 def body_lin_vel_b(env: "SoccerEnv") -> torch.Tensor:
-    r = env.robot
-    return quat_apply_inverse(r.anchor_quat_w[:, None].expand(-1, r.body_lin_vel_w.shape[1], -1),
-                              r.body_lin_vel_w).flatten(1)
+    return _in_anchor_frame(env)[1].flatten(1)
 
 
 def body_ang_vel_b(env: "SoccerEnv") -> torch.Tensor:
-    r = env.robot
-    return quat_apply_inverse(r.anchor_quat_w[:, None].expand(-1, r.body_ang_vel_w.shape[1], -1),
-                              r.body_ang_vel_w).flatten(1)
+    return _in_anchor_frame(env)[2].flatten(1)
 
 
 def base_lin_vel(env: "SoccerEnv") -> torch.Tensor:

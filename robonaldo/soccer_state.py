@@ -53,7 +53,7 @@ class SoccerState:
 
     def reset(self, ids: torch.Tensor) -> None:
         for f in fields(self):
-            getattr(self, f.name)[ids] = self._fill.get(f.name, 0)
+            getattr(self, f.name).index_fill_(0, ids, self._fill.get(f.name, 0))
 
     def update(self, *, step: torch.Tensor, ball_pos: torch.Tensor, ball_vel: torch.Tensor, target: torch.Tensor,
                kick_contact_found: torch.Tensor, kick_force: torch.Tensor, goal_plane_x: float,

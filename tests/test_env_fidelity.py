@@ -164,6 +164,38 @@ def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
         env.close()
 
 
+def test_anchor_frame_terms_see_the_reset_worlds_new_state(cfg, motion):
+    """The critic's body terms share one rotation per reading (``BodyStates.derived``); a reset's re-read clears it,
+    so a term read after a reset shows the reset worlds' new bodies, as the term computed from scratch does."""
+    from robonaldo import observations
+    from robonaldo.compose import compose_config
+    from robonaldo.rotations import quat_apply_inverse
+
+    def fresh(env, field):
+        r = env.robot
+        v = getattr(r, field) - (r.anchor_pos_w[:, None] if field == "body_pos_w" else 0.0)
+        return quat_apply_inverse(r.anchor_quat_w[:, None].expand(-1, v.shape[1], -1), v).flatten(1)
+
+    env = make_env(compose_config([]), motion, n=6)
+    try:
+        for _ in range(60):
+            done = env.step(torch.zeros(6, 29))[2]
+            if done.any() and not done.all():
+                break
+        assert done.any() and not done.all()
+        critic = env.get_observations()["critic"]
+        for name, field in (("body_pos_b", "body_pos_w"), ("body_lin_vel_b", "body_lin_vel_w"),
+                            ("body_ang_vel_b", "body_ang_vel_w")):
+            torch.testing.assert_close(critic[:, env.critic_layout[name]], fresh(env, field), msg=name)
+        before = observations.body_pos_b(env).clone()
+        env._reset(done.nonzero().flatten())   # after the terms were computed on this reading
+        after = observations.body_pos_b(env)
+        torch.testing.assert_close(after, fresh(env, "body_pos_w"))
+        assert not torch.allclose(after[done], before[done]) and torch.equal(after[~done], before[~done])
+    finally:
+        env.close()
+
+
 def test_goal_round_resets_after_its_delay_in_training_only():
     from robonaldo.soccer_state import SoccerState
 

@@ -16,6 +16,7 @@ import torch
 
 from robonaldo import events, observations, rewards, terminations
 from robonaldo.managers import TermTableError, bind, term_functions
+from robonaldo.scene.soccer import BodyStates
 
 G = 9.81
 R_BALL = 0.115
@@ -41,15 +42,14 @@ def close(actual: torch.Tensor, expected, atol=1e-6, rtol=1e-5) -> None:
     torch.testing.assert_close(actual, torch.as_tensor(expected, dtype=actual.dtype), atol=atol, rtol=rtol)
 
 
-def bodies(pos, quat=None, lin=None, ang=None, anchor=0) -> NS:
-    """Body states [N, B, .] with the anchor-body shortcuts the terms read."""
+def bodies(pos, quat=None, lin=None, ang=None, anchor=0) -> BodyStates:
+    """Body states [N, B, .] with the anchor-body shortcuts the terms read (the environment's own type)."""
     pos = t(pos)
     n, b = pos.shape[:2]
     quat = t(quat) if quat is not None else t(IDENT).expand(n, b, 4).clone()
     lin = t(lin) if lin is not None else torch.zeros(n, b, 3)
     ang = t(ang) if ang is not None else torch.zeros(n, b, 3)
-    return NS(body_pos_w=pos, body_quat_w=quat, body_lin_vel_w=lin, body_ang_vel_w=ang,
-              anchor_pos_w=pos[:, anchor], anchor_quat_w=quat[:, anchor])
+    return BodyStates(pos, quat, lin, ang, anchor)
 
 
 # -- motion tracking rewards: exp(-err / sigma^2) ---------------------------------------------------------------------

@@ -66,6 +66,7 @@ class BodyStates:
     body_lin_vel_w: torch.Tensor
     body_ang_vel_w: torch.Tensor
     anchor_idx: int
+    derived: dict = field(default_factory=dict, repr=False)   # quantities computed once per reading (cleared on a re-read)
 
     @property
     def anchor_pos_w(self) -> torch.Tensor:
