@@ -157,6 +157,7 @@ class SoccerEnv:
             self.amp_key = lay.tracked_indices(self.amp.key_bodies)
         self.observations = ObservationManager(self, cfg.observation)
         self.actor_layout, self.critic_layout = self.observations.actor_layout, self.observations.critic_layout
+        self._amp_next = None
         self._obs = self._compute_obs(self.all_ids)
         self.extras: dict = {}
 
@@ -257,7 +258,7 @@ class SoccerEnv:
         self.backend.step(self.ctrl)
         self.stalled = (self.backend.time - t_before).to(self.device) < 0.5 * self.step_dt
         self._read_state()
-        amp_next = self.amp_features() if self.amp is not None else None   # Phi(s'), before any reset
+        amp_next = self._amp_next = self.amp_features() if self.amp is not None else None   # Phi(s'), before resets
         self._update_feet_contact()
         self.episode_length_buf += 1
         self._reanchor_reference()
@@ -372,16 +373,27 @@ class SoccerEnv:
         actor, critic = self.observations.compute()
         groups = {"actor": actor, "critic": critic}
         if self.amp is not None:
-            groups["amp"] = self.amp_features()
+            groups["amp"] = self._amp_now(reset_ids)
         return TensorDict(groups, batch_size=[self.num_envs], device=self.device)
 
-    def amp_features(self) -> torch.Tensor:
-        """AMP's Phi of the robot's current state [N, D] (``method.amp.features``)."""
+    def _amp_now(self, reset_ids: torch.Tensor) -> torch.Tensor:
+        """Phi of the state the policy now observes: after a step, the step's Phi(s') with only the reset worlds'
+        rows computed again (the others have not moved since)."""
+        if self._amp_next is None or reset_ids.numel() == self.num_envs:
+            return self.amp_features()
+        phi = self._amp_next.clone()
+        if reset_ids.numel():
+            phi[reset_ids] = self.amp_features(reset_ids)
+        return phi
+
+    def amp_features(self, ids: torch.Tensor | None = None) -> torch.Tensor:
+        """AMP's Phi of the robot's current state [N, D] (``method.amp.features``); of the worlds ``ids`` only when
+        given."""
         from robonaldo.amp import KinematicState, features
 
         r = self.robot
-        state = KinematicState(self.joint_pos, self.joint_vel, r.body_pos_w, r.body_quat_w, r.body_lin_vel_w,
-                               r.body_ang_vel_w)
+        xs = (self.joint_pos, self.joint_vel, r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w)
+        state = KinematicState(*(xs if ids is None else (x.index_select(0, ids) for x in xs)))
         return features(state, self.amp.features, self.root_idx, self.amp_key)
 
     def amp_reference(self) -> torch.Tensor:

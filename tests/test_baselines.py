@@ -88,6 +88,25 @@ def test_amp_features_of_the_reference_and_of_the_robot_agree_in_layout():
         amp.check_features(["joint_pos", "joint_angles"])
 
 
+def test_amp_observation_after_resets_is_phi_of_the_new_state():
+    """After a step, the "amp" observation reuses the step's Phi(s') and recomputes only the reset worlds: it equals
+    Phi computed from scratch for every world, and differs from Phi(s') exactly where a world was reset."""
+    from robonaldo.env import SoccerEnv
+
+    env = SoccerEnv(compose_config(["method=amp", "stage=2", "env.num_envs=6"]))
+    try:
+        for _ in range(80):
+            obs, _, done, extras = env.step(torch.zeros(6, env.num_actions))
+            if done.any() and not done.all():
+                break
+        assert done.any() and not done.all()
+        torch.testing.assert_close(obs["amp"], env.amp_features())
+        torch.testing.assert_close(obs["amp"][~done], extras["amp_next"][~done])
+        assert not torch.allclose(obs["amp"][done], extras["amp_next"][done])
+    finally:
+        env.close()
+
+
 # -- PPO: no reference input ----------------------------------------------------------------------------------------
 
 def test_ppo_observes_no_reference_and_has_no_tracking_reward():
