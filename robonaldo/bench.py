@@ -378,7 +378,8 @@ def _print(result: dict) -> None:
     con.print(b)
     for k, v in result["ratios"].items():
         t = result["targets"].get(k)
-        con.print(f"{k}: {v:.3f}" + (f"  (target {t['target']}: {'met' if t['met'] else 'NOT met'})" if t else ""))
+        con.print(f"{k}: {v:.3f}" + (f"  (target {t['target']}: {'met' if t['met'] else 'NOT met'})" if t else ""),
+                  soft_wrap=True)   # one line each, whatever the terminal's width (greppable in logs)
     if "scaling" in result:
         s = Table(title="env_step scaling")
         for col in ("worlds", "rollout threads", "torch threads", "env steps/s (min-max)"):
