@@ -157,7 +157,6 @@ class SoccerEnv:
             self.amp_key = lay.tracked_indices(self.amp.key_bodies)
         self.observations = ObservationManager(self, cfg.observation)
         self.actor_layout, self.critic_layout = self.observations.actor_layout, self.observations.critic_layout
-        self._amp_next = None
         self._obs = self._compute_obs(self.all_ids)
         self.extras: dict = {}
 
@@ -258,7 +257,7 @@ class SoccerEnv:
         self.backend.step(self.ctrl)
         self.stalled = (self.backend.time - t_before).to(self.device) < 0.5 * self.step_dt
         self._read_state()
-        amp_next = self._amp_next = self.amp_features() if self.amp is not None else None   # Phi(s'), before resets
+        amp_next = self.amp_features() if self.amp is not None else None   # Phi(s'), before any reset
         self._update_feet_contact()
         self.episode_length_buf += 1
         self._reanchor_reference()
@@ -297,7 +296,7 @@ class SoccerEnv:
             self._log_episodes(done_ids)
             self._reset(done_ids)
         self._plan()
-        self._obs = self._compute_obs(done_ids)
+        self._obs = self._compute_obs(done_ids, amp_next)
         return self._obs, reward, dones, self.extras
 
     # -- resets ------------------------------------------------------------------------------------------
@@ -368,20 +367,20 @@ class SoccerEnv:
         for k, v in self.motion.metrics().items():
             log[f"/Motion/{k}"] = v
 
-    def _compute_obs(self, reset_ids: torch.Tensor) -> TensorDict:
+    def _compute_obs(self, reset_ids: torch.Tensor, amp_next: torch.Tensor | None = None) -> TensorDict:
         self.observations.push(reset_ids)
         actor, critic = self.observations.compute()
         groups = {"actor": actor, "critic": critic}
         if self.amp is not None:
-            groups["amp"] = self._amp_now(reset_ids)
+            groups["amp"] = self._amp_now(reset_ids, amp_next)
         return TensorDict(groups, batch_size=[self.num_envs], device=self.device)
 
-    def _amp_now(self, reset_ids: torch.Tensor) -> torch.Tensor:
-        """Phi of the state the policy now observes: after a step, the step's Phi(s') with only the reset worlds'
-        rows computed again (the others have not moved since)."""
-        if self._amp_next is None or reset_ids.numel() == self.num_envs:
+    def _amp_now(self, reset_ids: torch.Tensor, amp_next: torch.Tensor | None) -> torch.Tensor:
+        """Phi of the state the policy now observes: after a step, its Phi(s') ``amp_next`` with only the reset
+        worlds' rows computed again (the others have not moved since)."""
+        if amp_next is None or reset_ids.numel() == self.num_envs:
             return self.amp_features()
-        phi = self._amp_next.clone()
+        phi = amp_next.clone()
         if reset_ids.numel():
             phi[reset_ids] = self.amp_features(reset_ids)
         return phi

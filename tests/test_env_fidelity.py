@@ -139,6 +139,16 @@ def test_history_longer_than_the_ring_is_the_last_samples_oldest_first(cfg, moti
         env.close()
 
 
+def step_until_some_reset(env, steps: int = 60) -> torch.Tensor:
+    """Zero-action steps until one that resets some worlds but not all; returns its done mask."""
+    for _ in range(steps):
+        done = env.step(torch.zeros(env.num_envs, env.num_actions))[2]
+        if done.any() and not done.all():
+            break
+    assert done.any() and not done.all()
+    return done
+
+
 def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
     """After a step that reset some worlds (their rows re-read from the backend), every decoded reading equals a
     full read of all worlds."""
@@ -146,11 +156,7 @@ def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
 
     env = make_env(compose_config([]), motion, n=6)
     try:
-        for _ in range(60):
-            done = env.step(torch.zeros(6, 29))[2]
-            if done.any() and not done.all():
-                break
-        assert done.any() and not done.all()
+        done = step_until_some_reset(env)
         names = ("qpos_full", "qvel_full", "ball_pos", "ball_vel", "imu_ang_vel", "imu_lin_vel", "feet_contact_now",
                  "undesired_contact", "kick_contact_found", "kick_contact_force", "state_finite")
         partial = {k: getattr(env, k).clone() for k in names}
@@ -178,11 +184,7 @@ def test_anchor_frame_terms_see_the_reset_worlds_new_state(cfg, motion):
 
     env = make_env(compose_config([]), motion, n=6)
     try:
-        for _ in range(60):
-            done = env.step(torch.zeros(6, 29))[2]
-            if done.any() and not done.all():
-                break
-        assert done.any() and not done.all()
+        done = step_until_some_reset(env)
         critic = env.get_observations()["critic"]
         for name, field in (("body_pos_b", "body_pos_w"), ("body_lin_vel_b", "body_lin_vel_w"),
                             ("body_ang_vel_b", "body_ang_vel_w")):
