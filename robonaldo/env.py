@@ -53,11 +53,11 @@ class Reference(BodyStates):
 
 def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,
                     ) -> tuple[torch.Tensor, list[torch.Tensor]]:
-    """[N] bool, each world's values all finite (one row sum per array: a NaN or inf anywhere makes it non-finite);
-    and ``xs`` [N, ...] as float32 on ``device`` with NaN/inf replaced by 0 (on the CPU only when something is
-    non-finite: ``may_be_set``)."""
-    finite = torch.stack([torch.isfinite(x.reshape(x.shape[0], -1).sum(-1)) for x in xs]).all(0).to(device)
+    """``xs`` [N, ...] as float32 on ``device``, and [N] bool: each world's float32 values all finite (one sum per
+    world over every array: a NaN or inf anywhere, or a value too large for float32, makes it non-finite). NaN/inf
+    are replaced by 0 (on the CPU only when something is non-finite: ``may_be_set``)."""
     out = [x.to(device, torch.float32) for x in xs]
+    finite = torch.isfinite(torch.stack([x.reshape(x.shape[0], -1).sum(-1) for x in out]).sum(0))
     if may_be_set(~finite):
         out = [torch.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0) for x in out]
     return finite, out
@@ -205,20 +205,19 @@ class SoccerEnv:
     def _update_reference(self) -> None:
         """The reference at ``frame`` (for the next observation), re-anchored on the robot's anchor pose when first
         needed. In Stage 3 it is first placed on the robot (``KickModes.place``)."""
-        lib, f = self.motion, self.frame.clone()
-        pos, quat, lin, ang = lib.body_pos_w(f), lib.body_quat_w(f), lib.body_lin_vel_w(f), lib.body_ang_vel_w(f)
+        self._ref_frame = frame = self.motion.lookup(self.frame)
+        pos, quat, lin, ang = (frame[k] for k in ("body_pos_w", "body_quat_w", "body_lin_vel_w", "body_ang_vel_w"))
         if self.modes is not None:
             (pos, quat), lin, ang = self.modes.place(pos, quat), self.modes.rotate(lin), self.modes.rotate(ang)
-        self.ref = Reference(pos, quat, lin, ang, self.anchor_idx, joint_pos=lib.joint_pos(f),
-                             joint_vel=lib.joint_vel(f))
-        self._ref_frame = f
+        self.ref = Reference(pos, quat, lin, ang, self.anchor_idx, joint_pos=frame["joint_pos"],
+                             joint_vel=frame["joint_vel"])
         self._reanchor_reference()
 
     def _reanchor_reference(self) -> None:
         """After the physics step: the reference the policy observed (same frame, same placement) with its
         anchor-relative poses recomputed, when first needed, on the robot's new anchor pose."""
-        lib, f, robot = self.motion, self._ref_frame, self.robot
-        self.ref.relative = lambda: lib.relative_body_poses(f, robot.anchor_pos_w, robot.anchor_quat_w)
+        lib, frame, robot = self.motion, self._ref_frame, self.robot
+        self.ref.relative = lambda: lib.relative_body_poses_of(frame, robot.anchor_pos_w, robot.anchor_quat_w)
         self.ref._rel = None
 
     def _plan(self) -> None:

@@ -23,20 +23,36 @@ if TYPE_CHECKING:
 
 
 def uniform(env: "SoccerEnv", shape, low, high) -> torch.Tensor:
-    """U(low, high) of ``shape``; scalar bounds stay Python numbers (no tensors made for them)."""
+    """U(low, high) of ``shape``; scalar bounds stay Python numbers, per-axis bounds become tensors once."""
     u = torch.rand(shape, generator=env.gen, device=env.device)
     if isinstance(low, (int, float)) and isinstance(high, (int, float)):
         return u.mul_(high - low).add_(low)
-    low = torch.as_tensor(low, dtype=torch.float32, device=env.device)
-    high = torch.as_tensor(high, dtype=torch.float32, device=env.device)
-    return low + (high - low) * u
+    low, span = _bounds(low, high, env.device)
+    return low + span * u
+
+
+_BOUNDS: dict = {}
+
+
+def _bounds(low, high, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
+    """(low, high - low) as float32 tensors; made once per list of bounds (a table's ranges)."""
+    as_t = lambda v: torch.as_tensor(v, dtype=torch.float32, device=device)  # noqa: E731
+    if isinstance(low, torch.Tensor) or isinstance(high, torch.Tensor):
+        return as_t(low), as_t(high) - as_t(low)
+    key = (tuple(map(float, low)) if hasattr(low, "__len__") else float(low),
+           tuple(map(float, high)) if hasattr(high, "__len__") else float(high), device)
+    if key not in _BOUNDS:
+        _BOUNDS[key] = (as_t(low), as_t(high) - as_t(low))
+    return _BOUNDS[key]
 
 
 def sym(env: "SoccerEnv", shape, bound) -> torch.Tensor:
+    """U(-bound, bound)."""
     if isinstance(bound, (int, float)):
         return uniform(env, shape, -bound, bound)
-    b = torch.as_tensor(bound, dtype=torch.float32, device=env.device)
-    return uniform(env, shape, -b, b)
+    if isinstance(bound, torch.Tensor):
+        return uniform(env, shape, -bound, bound)
+    return uniform(env, shape, [-float(b) for b in bound], [float(b) for b in bound])
 
 
 # -- samplers: start frame -------------------------------------------------------------------------------------

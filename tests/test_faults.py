@@ -180,6 +180,31 @@ def test_a_nan_in_one_world_resets_it_alone_and_is_counted():
         env.close()
 
 
+def test_a_reading_finite_in_float64_but_not_in_float32_counts_as_non_finite():
+    """A sensor value of 1e39 is finite in the backend's float64 but inf in the environment's float32: the world
+    is terminated by nonfinite_state and reset, and no inf reaches the observations or rewards."""
+    from robonaldo.compose import compose_config
+    from robonaldo.env import SoccerEnv
+
+    env = SoccerEnv(compose_config(["dr=none"]), num_envs=3)
+    try:
+        env.step(torch.zeros(3, 29))
+        real_step = env.backend.step
+
+        def step_huge(ctrl):
+            real_step(ctrl)
+            env.backend.sensordata[1] = 1e39
+
+        env.backend.step = step_huge
+        obs, rew, done, _ = env.step(torch.zeros(3, 29))
+        env.backend.step = real_step
+        assert env.terminations.fired["nonfinite_state"].tolist() == [False, True, False]
+        assert done[1] and env.episode_length_buf[1] == 0
+        assert torch.isfinite(obs["actor"]).all() and torch.isfinite(obs["critic"]).all() and torch.isfinite(rew).all()
+    finally:
+        env.close()
+
+
 def test_training_with_a_nan_world_goes_on_and_counts_it(tmp_path, monkeypatch):
     """Through rsl-rl, which stops on any NaN it is given: the run finishes and progress.jsonl counts it."""
     import json

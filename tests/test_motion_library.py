@@ -333,3 +333,24 @@ def test_resolve_order_file_packaged_cache(monkeypatch, tmp_path, motion):
 def test_packaged_motion_data_is_declared():
     pyproject = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
     assert "data/*.npz" in pyproject["tool"]["setuptools"]["package-data"]["robonaldo.motion"]
+
+
+def test_lookup_gives_every_array_and_the_same_relative_poses(motion):
+    """One gather for all arrays: each equals its own lookup, and the relative poses of a lookup equal those of
+    the frames."""
+    from robonaldo.motion.format import ARRAYS
+
+    lib = library(motion)
+    frames = torch.tensor([0, 7, 7, 499, 250])
+    frame = lib.lookup(frames)
+    assert sorted(frame) == sorted(ARRAYS)
+    for k in ARRAYS:
+        assert torch.equal(frame[k], getattr(lib, k)(frames)), k
+    rob_pos, rob_quat = lib.anchor_pos_w(frames) + 0.3, quat_mul(qz_t(0.8).expand(5, 4), lib.anchor_quat_w(frames))
+    for got, want in zip(lib.relative_body_poses_of(frame, rob_pos, rob_quat),
+                         lib.relative_body_poses(frames, rob_pos, rob_quat)):
+        assert torch.equal(got, want)
+
+
+def qz_t(yaw: float) -> torch.Tensor:
+    return torch.tensor([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])

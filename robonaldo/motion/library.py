@@ -44,6 +44,12 @@ class MotionLibrary:
         self._data.update({k: tensor(getattr(motion, k)[:, ids]) for k in ARRAYS if k.startswith("body_")})
         self._data["anchor_pos_w"] = tensor(motion.body_pos_w[:, anchor])
         self._data["anchor_quat_w"] = tensor(motion.body_quat_w[:, anchor])
+        # every per-frame array side by side [T, D]: ``lookup`` gathers a frame of all of them in one op
+        self._packed = torch.cat([self._data[k].reshape(self.num_frames, -1) for k in ARRAYS], 1).contiguous()
+        widths = [self._data[k][0].numel() for k in ARRAYS]
+        starts = [sum(widths[:i]) for i in range(len(ARRAYS))]
+        self._columns = {k: (slice(a, a + w), self._data[k].shape[1:]) for k, a, w in zip(ARRAYS, starts, widths)}
+        self._anchor_tracked = tracked_bodies.index(anchor_body) if anchor_body in tracked_bodies else None
         self._ball_nominal = None if motion.ball_nominal is None else tensor(motion.ball_nominal)
         self._ball_radius, self._source = motion.ball_radius, motion.source
         self.strike_frame = motion.strike_frame  # the kick foot's peak-speed frame (-1: unknown)
@@ -73,6 +79,12 @@ class MotionLibrary:
 
     def body_ang_vel_w(self, frames: Tensor) -> Tensor:  # [N, B, 3]
         return self._data["body_ang_vel_w"].index_select(0, frames)
+
+    def lookup(self, frames: Tensor) -> dict[str, Tensor]:
+        """Every array of ``format.ARRAYS`` at ``frames`` (the same values as their own lookups), as views of one
+        gather."""
+        rows = self._packed.index_select(0, frames)
+        return {k: rows[:, sl].unflatten(1, shape) for k, (sl, shape) in self._columns.items()}
 
     def anchor_pos_w(self, frames: Tensor) -> Tensor:  # [N, 3]
         return self._data["anchor_pos_w"].index_select(0, frames)
@@ -107,12 +119,17 @@ class MotionLibrary:
         """The reference pose re-anchored on the robot anchor's xy and heading, keeping the reference height,
         roll and pitch: dp = (p_rob.x, p_rob.y, p_ref.z), dq = yaw(q_rob * q_ref^-1),
         p_i_rel = dp + R(dq)(p_i - p_ref), q_i_rel = dq * q_i. Returns ([N, B, 3], [N, B, 4])."""
-        ref_pos, ref_quat = self.anchor_pos_w(frames), self.anchor_quat_w(frames)
-        dp = torch.cat([robot_anchor_pos_w[:, :2], ref_pos[:, 2:]], dim=-1)
-        dq = yaw_quat(quat_mul(robot_anchor_quat_w, quat_conj(ref_quat))).unsqueeze(1)
-        body_pos, body_quat = self.body_pos_w(frames), self.body_quat_w(frames)
-        pos = dp.unsqueeze(1) + quat_apply_z(dq, body_pos - ref_pos.unsqueeze(1))
-        return pos, quat_mul_z(dq, body_quat)
+        return _relative(self.anchor_pos_w(frames), self.anchor_quat_w(frames), self.body_pos_w(frames),
+                         self.body_quat_w(frames), robot_anchor_pos_w, robot_anchor_quat_w)
+
+    def relative_body_poses_of(self, frame: dict[str, Tensor], robot_anchor_pos_w: Tensor,
+                               robot_anchor_quat_w: Tensor) -> tuple[Tensor, Tensor]:
+        """``relative_body_poses`` of a ``lookup`` already made (its anchor is a tracked body's rows)."""
+        if self._anchor_tracked is None:
+            raise ValueError(f"the anchor {self.anchor_body!r} is not a tracked body; use relative_body_poses")
+        pos, quat = frame["body_pos_w"], frame["body_quat_w"]
+        a = self._anchor_tracked
+        return _relative(pos[:, a], quat[:, a], pos, quat, robot_anchor_pos_w, robot_anchor_quat_w)
 
     # --- start frames (section 3.4) -------------------------------------------------------------------
     def sample_start(self, n: int, generator: Optional[torch.Generator] = None) -> Tensor:
@@ -178,3 +195,12 @@ class MotionLibrary:
                              f"(the motion has no locomotion-to-kick boundary?)")
         offset = torch.randint(-window, window + 1, (n,), generator=generator, device=self.device)
         return torch.clamp(tau_kick + offset, 0, self.num_frames - 1)
+
+
+def _relative(ref_pos: Tensor, ref_quat: Tensor, body_pos: Tensor, body_quat: Tensor, robot_anchor_pos_w: Tensor,
+              robot_anchor_quat_w: Tensor) -> tuple[Tensor, Tensor]:
+    """``MotionLibrary.relative_body_poses`` of the reference anchor (ref_pos [N, 3], ref_quat [N, 4]) and bodies."""
+    dp = torch.cat([robot_anchor_pos_w[:, :2], ref_pos[:, 2:]], dim=-1)
+    dq = yaw_quat(quat_mul(robot_anchor_quat_w, quat_conj(ref_quat))).unsqueeze(1)
+    pos = dp.unsqueeze(1) + quat_apply_z(dq, body_pos - ref_pos.unsqueeze(1))
+    return pos, quat_mul_z(dq, body_quat)
