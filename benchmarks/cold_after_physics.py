@@ -35,7 +35,6 @@ def main() -> None:
 
     from robonaldo.compose import compose_config
     from robonaldo.env import SoccerEnv, _finite_float32
-
     from robonaldo.physics.cpu import CpuRolloutBackend
 
     env = SoccerEnv(compose_config(args.overrides), num_envs=args.num_envs)

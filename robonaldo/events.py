@@ -36,21 +36,17 @@ _BOUNDS: dict = {}
 
 def _bounds(low, high, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
     """(low, high - low) as float32 tensors; made once per list of bounds (a table's ranges)."""
-    as_t = lambda v: torch.as_tensor(v, dtype=torch.float32, device=device)  # noqa: E731
-    if isinstance(low, torch.Tensor) or isinstance(high, torch.Tensor):
-        return as_t(low), as_t(high) - as_t(low)
     key = (tuple(map(float, low)) if hasattr(low, "__len__") else float(low),
            tuple(map(float, high)) if hasattr(high, "__len__") else float(high), device)
     if key not in _BOUNDS:
-        _BOUNDS[key] = (as_t(low), as_t(high) - as_t(low))
+        low_t = torch.as_tensor(low, dtype=torch.float32, device=device)
+        _BOUNDS[key] = (low_t, torch.as_tensor(high, dtype=torch.float32, device=device) - low_t)
     return _BOUNDS[key]
 
 
 def sym(env: "SoccerEnv", shape, bound) -> torch.Tensor:
-    """U(-bound, bound)."""
+    """U(-bound, bound); ``bound`` a number or one per axis."""
     if isinstance(bound, (int, float)):
-        return uniform(env, shape, -bound, bound)
-    if isinstance(bound, torch.Tensor):
         return uniform(env, shape, -bound, bound)
     return uniform(env, shape, [-float(b) for b in bound], [float(b) for b in bound])
 

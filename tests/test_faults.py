@@ -140,6 +140,21 @@ def test_signals_during_checkpoint_writes_leave_good_checkpoints_and_resume(tmp_
     assert "at iteration 2" in r.output
 
 
+def step_injecting(env, inject):
+    """One ``env.step`` of zero actions whose physics step is followed by ``inject(env.backend)``."""
+    real_step = env.backend.step
+
+    def step(ctrl):
+        real_step(ctrl)
+        inject(env.backend)
+
+    env.backend.step = step
+    try:
+        return env.step(torch.zeros(env.num_envs, env.num_actions))
+    finally:
+        env.backend.step = real_step
+
+
 def test_a_nan_in_one_world_resets_it_alone_and_is_counted():
     """NaNs the physics leaves in world 1's qvel and sensors (as a backend without MuJoCo's own reset would): that
     world alone is terminated by nonfinite_state and reset to a finite state, the others go on, every output is
@@ -152,16 +167,12 @@ def test_a_nan_in_one_world_resets_it_alone_and_is_counted():
         for _ in range(3):
             env.step(torch.zeros(3, 29))
         length = env.episode_length_buf.clone()
-        real_step = env.backend.step
 
-        def step_nan(ctrl):
-            real_step(ctrl)
-            env.backend.qvel[1, 0] = float("nan")
-            env.backend.sensordata[1] = float("nan")
+        def nan(b):
+            b.qvel[1, 0] = float("nan")
+            b.sensordata[1] = float("nan")
 
-        env.backend.step = step_nan
-        obs, rew, done, extras = env.step(torch.zeros(3, 29))
-        env.backend.step = real_step
+        obs, rew, done, extras = step_injecting(env, nan)
         assert done.tolist() == [False, True, False]
         assert env.terminations.fired["nonfinite_state"].tolist() == [False, True, False]
         assert extras["log"]["/Terminations/nonfinite_state"] == 1
@@ -189,15 +200,11 @@ def test_a_reading_finite_in_float64_but_not_in_float32_counts_as_non_finite():
     env = SoccerEnv(compose_config(["dr=none"]), num_envs=3)
     try:
         env.step(torch.zeros(3, 29))
-        real_step = env.backend.step
 
-        def step_huge(ctrl):
-            real_step(ctrl)
-            env.backend.sensordata[1] = 1e39
+        def huge(b):
+            b.sensordata[1] = 1e39
 
-        env.backend.step = step_huge
-        obs, rew, done, _ = env.step(torch.zeros(3, 29))
-        env.backend.step = real_step
+        obs, rew, done, _ = step_injecting(env, huge)
         assert env.terminations.fired["nonfinite_state"].tolist() == [False, True, False]
         assert done[1] and env.episode_length_buf[1] == 0
         assert torch.isfinite(obs["actor"]).all() and torch.isfinite(obs["critic"]).all() and torch.isfinite(rew).all()

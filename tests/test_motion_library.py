@@ -346,11 +346,8 @@ def test_lookup_gives_every_array_and_the_same_relative_poses(motion):
     assert sorted(frame) == sorted(ARRAYS)
     for k in ARRAYS:
         assert torch.equal(frame[k], getattr(lib, k)(frames)), k
-    rob_pos, rob_quat = lib.anchor_pos_w(frames) + 0.3, quat_mul(qz_t(0.8).expand(5, 4), lib.anchor_quat_w(frames))
+    turn = torch.tensor(qz(0.8), dtype=torch.float32).expand(5, 4)
+    rob_pos, rob_quat = lib.anchor_pos_w(frames) + 0.3, quat_mul(turn, lib.anchor_quat_w(frames))
     for got, want in zip(lib.relative_body_poses_of(frame, rob_pos, rob_quat),
                          lib.relative_body_poses(frames, rob_pos, rob_quat)):
         assert torch.equal(got, want)
-
-
-def qz_t(yaw: float) -> torch.Tensor:
-    return torch.tensor([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
