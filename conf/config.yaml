@@ -28,6 +28,7 @@ resume: false                 # train: continue a run (the newest of this stage,
 init_from: null               # train: the parent, a checkpoint path or a run id (default: stage.init_from_stage)
 env:
   num_envs: 64                # CPU default; the paper trains 4096 on a GPU
+  paper_num_envs: 4096        # paper appendix "Simulation": 4096 parallel environments (the paper's scale)
   episode_length_s: 10.0      # paper appendix "Simulation": 10 s (500 steps)
   max_qvel: 1000.0            # rad/s or m/s: above it (or non-finite) the world is unstable and reset
 eval:

@@ -33,6 +33,8 @@ app = typer.Typer(no_args_is_help=True, pretty_exceptions_show_locals=False, add
                   epilog=groups_epilog())
 motion_app = typer.Typer(no_args_is_help=True, help="Reference motions: import, fetch, synth, inspect.")
 app.add_typer(motion_app, name="motion")
+models_app = typer.Typer(no_args_is_help=True, help="Shipped models (models/): list them, ship a trained checkpoint.")
+app.add_typer(models_app, name="models")
 
 Multirun = Annotated[bool, typer.Option("--multirun", "-m", help="Sweep with the configured sweeper/launcher.")]
 ShowCfg = Annotated[Optional[str], typer.Option("--cfg", "-c", help="Print the config (job|hydra|all) and exit.")]
@@ -168,7 +170,7 @@ def export(ctx: typer.Context,
 
 @app.command(context_settings=HYDRA_STYLE)
 def sim2sim(ctx: typer.Context,
-            policy: Annotated[Path, typer.Argument(help="An ONNX policy of robonaldo export.")],
+            policy: Annotated[Path, typer.Argument(help="An ONNX policy of robonaldo export, or models:NAME.")],
             out: Annotated[Optional[Path], typer.Option(help="Output directory (default: outputs/sim2sim/<time>).")] = None,
             video: Annotated[Optional[str], typer.Option(help="Video of one trial (deploy.trials.video_trial): .mp4 "
                                                               "(the video extra) or .gif; 'none' for no video. "
@@ -187,6 +189,13 @@ def sim2sim(ctx: typer.Context,
     from robonaldo.sim2sim import run_sim2sim
 
     check_override_keys("sim2sim", ctx.args)
+    if str(policy).startswith("models:"):   # a shipped model's policy.onnx
+        from robonaldo.models import ShipError, onnx_of
+
+        try:
+            policy = onnx_of(str(policy)[len("models:"):], Path(compose_config([]).train.models_root))
+        except ShipError as e:
+            fail("sim2sim", e)
     try:
         meta = read_policy_file(policy)
         overrides = ctx.args if any(a.startswith("motion=") for a in ctx.args) else \
@@ -314,6 +323,63 @@ def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: 
         table.add_row(r["id"], str(r["stage"]), str(r["seed"]), r["method"], r["ablation"], r["motion"],
                       "-" if r["iterations"] is None else str(r["iterations"]), parent, ckpt)
     Console(width=200).print(table)
+
+
+@models_app.command("list")
+def models_list(as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):
+    """The shipped models (train.models_root): stage, motion, training scale and machine, evaluations."""
+    from robonaldo import models
+    from robonaldo.compose import compose_config
+    from robonaldo.runs import models_dir
+
+    root = models_dir(compose_config([]).train.models_root)
+    try:
+        rows = models.table_rows(root)
+    except models.ShipError as e:
+        fail("models list", e)
+    if as_json:
+        from robonaldo import jsonio
+
+        typer.echo(jsonio.dumps(rows, indent=2))
+    else:
+        typer.echo(models.markdown_table(rows) if rows else f"no model shipped in {root}")
+
+
+@models_app.command("ship")
+def models_ship(source: Annotated[str, typer.Argument(help="A checkpoint path, run id or models:NAME.")],
+                name: Annotated[str, typer.Option(help="The model's name: checkpoint=models:NAME.")],
+                eval_dirs: Annotated[Optional[list[Path]], typer.Option(
+                    "--eval", help="robonaldo eval run dirs of this checkpoint, recorded with it.")] = None,
+                onnx: Annotated[bool, typer.Option(help="Also export policy.onnx (the deploy extra).")] = True):
+    """Copy a trained checkpoint into models/NAME/ with its hash, lineage, its training's pieces (machine,
+    iterations, env steps, hours), its curve over all pieces and its evaluations; export its ONNX; rewrite
+    models/README.md. The folder keeps only the newest checkpoint."""
+    from robonaldo import models
+    from robonaldo.compose import compose_config
+    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint, models_dir, resolve_reference
+
+    cfg = compose_config([])
+    root = models_dir(cfg.train.models_root)
+    try:
+        ckpt = Path(resolve_reference(source, Path(cfg.train.runs_root), root)["checkpoint"])
+        shipped = models.ship(ckpt, name, root, models.paper_env_steps(cfg), tuple(eval_dirs or ()))
+        for d in eval_dirs or ():
+            models.copy_eval(d, shipped.parent)
+        typer.echo(f"shipped {ckpt} -> {shipped}")
+        if onnx:
+            from robonaldo.export import DeployError, export_onnx
+
+            out = shipped.parent / models.ONNX
+            result = export_onnx(compose_config([f"checkpoint={shipped}"]), out, "mujoco")
+            models.record_onnx(shipped.parent, out, result)
+            typer.echo(f"exported {out} (parity {result['parity_max_abs']:.2e})")
+    except (models.ShipError, LineageError, UnsafeCheckpoint, CheckpointMismatch) as e:
+        fail("models ship", e)
+    except OSError as e:
+        from robonaldo import jsonio
+
+        fail("models ship", jsonio.write_error_message(e, "train.models_root"))
+    typer.echo(models.markdown_table(models.table_rows(root)))
 
 
 @app.command()

@@ -325,6 +325,7 @@ class SceneCfg:
 @dataclass
 class EnvCfg:
     num_envs: int = MISSING
+    paper_num_envs: int = MISSING      # the paper's parallel environments (appendix "Simulation"), for its scale
     episode_length_s: float = MISSING
     max_qvel: float = MISSING          # a simulation instability: |qvel| above this (or non-finite) resets the world
 
@@ -337,6 +338,8 @@ class TrainCfg:
     save_interval: int = MISSING      # iterations between checkpoints (and one at the end)
     experiment: str = MISSING         # project name of the logger; runs of another name are never chained
     runs_root: str = MISSING          # where training runs live; a run's id is its dir relative to it
+    models_root: str = MISSING        # shipped checkpoints (``checkpoint=models:NAME``; ``robonaldo models``)
+    paper_iterations: int = MISSING   # the paper's iterations per stage (its scale, which rows trained below it cite)
     update_threads: int = MISSING     # torch threads of the PPO update and inference on the CPU (0: one per core)
     dist_backend: str = MISSING       # torch.distributed backend under torchrun: auto (nccl on cuda, gloo on cpu)
 

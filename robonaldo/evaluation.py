@@ -125,7 +125,7 @@ def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
             raise EvalError(f"experiment={exp.row} is evaluated in regime {exp.regime}, not {cfg.regime.name}; "
                             "drop the regime override")
     if cfg.checkpoint:
-        return Path(runs.resolve_reference(cfg.checkpoint, train_root)["checkpoint"])
+        return Path(runs.resolve_reference(cfg.checkpoint, train_root, cfg.train.models_root)["checkpoint"])
     if exp.row != "none":
         return runs.resolve_chain(exp.chain, cfg.seed, cfg.motion.name, cfg.train.experiment,
                                   train_root, f"experiment={exp.row} (chain {describe_chain(exp.chain)})")

@@ -315,10 +315,36 @@ def describe_skipped(ref: dict) -> str:
     return "".join(f"\n  skipped {Path(p).resolve()}: {why}" for p, why in skipped)
 
 
-def resolve_reference(value: str, root: Path) -> dict:
-    """``init_from=`` / ``checkpoint=``: a checkpoint path, or a run id (its newest usable checkpoint). Returns
-    ``{run, checkpoint, iteration, lineage, skipped}`` (``lineage`` None for a checkpoint without a record;
-    ``skipped``: newer checkpoints whose recorded hash did not match, with the reason)."""
+SHIPPED = "models:"   # checkpoint=models:stage1 names a shipped model (``robonaldo models list``)
+
+
+def models_dir(models_root: str | Path) -> Path:
+    """The shipped models' folder: relative to the working directory, else to the checkout the package runs from."""
+    path = Path(models_root)
+    if path.is_absolute() or path.is_dir():
+        return path
+    checkout = Path(__file__).resolve().parents[1] / path
+    return checkout if checkout.is_dir() else path
+
+
+def shipped(name: str, models_root: str | Path) -> Path:
+    """The checkpoint of the shipped model ``name`` (``models/<name>/model_<iteration>.pt``)."""
+    root = models_dir(models_root)
+    names = sorted(p.name for p in root.iterdir() if p.is_dir() and checkpoints(p)) if root.is_dir() else []
+    found = checkpoints(root / name) if name and "/" not in name and name not in (".", "..") else []
+    if not found:
+        raise LineageError(f"{SHIPPED}{name}: no shipped model of that name in {root}; shipped: "
+                           f"{', '.join(names) or 'none'} (`robonaldo models list`)")
+    return found[-1]
+
+
+def resolve_reference(value: str, root: Path, models_root: str | Path = "models") -> dict:
+    """``init_from=`` / ``checkpoint=``: a checkpoint path, a run id (its newest usable checkpoint) or
+    ``models:NAME`` (a shipped model). Returns ``{run, checkpoint, iteration, lineage, skipped}`` (``lineage``
+    None for a checkpoint without a record; ``skipped``: newer checkpoints whose recorded hash did not match,
+    with the reason)."""
+    if value.startswith(SHIPPED):
+        value = str(shipped(value[len(SHIPPED):], models_root))
     path = Path(value)
     if path.is_file():
         record = checkpoint_lineage(path)
@@ -329,6 +355,9 @@ def resolve_reference(value: str, root: Path) -> dict:
     if run is None:
         raise LineageError(f"{value} does not exist: it is neither a checkpoint file nor the id of a run under "
                            f"{root} (see `robonaldo runs`)")
+    if not run.dir.resolve().is_relative_to(Path(root).resolve()):
+        raise LineageError(f"{value} is a run outside the runs root {Path(root).resolve()}; pass its checkpoint "
+                           "file (model_<iteration>.pt) or set train.runs_root")
     ckpt = run.newest_checkpoint
     if ckpt is None:
         raise LineageError(f"run {run.id} has no checkpoint yet")
@@ -340,7 +369,7 @@ def resolve_parent(cfg: Config, root: Path) -> Optional[dict]:
     ``stage.init_from_stage`` with this seed, method, ablation, motion and train.experiment; None from
     scratch. Refuses (``LineageError``) when no run or several runs fit."""
     if cfg.init_from:
-        ref = resolve_reference(cfg.init_from, root)
+        ref = resolve_reference(cfg.init_from, root, cfg.train.models_root)
         if ref["lineage"] is None:
             raise LineageError(f"init_from={cfg.init_from}: {ref['checkpoint']} carries no lineage record (written "
                                "by an older robonaldo train); its children could not be placed in the report")
@@ -369,10 +398,11 @@ def resolve_resume(cfg: Config, root: Path) -> tuple[dict, list[Run]]:
     of the newest recorded run of this stage, seed, method, ablation, motion and train.experiment.
     Returns it and the other candidates (for the message)."""
     if cfg.checkpoint:
-        ref = resolve_reference(cfg.checkpoint, root)
+        ref = resolve_reference(cfg.checkpoint, root, cfg.train.models_root)
         if ref["lineage"] is None:
             raise LineageError(f"checkpoint={cfg.checkpoint}: {ref['checkpoint']} carries no lineage record "
                                "(written by an older robonaldo train)")
+        check_resumable(ref["lineage"], cfg, cfg.checkpoint)
         return ref, []
     found = matching(find_runs(root), stage=cfg.stage.id, seed=cfg.seed, method=cfg.method.name,
                      ablation=cfg.ablation.name, motion=cfg.motion.name, experiment=cfg.train.experiment)
@@ -381,6 +411,56 @@ def resolve_resume(cfg: Config, root: Path) -> tuple[dict, list[Run]]:
     run = found[-1]
     ref = {**run.reference(), "lineage": checkpoint_lineage(run.newest_checkpoint), "skipped": run.skipped_checkpoints}
     return ref, found[:-1]
+
+
+def check_resumable(record: dict, cfg: Config, what: str) -> None:
+    """A checkpoint resumes only a run of its own stage, method, ablation and motion; another stage starts from it
+    with ``init_from`` (recorded as its parent)."""
+    want = {"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name,
+            "motion": cfg.motion.name}
+    diff = [f"{k} {record.get(k)!r} (this run: {v!r})" for k, v in want.items() if record.get(k) != v]
+    if diff:
+        raise LineageError(f"checkpoint={what} cannot be resumed by this run: it was trained with {', '.join(diff)}. "
+                           f"Resume it with its own settings, or start this run from it with init_from={what} "
+                           "(without resume=true)")
+
+
+# --- training pieces: one training continued over several machines or sittings ------------------------------
+
+def machine() -> str:
+    """This machine's CPU model and core count (recorded with each training piece)."""
+    import os
+    import platform
+
+    model = platform.processor() or platform.machine()
+    try:
+        model = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                     if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{model}, {os.cpu_count()} cores"
+
+
+NO_PROGRESS = {"iterations": 0, "env_steps": 0, "hours": 0.0, "pieces": []}
+
+
+def prior_progress(checkpoint: str | Path, steps_per_iteration: int) -> dict:
+    """What a resumed checkpoint has trained: its ``infos["progress"]`` (iterations, env steps, hours and the
+    pieces that did them), or for a checkpoint without one, one piece of unknown machine and hours."""
+    infos = load_infos(Path(checkpoint))
+    if infos.get("progress"):
+        return infos["progress"]
+    done = checkpoint_iteration(checkpoint) + 1
+    piece = {"run": (infos.get("lineage") or {}).get("run"), "machine": None, "started": None,
+             "first_iteration": 0, "iterations": done, "env_steps": done * steps_per_iteration, "hours": None}
+    return {"iterations": done, "env_steps": piece["env_steps"], "hours": None, "pieces": [piece]}
+
+
+def with_piece(prior: dict, piece: dict) -> dict:
+    """``prior`` progress continued by ``piece`` (totals summed; hours unknown if any piece's are)."""
+    hours = None if prior["hours"] is None or piece["hours"] is None else prior["hours"] + piece["hours"]
+    return {"iterations": prior["iterations"] + piece["iterations"], "env_steps": prior["env_steps"] + piece["env_steps"],
+            "hours": hours, "pieces": [*prior["pieces"], piece]}
 
 
 def resolve_chain(chain: list, seed: int, motion: str, experiment: str, root: Path, what: str) -> Path:

@@ -90,8 +90,10 @@ class ProgressLogger(Logger):
     all ranks)."""
 
     def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, max_episode_length: int,
-                 **kwargs):
+                 prior: dict | None = None, **kwargs):
         super().__init__(*args, **kwargs)
+        self.prior = prior or runs.NO_PROGRESS   # what earlier pieces of this training did (runs.prior_progress)
+        self.first, self.started = 0, runs.now()  # this piece's first iteration and start (set by train)
         self.tracking_keys = [f"/Episode_Reward/{name}" for name in tracking_terms]
         self.kl_means: list[torch.Tensor] = []   # filled by the runner during the update
         self.steps_per_iteration = steps_per_iteration
@@ -133,7 +135,7 @@ class ProgressLogger(Logger):
         row = {"iteration": it, "env_steps_per_s": self.steps_per_iteration / (kw["collect_time"] + kw["learn_time"]),
                "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("/Metrics/contact_rate"),
                "action_std": float(kw["action_std"].detach().mean()), "learning_rate": float(kw["learning_rate"]),
-               "mean_kl": kl, "elapsed_s": time.time() - self.start, **losses, **{f"reward/{k}": v for k, v in terms.items()},
+               "mean_kl": kl, "elapsed_s": time.time() - self.start, **self.cumulative(), **losses, **{f"reward/{k}": v for k, v in terms.items()},
                **{f"terminations/{k}": v for k, v in ended.items()}}
         self.history.append(row)
         print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} steps/s | ep len {_fmt(ep_len, '.0f')}"
@@ -144,6 +146,20 @@ class ProgressLogger(Logger):
         if self.log_dir:
             append_log(Path(self.log_dir), block.getvalue())
             jsonio.append_line(Path(self.log_dir) / "progress.jsonl", row)
+
+
+    def piece(self, run: str | None) -> dict:
+        """This piece of the training so far (``runs.with_piece``)."""
+        return {"run": run, "machine": runs.machine(), "started": self.started, "first_iteration": self.first,
+                "iterations": len(self.history), "env_steps": len(self.history) * self.steps_per_iteration,
+                "hours": (time.time() - self.start) / 3600}
+
+    def cumulative(self) -> dict:
+        """progress.jsonl's totals over every piece of the training, this one's latest iteration included."""
+        done = runs.with_piece(self.prior, {**self.piece(None), "iterations": len(self.history) + 1,
+                                            "env_steps": (len(self.history) + 1) * self.steps_per_iteration})
+        return {"piece": len(done["pieces"]), "cumulative_env_steps": done["env_steps"],
+                "cumulative_hours": done["hours"]}
 
 
 def _fmt(x: float, spec: str) -> str:
@@ -219,7 +235,8 @@ class RoboNaldoRunner(OnPolicyRunner):
     def save(self, path: str, infos: dict | None = None) -> None:
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
-        saved["infos"] = {**self.infos, **(infos or {})}
+        saved["infos"] = {**self.infos, **(infos or {}),
+                          "progress": runs.with_piece(self.logger.prior, self.logger.piece(self.infos.get("lineage", {}).get("run")))}
         runs.save_checkpoint(saved, Path(path))
         self.logger.save_model(path, self.current_learning_iteration)
 
@@ -299,6 +316,7 @@ def train(cfg: Config, run_dir: Path) -> Path:
         runs.check_compatible(runs.load_infos(Path(resumed["checkpoint"])), signature, resumed["checkpoint"])
         runner.load(resumed["checkpoint"])
         runner.current_learning_iteration += 1
+        runner.logger.prior = runs.prior_progress(resumed["checkpoint"], runner.logger.steps_per_iteration)
         print(f"resumed from {resumed['checkpoint']} (run {resumed['run']}) at iteration "
               f"{runner.current_learning_iteration}" + (f"; other candidates, older: {', '.join(r.id for r in others)}"
                                                         if others else "") + runs.describe_skipped(resumed))
@@ -310,6 +328,7 @@ def train(cfg: Config, run_dir: Path) -> Path:
     else:
         print("initialised from a random policy")
     first = runner.current_learning_iteration
+    runner.logger.first, runner.logger.started = first, runs.now()
     if resumed is not None and first >= cfg.train.max_iterations:   # nothing left: no new run, no new checkpoint
         env.close()
         print(f"the run has done its {cfg.train.max_iterations} iterations; nothing to do (raise "
@@ -344,18 +363,27 @@ def train(cfg: Config, run_dir: Path) -> Path:
             torch.distributed.destroy_process_group()
         if not writer:
             return final
-        print(summary_line(runner.logger.history, runner.logger.steps_per_iteration, final, time.time() - started))
+        print(summary_line(runner.logger.history, runner.logger.steps_per_iteration, final, time.time() - started,
+                           runs.with_piece(runner.logger.prior, runner.logger.piece(rid))))
         return final
     finally:
         for s, h in old.items():
             signal.signal(s, h)
 
 
-def summary_line(history: list[dict], steps_per_iteration: int, checkpoint: Path, seconds: float) -> str:
-    """One line at the end of a run: iterations, env steps, final episode length and tracking, checkpoint."""
+def summary_line(history: list[dict], steps_per_iteration: int, checkpoint: Path, seconds: float,
+                 progress: dict | None = None) -> str:
+    """One line at the end of a run: iterations, env steps, final episode length and tracking, checkpoint; for a
+    training of several pieces (resumed), the totals of all of them."""
     last = history[-1] if history else {}
+    total = ""
+    if progress and len(progress["pieces"]) > 1:
+        hours = "unknown hours" if progress["hours"] is None else f"{progress['hours']:.2f} h"
+        total = (f" (training total over {len(progress['pieces'])} pieces: {progress['iterations']} iterations, "
+                 f"{progress['env_steps']:,} env steps, {hours})")
     return (f"done: {len(history)} iterations, {len(history) * steps_per_iteration:,} env steps in "
-            f"{seconds / 60:.1f} min | final mean episode length {_fmt(last.get('mean_episode_length', math.nan), '.1f')}"
+            f"{seconds / 60:.1f} min{total} | final mean episode length "
+            f"{_fmt(last.get('mean_episode_length', math.nan), '.1f')}"
             f" | tracking {_fmt(last.get('tracking_reward', math.nan), '.3f')} | checkpoint {checkpoint}")
 
 

@@ -1,0 +1,118 @@
+"""Training in pieces and shipped models: a resumed training carries its totals (iterations, env steps, hours,
+each piece's machine) in progress.jsonl and its checkpoints; ``robonaldo models ship`` copies a checkpoint into
+``models/<name>/`` with its curve over all pieces; ``checkpoint=models:<name>`` resolves it; a resume of another
+stage and a run outside the runs root are refused."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from robonaldo import jsonio, models, runs
+from robonaldo.cli import app
+from test_train import TINY, in_tmp  # noqa: F401 - the fixture
+
+cli = CliRunner()
+
+
+def train(*args):
+    r = cli.invoke(app, ["train", *TINY, *args])
+    assert r.exit_code == 0, r.output
+    return r
+
+
+@pytest.fixture
+def two_pieces(in_tmp):  # noqa: F811
+    """Stage 1 trained 2 iterations, then continued to 4 from its checkpoint file (as from models/ on another
+    machine): the second piece's run dir and checkpoint."""
+    train("stage=1", "hydra.run.dir=outputs/train/piece1")
+    first = in_tmp / "piece1" / "model_1.pt"
+    r = train("stage=1", "resume=true", f"checkpoint={first}", "train.max_iterations=4",
+              "hydra.run.dir=outputs/train/piece2")
+    return in_tmp / "piece2", r.output
+
+
+def test_a_resumed_training_logs_and_saves_the_totals_of_all_its_pieces(two_pieces):
+    run_dir, output = two_pieces
+    rows = jsonio.read_lines(run_dir / "progress.jsonl")
+    assert [r["iteration"] for r in rows] == [2, 3]
+    steps = 4 * 4   # TINY: 4 worlds x 4 steps
+    assert [r["piece"] for r in rows] == [2, 2]
+    assert [r["cumulative_env_steps"] for r in rows] == [3 * steps, 4 * steps]
+    assert rows[1]["cumulative_hours"] > rows[0]["cumulative_hours"] > 0
+    progress = runs.load_infos(run_dir / "model_3.pt")["progress"]
+    assert progress["iterations"] == 4 and progress["env_steps"] == 4 * steps
+    assert [p["iterations"] for p in progress["pieces"]] == [2, 2]
+    assert [p["first_iteration"] for p in progress["pieces"]] == [0, 2]
+    assert all(p["machine"] and "cores" in p["machine"] for p in progress["pieces"])
+    assert progress["hours"] == pytest.approx(sum(p["hours"] for p in progress["pieces"]))
+    assert f"training total over 2 pieces: 4 iterations, {4 * steps} env steps" in output
+
+
+def test_ship_keeps_one_checkpoint_the_whole_curve_and_resolves_by_name(two_pieces, tmp_path, cfg):
+    run_dir, _ = two_pieces
+    root = tmp_path / "models"
+    shipped = models.ship(run_dir.parent / "piece1" / "model_1.pt", "stage1", root, models.paper_env_steps(cfg))
+    shipped = models.ship(run_dir / "model_3.pt", "stage1", root, models.paper_env_steps(cfg))
+    assert sorted(p.name for p in shipped.parent.iterdir()) == [
+        "model.json", "model_3.pt", "model_3.pt.sha256", "progress.csv"]   # the older checkpoint is gone
+    assert jsonio.hash_problem(shipped) is None
+    curve = models._read_curve(shipped.parent / "progress.csv")
+    assert [r["iteration"] for r in curve] == [0, 1, 2, 3] and [r["piece"] for r in curve] == [1, 1, 2, 2]
+    manifest = json.loads((shipped.parent / "model.json").read_text())
+    assert manifest["progress"]["env_steps"] == 64 and manifest["stage"] == 1
+    assert manifest["paper_scale"]["fraction"] == pytest.approx(64 / (100000 * 4096 * 24))
+    readme = (root / "README.md").read_text()
+    assert re.search(r"\| models:stage1 \| 1 \| robonaldo \| synth_kick \| 4 \| 4 \| 64 \|", readme), readme
+    ref = runs.resolve_reference("models:stage1", run_dir.parent, root)
+    assert Path(ref["checkpoint"]) == shipped.resolve() and ref["iteration"] == 3
+    with pytest.raises(runs.LineageError, match="shipped: stage1"):
+        runs.resolve_reference("models:stage9", run_dir.parent, root)
+    with pytest.raises(models.ShipError, match="plain folder name"):
+        models.ship(shipped, "../x", root, 1)
+
+
+def test_the_next_piece_resumes_a_shipped_model_and_ship_extends_its_curve(in_tmp, tmp_path, cfg):  # noqa: F811
+    root = tmp_path / "models"
+    train("stage=1", "hydra.run.dir=outputs/train/piece1")
+    models.ship(in_tmp / "piece1" / "model_1.pt", "stage1", root, models.paper_env_steps(cfg))
+    train("stage=1", "resume=true", "checkpoint=models:stage1", f"train.models_root={root}",
+          "train.max_iterations=3", "hydra.run.dir=outputs/train/piece2")
+    shipped = models.ship(in_tmp / "piece2" / "model_2.pt", "stage1", root, models.paper_env_steps(cfg))
+    curve = models._read_curve(shipped.parent / "progress.csv")
+    assert [r["iteration"] for r in curve] == [0, 1, 2] and [r["piece"] for r in curve] == [1, 1, 2]
+    progress = runs.load_infos(shipped)["progress"]
+    assert progress["iterations"] == 3 and len(progress["pieces"]) == 2
+
+
+def test_ship_refuses_an_eval_of_another_checkpoint(two_pieces, tmp_path, cfg):
+    run_dir, _ = two_pieces
+    ev = tmp_path / "ev"
+    ev.mkdir()
+    summary = {"checkpoint": str(run_dir.parent / "piece1" / "model_1.pt"), "regime": "free_kick",
+               **{k: 0.0 for k in models.EVAL_KEYS}}
+    (ev / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(models.ShipError, match="evaluated another checkpoint"):
+        models.ship(run_dir / "model_3.pt", "stage1", tmp_path / "models", 1, (ev,))
+    summary["checkpoint"] = str(run_dir / "model_3.pt")
+    (ev / "summary.json").write_text(json.dumps(summary))
+    shipped = models.ship(run_dir / "model_3.pt", "stage1", tmp_path / "models", 1, (ev,))
+    assert json.loads((shipped.parent / "model.json").read_text())["evals"][0]["regime"] == "free_kick"
+
+
+def test_resume_refuses_a_checkpoint_of_another_stage(two_pieces):
+    run_dir, _ = two_pieces
+    r = cli.invoke(app, ["train", *TINY, "stage=2", "resume=true", f"checkpoint={run_dir / 'model_3.pt'}"])
+    assert r.exit_code == 1 and "cannot be resumed by this run" in r.output and "stage 1 (this run: 2)" in r.output
+    assert "init_from=" in r.output and "Traceback" not in r.output
+
+
+def test_a_run_id_outside_the_runs_root_is_refused(two_pieces):
+    run_dir, _ = two_pieces
+    other = run_dir.parent.parent / "other"   # outputs/other: ../train/piece2 climbs out of it
+    other.mkdir()
+    with pytest.raises(runs.LineageError, match="outside the runs root"):
+        runs.resolve_reference(f"../{run_dir.parent.name}/{run_dir.name}", other)
+    assert runs.resolve_reference(run_dir.name, run_dir.parent)["iteration"] == 3
