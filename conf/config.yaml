@@ -42,6 +42,7 @@ bench:
   steps: 100                  # control steps per measurement
   repeats: 3                  # measurements; the median is reported
   busy: false                 # also measure the layers with another process spinning on one core
+  contend: 0                  # K: each thread policy alone and beside 1..K processes stepping the same env (fair share)
   scaling: false              # env_step over scaling_worlds x rollout threads x torch threads (scaling_threads)
   scaling_worlds: [64, 256, 1024]
   scaling_threads: [1, 2]

@@ -31,7 +31,8 @@ import torch
 from mujoco import rollout
 
 from robonaldo import jsonio
-from robonaldo.config import Config, per_core
+from robonaldo.config import Config
+from robonaldo.threads import resolve as thread_count
 from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
 
@@ -85,7 +86,7 @@ def _raw_and_backend(cfg: Config, n: int, steps: int) -> dict[str, list[float]]:
     scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
     model = scene.model
     backend = make_backend(scene, cfg.sim, n, cfg.device)
-    nthread = per_core(cfg.sim.nthread)
+    nthread = thread_count(cfg.sim.nthread)
     rng = np.random.default_rng(cfg.seed)
     q0 = np.tile(reset_qpos(scene, cfg.robot, cfg.scene), (n, 1))
     ctrl = q0[:, 7:7 + model.nu] + 0.05 * rng.standard_normal((n, model.nu))
@@ -240,6 +241,86 @@ def _busy_core():
         p.wait()
 
 
+# Thread policies of the contended row: overrides and whether waiting OpenMP threads sleep (OMP_WAIT_POLICY=PASSIVE)
+# or keep libgomp's default spin; "cores" is this machine's core count.
+CONTEND_POLICIES = {"cores, spin (before)": ({"sim.nthread": "cores", "train.update_threads": "cores"}, False),
+                    "auto, passive (default)": ({}, True),
+                    "1 thread, passive": ({"sim.nthread": "1", "train.update_threads": "1"}, True)}
+CONTEND_TARGET = 0.8   # contended throughput >= 0.8 x idle / (K + 1): at least 80 % of a fair share
+# torch is imported first, so OpenMP reads the wait policy of the process's environment (robonaldo sets PASSIVE
+# only where nothing is set); contend: step the environment until killed; measure: print env and PPO throughput
+_WORKER = ("import json, sys; import torch; from robonaldo.compose import compose_config; from robonaldo import bench; "
+           "cfg = compose_config(sys.argv[2:]); print(json.dumps(bench.contend_worker(cfg, sys.argv[1])), flush=True)")
+
+
+def contend_worker(cfg: Config, mode: str) -> dict:
+    """In a subprocess of the contended row: ``contend`` steps the environment (zero actions) until killed;
+    ``measure`` returns env-step and PPO-iteration throughput (medians of ``bench.repeats``) and its threads."""
+    from robonaldo import threads
+
+    n = cfg.bench.num_envs
+    if mode == "contend":
+        env = _make_env(cfg, n)
+        actions = torch.zeros(n, env.num_actions)
+        with torch.inference_mode():
+            while True:
+                env.step(actions)
+    env_times = _env_times(cfg, n, cfg.bench.steps)
+    ppo = _ppo_times(cfg, n)
+    return {"env_steps_per_s": n * cfg.bench.steps / statistics.median(env_times),
+            "ppo_steps_per_s": n * cfg.method.ppo.num_steps_per_env / statistics.median(ppo["iteration"]),
+            "rollout_threads": thread_count(cfg.sim.nthread), "update_threads": thread_count(cfg.train.update_threads),
+            "free_cores": threads.free_cores()}
+
+
+def _worker(cfg: Config, mode: str, overrides: dict, passive: bool) -> subprocess.Popen:
+    import os
+
+    from robonaldo import threads
+
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    if passive:
+        env["OMP_WAIT_POLICY"] = "PASSIVE"
+    args = [f"{k}={str(threads.cores()) if v == 'cores' else v}" for k, v in overrides.items()]
+    base = [f"seed={cfg.seed}", f"motion={cfg.motion.name}", f"bench.num_envs={cfg.bench.num_envs}",
+            f"bench.steps={cfg.bench.steps}", f"bench.repeats={cfg.bench.repeats}", "logger=none",
+            f"method.ppo.num_steps_per_env={cfg.method.ppo.num_steps_per_env}"]
+    return subprocess.Popen([sys.executable, "-c", _WORKER, mode, *base, *args], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _measured(proc: subprocess.Popen) -> dict:
+    import json
+
+    out, err = proc.communicate(timeout=1800)
+    if proc.returncode != 0:
+        raise RuntimeError(f"bench worker failed: {err[-800:]}")
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _contended(cfg: Config, ks: list[int]) -> list[dict]:
+    """Env-step and PPO-iteration throughput of each thread policy alone and beside K processes stepping the same
+    environment with the same policy, against a fair share idle / (K + 1)."""
+    rows = []
+    for policy, (overrides, passive) in CONTEND_POLICIES.items():
+        idle = _measured(_worker(cfg, "measure", overrides, passive))
+        for k in ks:
+            others = [_worker(cfg, "contend", overrides, passive) for _ in range(k)]
+            try:
+                time.sleep(8.0)   # they build their worlds and start stepping
+                busy = _measured(_worker(cfg, "measure", overrides, passive))
+            finally:
+                for p in others:
+                    p.kill()
+                    p.wait()
+            row = {"policy": policy, "K": k, "idle": idle, "contended": busy}
+            for what in ("env_steps_per_s", "ppo_steps_per_s"):
+                row[f"{what}_fair_share_ratio"] = busy[what] / (idle[what] / (k + 1))
+            row["met"] = all(row[f"{w}_fair_share_ratio"] >= CONTEND_TARGET for w in ("env_steps_per_s", "ppo_steps_per_s"))
+            rows.append(row)
+    return rows
+
+
 def _rss_per_world(cfg: Config, sizes=(64, 512)) -> dict:
     """Peak resident memory of a fresh process that builds the environment and steps it, at two world counts;
     the slope is the memory per world."""
@@ -282,7 +363,7 @@ def _scaling(cfg: Config) -> list[dict]:
                 times = _env_times(c, n, steps)
                 out.append({"num_envs": n, "rollout_threads": nthread, "torch_threads": tthreads,
                             **_row(times, n * steps, cfg.sim.decimation)})
-    torch.set_num_threads(per_core(cfg.sim.torch_threads))
+    torch.set_num_threads(thread_count(cfg.sim.torch_threads))
     return out
 
 
@@ -333,7 +414,7 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
                                                                               if op == ">=" else ratios[name] <= bound)}
                for name, (op, bound) in TARGETS.items() if name in ratios and ratios[name] == ratios[name]}
     result = {"num_envs": n, "steps": steps, "decimation": k, "backend": cfg.sim.backend, "device": cfg.device,
-              "nthread": per_core(cfg.sim.nthread),
+              "nthread": thread_count(cfg.sim.nthread),
               "torch_threads": torch.get_num_threads(), "repeats": cfg.bench.repeats, "timestep": cfg.sim.timestep,
               "solver": cfg.sim.solver, "mujoco": mujoco.__version__, "torch": torch.__version__, "rows": rows,
               "ppo_breakdown": breakdown, "ratios": ratios, "targets": targets,
@@ -342,6 +423,8 @@ def run_bench(cfg: Config, run_dir: Path | None = None) -> dict:
                       "backend calls (step and resets) over its time; ppo_iteration is one rsl-rl iteration "
                       "(num_steps_per_env steps with inference, then the update); ratio_to_raw is throughput "
                       "relative to raw rollout measured in the same run"}
+    if cfg.bench.contend:
+        result["contended"] = _contended(cfg, list(range(1, cfg.bench.contend + 1)))
     if cfg.bench.scaling:
         result["scaling"] = _scaling(cfg)
     if cfg.bench.memory:
@@ -380,6 +463,20 @@ def _print(result: dict) -> None:
         t = result["targets"].get(k)
         con.print(f"{k}: {v:.3f}" + (f"  (target {t['target']}: {'met' if t['met'] else 'NOT met'})" if t else ""),
                   soft_wrap=True)   # one line each, whatever the terminal's width (greppable in logs)
+    if "contended" in result:
+        c = Table(title=f"contended: K other processes stepping the same env; x fair = contended / (own idle / (K+1)), "
+                        f"target >= {CONTEND_TARGET}")
+        for col in ("policy", "K", "threads", "env idle", "env K", "x fair", "PPO idle", "PPO K", "x fair", "met"):
+            c.add_column(col, justify="left" if col == "policy" else "right")
+        for r in result["contended"]:
+            i, b = r["idle"], r["contended"]
+            c.add_row(r["policy"], str(r["K"]), f"{i['rollout_threads']}+{i['update_threads']} / "
+                      f"{b['rollout_threads']}+{b['update_threads']}", f"{i['env_steps_per_s']:,.0f}",
+                      f"{b['env_steps_per_s']:,.0f}", f"{r['env_steps_per_s_fair_share_ratio']:.2f}",
+                      f"{i['ppo_steps_per_s']:,.0f}", f"{b['ppo_steps_per_s']:,.0f}",
+                      f"{r['ppo_steps_per_s_fair_share_ratio']:.2f}", "yes" if r["met"] else "NO")
+        Console(width=max(con.width, 120)).print(c)
+        con.print("threads: rollout+update, idle / contended; env and PPO columns in env steps/s", soft_wrap=True)
     if "scaling" in result:
         s = Table(title="env_step scaling")
         for col in ("worlds", "rollout threads", "torch threads", "env steps/s (min-max)"):

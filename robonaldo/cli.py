@@ -62,20 +62,39 @@ def run_hydra(task: Callable, argv: list[str]) -> None:
         sys.argv = saved
 
 
-def validate_overrides(command: str, overrides: list[str]) -> None:
-    """Compose and validate as a run would (``--cfg`` prints only a valid config). Hydra's own errors
-    (an unknown option, a sweep) are left to Hydra, which reports them."""
+def validate_overrides(command: str, overrides: list[str]):
+    """Compose and validate as a run would (``--cfg`` prints only a valid config); returns the typed config, or
+    None where Hydra's own errors (an unknown option, a sweep) are left to Hydra, which reports them."""
     from robonaldo.compose import ConfigError, compose_dict, validate
 
     plain = [o for o in overrides if not o.startswith("-") and not o.lstrip("+~").startswith("hydra")]
     try:
         cfg = compose_dict(plain)
     except Exception:  # noqa: BLE001 - Hydra reports composition errors itself, with its options
-        return
+        return None
     try:
-        validate(cfg)
+        return validate(cfg)
     except ConfigError as e:
         fail(command, f"Config error: {e}")
+
+
+def sweep_jobs(overrides: list[str]) -> int:
+    """Jobs a multirun with these overrides runs side by side: joblib's ``hydra.launcher.n_jobs`` (its default -1:
+    one per core), else 1."""
+    from robonaldo import threads
+
+    if "hydra/launcher=joblib" not in overrides:
+        return 1
+    n_jobs = next((o.split("=", 1)[1] for o in overrides if o.startswith("hydra.launcher.n_jobs=")), "-1")
+    return threads.launcher_jobs({"_target_": "joblib", "n_jobs": int(n_jobs)})
+
+
+def thread_line(cfg, jobs: int) -> str:
+    """How the config's thread settings resolve on this machine for ``jobs`` parallel jobs."""
+    from robonaldo import threads
+
+    return "# " + threads.describe({"sim.nthread": cfg.sim.nthread, "sim.torch_threads": cfg.sim.torch_threads,
+                                    "train.update_threads": cfg.train.update_threads}, jobs)
 
 
 def check_override_keys(command: str, overrides: list[str]) -> None:
@@ -100,14 +119,19 @@ def _experiment_command(name: str, job: str, doc: str):
         from robonaldo import hydra_jobs
 
         check_override_keys(name, ctx.args)
-        if cfg is not None:
-            validate_overrides(name, ctx.args)
+        if cfg is not None and multirun:
+            fail(name, "--cfg prints one job's config and cannot be combined with --multirun (Hydra's rule): drop -m "
+                       "and the sweep's lists; hydra/launcher=joblib hydra.launcher.n_jobs=K still shows each job's "
+                       "threads")
+        composed = validate_overrides(name, ctx.args) if cfg is not None else None
         argv = hydra_argv(name, ctx.args, multirun, cfg, info, resolve)
         if name == "train":
             from robonaldo.train import follower_overrides
 
             argv += follower_overrides()   # under torchrun, ranks > 0 write nothing
         run_hydra(getattr(hydra_jobs, job), argv)
+        if composed is not None and cfg in ("job", "all"):
+            typer.echo(thread_line(composed, sweep_jobs(ctx.args)))
 
     command.__doc__ = doc
     app.command(name, context_settings=HYDRA_STYLE)(command)

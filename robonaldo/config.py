@@ -340,7 +340,7 @@ class TrainCfg:
     runs_root: str = MISSING          # where training runs live; a run's id is its dir relative to it
     models_root: str = MISSING        # shipped checkpoints (``checkpoint=models:NAME``; ``robonaldo models``)
     paper_iterations: int = MISSING   # the paper's iterations per stage (its scale, which rows trained below it cite)
-    update_threads: int = MISSING     # torch threads of the PPO update and inference on the CPU (0: one per core)
+    update_threads: int = MISSING     # torch threads of the PPO update and inference on the CPU (0: auto, robonaldo.threads)
     dist_backend: str = MISSING       # torch.distributed backend under torchrun: auto (nccl on cuda, gloo on cpu)
 
 
@@ -399,6 +399,7 @@ class BenchCfg:
     steps: int = MISSING              # control steps per measurement
     repeats: int = MISSING            # measurements; the median is reported
     busy: bool = MISSING              # repeat the layer rows with another process spinning on one core
+    contend: int = MISSING            # contended row: K = 1..contend processes stepping the env beside (0: none)
     scaling: bool = MISSING           # env_step over scaling_worlds x rollout threads x torch threads
     scaling_worlds: List[int] = MISSING
     scaling_threads: List[int] = MISSING
@@ -626,14 +627,6 @@ def default_robot() -> "RobotCfg":
 def default_scene() -> "SceneCfg":
     """The packaged scene (conf/scene/soccer.yaml)."""
     return packaged_group("scene", "soccer", SceneCfg)
-
-
-def per_core(threads: int) -> int:
-    """A thread count of conf (``sim.nthread``, ``sim.torch_threads``, ``train.update_threads``): 0 means one
-    per core."""
-    import os
-
-    return threads if threads > 0 else (os.cpu_count() or 1)
 
 
 def override_key_problem(key: str, schema: type = None) -> Optional[str]:

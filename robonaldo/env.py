@@ -17,7 +17,8 @@ import torch
 from tensordict import TensorDict
 
 from robonaldo import terminations
-from robonaldo.config import Config, per_core
+from robonaldo.config import Config
+from robonaldo.threads import resolve as thread_count
 from robonaldo.events import max_delay_steps
 from robonaldo.features import require_implemented
 from robonaldo.managers import EventManager, ObservationManager, RewardManager, TerminationManager
@@ -81,7 +82,7 @@ class SoccerEnv:
         self.device = torch.device(device or cfg.device)
         check_device(str(self.device))
         if self.device.type == "cpu":
-            torch.set_num_threads(per_core(cfg.sim.torch_threads))
+            torch.set_num_threads(thread_count(cfg.sim.torch_threads))
         self.gen = torch.Generator(device=self.device).manual_seed(cfg.seed)
         torch.manual_seed(cfg.seed)
         self.scene = build_scene(cfg.robot, cfg.scene, cfg.sim)

@@ -12,7 +12,7 @@ from pathlib import Path
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from robonaldo import jsonio
+from robonaldo import jsonio, threads
 from robonaldo.compose import ConfigError, validate
 from robonaldo.config import Config
 
@@ -53,12 +53,27 @@ def check_writable(command: str, folder: Path) -> None:
 
 
 def typed(cfg: DictConfig) -> Config:
-    """The validated config; an invalid one exits 1 with the offending key."""
+    """The validated config; an invalid one exits 1 with the offending key. Also tells the thread budget how
+    many jobs the launcher runs side by side (``robonaldo.threads``)."""
     try:
-        return validate(cfg)
+        config = validate(cfg)
     except ConfigError as e:
         print(f"Config error: {e}", file=sys.stderr)
         raise SystemExit(1) from None
+    threads.set_parallel_jobs(launcher_jobs())
+    return config
+
+
+def launcher_jobs() -> int:
+    """Jobs this run's Hydra launcher runs side by side (1 outside a multirun)."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
+
+    hc = HydraConfig.get()
+    if hc.mode != RunMode.MULTIRUN:
+        return 1
+    return threads.launcher_jobs(OmegaConf.to_container(hc.launcher, resolve=True))
 
 
 def run_dir() -> Path:

@@ -25,8 +25,9 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
-from robonaldo import jsonio, runs
-from robonaldo.config import Config, per_core
+from robonaldo import jsonio, runs, threads
+from robonaldo.config import Config
+from robonaldo.threads import resolve as thread_count
 from robonaldo.features import require_implemented
 
 
@@ -205,7 +206,7 @@ class RoboNaldoRunner(OnPolicyRunner):
         self.infos = infos or {}
         self._record_kl()
         if torch.device(device).type == "cpu":
-            self._update_with_threads(per_core(update_threads))
+            self._update_with_threads(thread_count(update_threads))
         self.logger = ProgressLogger(
             log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
             is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
@@ -293,6 +294,9 @@ def train(cfg: Config, run_dir: Path) -> Path:
     torch.manual_seed(cfg.seed)
     print(f"building {cfg.env.num_envs} worlds on {cfg.sim.backend} ({cfg.device}), motion {cfg.motion.name} ...",
           flush=True)
+    if torch.device(cfg.device).type == "cpu":
+        print(threads.describe({"sim.nthread": cfg.sim.nthread, "sim.torch_threads": cfg.sim.torch_threads,
+                                "train.update_threads": cfg.train.update_threads}), flush=True)
     env = SoccerEnv(cfg, device=cfg.device)
     if writer:
         jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")

@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from mujoco import rollout
 
-from robonaldo.config import per_core
+from robonaldo.threads import resolve as thread_count
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -33,7 +33,7 @@ class CpuRolloutBackend:
         self.decimation = decimation
         self.device = torch.device("cpu")
         self.nq, self.nv, self.nu, self.nsensordata = model.nq, model.nv, model.nu, model.nsensordata
-        self.nthread = per_core(nthread)
+        self.nthread = thread_count(nthread)
         self.nstate = mujoco.mj_stateSize(model, _FULL)
         self._models: list[mujoco.MjModel] = [model] * num_worlds
         self._per_world = False
