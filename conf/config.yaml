@@ -29,6 +29,7 @@ init_from: null               # train: the parent, a checkpoint path or a run id
 env:
   num_envs: 64                # CPU default; the paper trains 4096 on a GPU
   paper_num_envs: 4096        # paper appendix "Simulation": 4096 parallel environments (the paper's scale)
+  mib_per_world: 1.1          # measured resident memory per world (README, bench.memory): more worlds than fit refuse
   episode_length_s: 10.0      # paper appendix "Simulation": 10 s (500 steps)
   max_qvel: 1000.0            # rad/s or m/s: above it (or non-finite) the world is unstable and reset
 eval:
@@ -70,6 +71,13 @@ report:
     RoboNaldo (ours): [true, true, true, true, true]
   related_concurrent: [HumanX, PAiD]
   related_ours: RoboNaldo (ours)
+  # Paper Table "Perception modules" (appendix "Deployment Details"): range, latency (ms), fast ball, onboard; the
+  # report adds the simulated perception that sim2sim runs (deploy.perception)
+  perception_modules:
+    MoCap (Vicon): [room, "<5", true, false]
+    RGB (D435 color): [6 m, 30--60, false, true]
+    Depth (D435 depth): [3 m, 30--60, null, true]
+    LiDAR (MID-360): [40 m, 10--20, true, true]
 
 hydra:
   job:

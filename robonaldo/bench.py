@@ -241,14 +241,15 @@ def _busy_core():
         p.wait()
 
 
-# Thread policies of the contended row: overrides and whether waiting OpenMP threads sleep (OMP_WAIT_POLICY=PASSIVE)
-# or keep libgomp's default spin; "cores" is this machine's core count.
-CONTEND_POLICIES = {"cores, spin (before)": ({"sim.nthread": "cores", "train.update_threads": "cores"}, False),
-                    "auto, passive (default)": ({}, True),
-                    "1 thread, passive": ({"sim.nthread": "1", "train.update_threads": "1"}, True)}
+# Thread policies of the contended row: overrides and the OpenMP wait environment (libgomp's default spin of 300,000
+# or robonaldo's short one, robonaldo.threads); "cores" is this machine's core count.
+SHORT_SPIN = {"GOMP_SPINCOUNT": "10000"}
+CONTEND_POLICIES = {"cores, long spin (before)": ({"sim.nthread": "cores", "train.update_threads": "cores"}, {}),
+                    "auto, short spin (default)": ({}, SHORT_SPIN),
+                    "1 thread, short spin": ({"sim.nthread": "1", "train.update_threads": "1"}, SHORT_SPIN)}
 CONTEND_TARGET = 0.8   # contended throughput >= 0.8 x idle / (K + 1): at least 80 % of a fair share
-# torch is imported first, so OpenMP reads the wait policy of the process's environment (robonaldo sets PASSIVE
-# only where nothing is set); contend: step the environment until killed; measure: print env and PPO throughput
+# torch is imported first, so OpenMP reads the wait settings of the process's environment (robonaldo sets its
+# short spin only where nothing is set); contend: step the environment until killed; measure: print env and PPO throughput
 _WORKER = ("import json, sys; import torch; from robonaldo.compose import compose_config; from robonaldo import bench; "
            "cfg = compose_config(sys.argv[2:]); print(json.dumps(bench.contend_worker(cfg, sys.argv[1])), flush=True)")
 
@@ -273,14 +274,12 @@ def contend_worker(cfg: Config, mode: str) -> dict:
             "free_cores": threads.free_cores()}
 
 
-def _worker(cfg: Config, mode: str, overrides: dict, passive: bool) -> subprocess.Popen:
+def _worker(cfg: Config, mode: str, overrides: dict, wait: dict) -> subprocess.Popen:
     import os
 
     from robonaldo import threads
 
-    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
-    if passive:
-        env["OMP_WAIT_POLICY"] = "PASSIVE"
+    env = {**{k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}, **wait}
     args = [f"{k}={str(threads.cores()) if v == 'cores' else v}" for k, v in overrides.items()]
     base = [f"seed={cfg.seed}", f"motion={cfg.motion.name}", f"bench.num_envs={cfg.bench.num_envs}",
             f"bench.steps={cfg.bench.steps}", f"bench.repeats={cfg.bench.repeats}", "logger=none",
@@ -302,13 +301,13 @@ def _contended(cfg: Config, ks: list[int]) -> list[dict]:
     """Env-step and PPO-iteration throughput of each thread policy alone and beside K processes stepping the same
     environment with the same policy, against a fair share idle / (K + 1)."""
     rows = []
-    for policy, (overrides, passive) in CONTEND_POLICIES.items():
-        idle = _measured(_worker(cfg, "measure", overrides, passive))
+    for policy, (overrides, wait) in CONTEND_POLICIES.items():
+        idle = _measured(_worker(cfg, "measure", overrides, wait))
         for k in ks:
-            others = [_worker(cfg, "contend", overrides, passive) for _ in range(k)]
+            others = [_worker(cfg, "contend", overrides, wait) for _ in range(k)]
             try:
                 time.sleep(8.0)   # they build their worlds and start stepping
-                busy = _measured(_worker(cfg, "measure", overrides, passive))
+                busy = _measured(_worker(cfg, "measure", overrides, wait))
             finally:
                 for p in others:
                     p.kill()

@@ -98,19 +98,53 @@ def thread_line(cfg, jobs: int) -> str:
 
 
 def check_override_keys(command: str, overrides: list[str]) -> None:
-    """A misspelt key (``trian.max_iterations=3``) fails before any work, naming the closest valid keys (Hydra
-    only suggests appending it with ``+``). Group choices, additions (``+``), deletions (``~``) and ``hydra.*``
-    are left to Hydra."""
-    from robonaldo.config import override_key_problem
+    """Before any work: an override that imports or calls something, or a Hydra setting outside the allowlist
+    (``robonaldo.overrides``), is refused; a misspelt key (``trian.max_iterations=3``), added (``+foo=1``) or
+    deleted, fails naming the closest valid keys (Hydra only suggests appending it with ``+``). Group choices are
+    left to Hydra, which names the valid options."""
+    from robonaldo.config import override_key_problem, override_value_problem
+    from robonaldo.overrides import PLAN_GROUP, override_problem
 
     groups = config_groups()
     for o in overrides:
+        if problem := override_problem(o, overrides):
+            fail(command, problem)
         key, sep, _ = o.partition("=")
-        if not sep or o.startswith(("-", "+", "~")) or key.startswith("hydra") or key in groups:
+        bare = key.lstrip("+~")
+        if o.startswith("-") or bare.startswith("hydra") or bare in groups or bare == PLAN_GROUP or \
+                (not sep and not o.startswith("~")):
             continue
-        problem = override_key_problem(key)
+        problem = override_key_problem(bare)
         if problem:
             fail(command, f"unknown config key {problem}")
+        if problem := override_value_problem(bare, o.partition("=")[2]):
+            fail(command, problem)
+
+
+def row_train_step(args: list[str]) -> list[str]:
+    """``robonaldo train experiment=<row>``: the overrides of the next untrained step of the row's chain (its stage,
+    method, ablation, budget and parent, by lineage; as ``robonaldo reproduce`` would run it), said so; exits when
+    every step is trained. Other arguments are returned as they are."""
+    row = next((a.split("=", 1)[1] for a in args if a.startswith("experiment=")), "none")
+    if row == "none":
+        return args
+    from robonaldo.compose import ConfigError, compose_config
+    from robonaldo.reproduce import ReproduceError, config_overrides, make_plan, next_train_step
+
+    rest = [a for a in args if not a.startswith(("experiment=", "seed="))]
+    seed = int(next((a.split("=", 1)[1] for a in args if a.startswith("seed=")), "0"))
+    try:
+        plan = make_plan(compose_config, config_groups(), "main", [row], seed + 1, rest)
+        step = next_train_step(plan, seed, Path(compose_config(config_overrides(rest)).train.runs_root))
+    except (ReproduceError, ConfigError) as e:
+        fail("train", e)
+    if step is None:
+        typer.echo(f"experiment={row}: every step of its chain is trained for seed {seed}; evaluate it with "
+                   f"robonaldo eval experiment={row} seed={seed}")
+        raise typer.Exit(0)
+    job, overrides, what = step
+    typer.echo(f"experiment={row}: {what}: robonaldo train {' '.join([*overrides, *rest])}")
+    return [*rest, *overrides]
 
 
 def _experiment_command(name: str, job: str, doc: str):
@@ -124,7 +158,10 @@ def _experiment_command(name: str, job: str, doc: str):
                        "and the sweep's lists; hydra/launcher=joblib hydra.launcher.n_jobs=K still shows each job's "
                        "threads")
         composed = validate_overrides(name, ctx.args) if cfg is not None else None
-        argv = hydra_argv(name, ctx.args, multirun, cfg, info, resolve)
+        args = ctx.args
+        if name == "train" and not multirun and cfg is None and info is None:
+            args = row_train_step(args)
+        argv = hydra_argv(name, args, multirun, cfg, info, resolve)
         if name == "train":
             from robonaldo.train import follower_overrides
 
@@ -198,7 +235,7 @@ def sim2sim(ctx: typer.Context,
             out: Annotated[Optional[Path], typer.Option(help="Output directory (default: outputs/sim2sim/<time>).")] = None,
             video: Annotated[Optional[str], typer.Option(help="Video of one trial (deploy.trials.video_trial): .mp4 "
                                                               "(the video extra) or .gif; 'none' for no video. "
-                                                              "Default: <out>/trial.mp4.")] = None):
+                                                              "Default: <out>/trial.gif (no extra needed).")] = None):
     """The hardware protocol in simulation: the exported policy through the deploy loop (sensors, 10 Hz perception
     with a Kalman filter, warm-up, stand/policy/damping), free kicks at left/centre/right targets and moving-ball
     passes (deploy.trials.*, deploy.perception.enabled=false for perfect perception); writes the trials CSV
@@ -226,7 +263,7 @@ def sim2sim(ctx: typer.Context,
             [f"motion={meta.motion['name']}", *ctx.args]
         cfg = compose_config(overrides)
         out = out or Path("outputs/sim2sim") / datetime.datetime.now().strftime("%Y-%m-%d/%H-%M-%S-%f")
-        chosen = None if video == "none" else Path(video) if video else out / "trial.mp4"
+        chosen = None if video == "none" else Path(video) if video else out / "trial.gif"
         result = run_sim2sim(policy, cfg, out, chosen)
     except (DeployError, PlayError, RenderUnavailable, MotionFormatError) as e:
         fail("sim2sim", e)
@@ -260,12 +297,13 @@ def report(results: Annotated[Optional[list[str]], typer.Argument(
         if not results:
             fail("report", f"no results here: neither {' nor '.join(d + '/' for d in DEFAULT_RESULTS)} exists in "
                            f"{Path.cwd()}; run robonaldo eval first, or pass eval run dirs")
+    from robonaldo.report_tables import stage_ids
+
     cfg = compose_config([])
     try:
-        stages = sorted(int(f.name[:-5]) for f in resources.files("robonaldo.conf").joinpath("stage").iterdir()
-                        if f.name.endswith(".yaml"))
         result = make_report(results, out, cfg.report, cfg.scene.target_area, trials,
-                             stage_defaults={s: compose_config([f"stage={s}"]) for s in stages})
+                             stage_defaults={s: compose_config([f"stage={s}"]) for s in stage_ids()},
+                             perception=cfg.deploy.perception)
     except ReportError as e:
         fail("report", e)
     except OSError as e:
@@ -296,6 +334,7 @@ def reproduce(ctx: typer.Context,
     for a in ctx.args:
         key, sep, value = a.partition("=")
         (opts.__setitem__(key, value) if sep and key in REPRODUCE_KEYS else overrides.append(a))
+    check_override_keys("reproduce", overrides)   # they reach every job's plan file
     try:
         seeds = int(opts["seeds"])
     except ValueError:
@@ -315,7 +354,8 @@ def reproduce(ctx: typer.Context,
 
 @app.command()
 def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: train.runs_root, outputs/train).")] = None,
-         as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):
+         as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
+         wide: Annotated[bool, typer.Option("--wide", help="Every column (seed, ablation, motion, parent).")] = False):
     """The training runs and their lineage: stage, seed, method, ablation, motion, iterations, parent, checkpoint."""
     from robonaldo.runs import run_rows
 
@@ -335,8 +375,10 @@ def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: 
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=f"runs under {root}")
-    for col in ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "newest checkpoint"):
+    table = Table(title=f"runs under {root}" + ("" if wide else " (--wide: seed, ablation, motion, parent)"))
+    columns = ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "newest checkpoint")
+    shown = columns if wide else ("id", "stage", "method", "iterations", "newest checkpoint")
+    for col in shown:
         table.add_column(col, justify="right" if col in ("stage", "seed", "iterations") else "left",
                          overflow="fold")
     for r in rows:
@@ -344,9 +386,10 @@ def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: 
         if r["resumed_from"]:
             parent += f" (resumes {r['resumed_from']})"
         ckpt = "-" if r["checkpoint"] is None else Path(r["checkpoint"]).name
-        table.add_row(r["id"], str(r["stage"]), str(r["seed"]), r["method"], r["ablation"], r["motion"],
-                      "-" if r["iterations"] is None else str(r["iterations"]), parent, ckpt)
-    Console(width=200).print(table)
+        cells = dict(zip(columns, (r["id"], str(r["stage"]), str(r["seed"]), r["method"], r["ablation"], r["motion"],
+                                   "-" if r["iterations"] is None else str(r["iterations"]), parent, ckpt)))
+        table.add_row(*(cells[c] for c in shown))
+    Console(width=200 if wide else None).print(table)
 
 
 @models_app.command("list")
@@ -409,8 +452,8 @@ def models_ship(source: Annotated[str, typer.Argument(help="A checkpoint path, r
 @app.command()
 def experiments(root: Annotated[Path, typer.Option(help="Where runs and results are (outputs/).")] = Path("outputs"),
                 as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):
-    """The rows of Table 1 and their status: trainable (or what is missing), trained runs of seed 0's chain,
-    eval results placed in the row."""
+    """The rows of Table 1 and their status: trainable (or what is missing), the trained lineages of the row's chain
+    (every seed; the iterations and env steps of each lineage's last stage), eval results placed in the row."""
     from robonaldo.experiments import experiment_status
 
     rows = experiment_status(root)
@@ -423,11 +466,13 @@ def experiments(root: Annotated[Path, typer.Option(help="Where runs and results 
     from rich.table import Table
 
     table = Table(title=f"Table 1 rows (runs and results under {root})")
-    for col in ("order", "row", "regime", "chain", "status", "trained", "results"):
+    for col in ("order", "row", "regime", "chain", "status", "trained lineages (iterations, env steps)", "results"):
         table.add_column(col, overflow="fold")
     for r in rows:
-        table.add_row(str(r["order"]), r["row"], r["regime"], r["chain"], r["status"], str(r["trained_lineages"]),
-                      str(r["results"]))
+        done = ", ".join(f"{t['iterations']} it" + (f" / {t['env_steps']:.2g}" if t["env_steps"] else "")
+                         for t in r["training"])
+        table.add_row(str(r["order"]), r["row"], r["regime"], r["chain"], r["status"],
+                      f"{r['trained_lineages']}" + (f" ({done})" if done else ""), str(r["results"]))
     Console(width=200).print(table)
 
 

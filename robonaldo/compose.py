@@ -10,7 +10,7 @@ from importlib import resources
 
 from omegaconf import DictConfig
 
-from robonaldo.config import Config, UnknownConfigKeyError, to_object
+from robonaldo.config import Config, UnknownConfigKeyError, to_object, value_problems
 
 CONFIG_MODULE = "robonaldo.conf"
 
@@ -45,9 +45,13 @@ def quote_numeric_group_choices(overrides: list[str], groups: set[str]) -> list[
 def validate(cfg: DictConfig) -> Config:
     """The typed ``Config`` of a composed config; ``ConfigError`` names the offending key."""
     try:
-        return to_object(cfg)
+        typed = to_object(cfg)
     except UnknownConfigKeyError as e:
         raise ConfigError(e.args[0]) from None
+    problems = value_problems(typed)
+    if problems:
+        raise ConfigError("; ".join(problems))
+    return typed
 
 
 def compose_dict(overrides: list[str]) -> DictConfig:

@@ -326,6 +326,7 @@ class SceneCfg:
 class EnvCfg:
     num_envs: int = MISSING
     paper_num_envs: int = MISSING      # the paper's parallel environments (appendix "Simulation"), for its scale
+    mib_per_world: float = MISSING     # resident memory per world (robonaldo bench bench.memory=true), checked at start
     episode_length_s: float = MISSING
     max_qvel: float = MISSING          # a simulation instability: |qvel| above this (or non-finite) resets the world
 
@@ -416,6 +417,8 @@ class ReportCfg:
     related_work: Dict[str, List[bool]] = MISSING  # paper Table "Comparison ..." rows
     related_concurrent: List[str] = MISSING        # rows marked as concurrent work (dagger)
     related_ours: str = MISSING                    # the row in bold
+    # paper Table "Perception modules": module -> [range, latency (ms), fast ball, onboard]
+    perception_modules: Dict[str, List[Any]] = MISSING
 
 
 @dataclass
@@ -601,6 +604,66 @@ def _dict_value_type(t: Any) -> Optional[type]:
     return None
 
 
+# Valid ranges of the numeric settings a user is likely to override: (low, high, low is exclusive); None is open.
+# Every float of the schema must also be finite (checked for all of them, ``value_problems``).
+RANGES = {"env.num_envs": (1, None, False), "env.episode_length_s": (0, None, True), "env.max_qvel": (0, None, True),
+          "eval.episodes": (1, None, False), "eval.direction_delay_steps": (0, None, False),
+          "sim.timestep": (0, None, True), "sim.decimation": (1, None, False), "sim.nthread": (0, None, False),
+          "sim.torch_threads": (0, None, False), "sim.iterations": (1, None, False),
+          "sim.ls_iterations": (0, None, False), "train.max_iterations": (0, None, False),
+          "train.save_interval": (1, None, False), "train.update_threads": (0, None, False),
+          "method.ppo.num_steps_per_env": (1, None, False), "method.ppo.num_learning_epochs": (1, None, False),
+          "method.ppo.num_mini_batches": (1, None, False), "method.ppo.learning_rate": (0, None, True),
+          "method.ppo.desired_kl": (0, None, True), "method.ppo.gamma": (0, 1, False), "method.ppo.lam": (0, 1, False),
+          "method.ppo.clip_param": (0, None, True), "method.ppo.init_noise_std": (0, None, True),
+          "bench.num_envs": (1, None, False), "bench.steps": (1, None, False), "bench.repeats": (1, None, False),
+          "bench.contend": (0, None, False), "play.episodes": (1, None, False), "seed": (0, None, False)}
+
+
+def _fields(obj, path: str = ""):
+    """(dotted path, value) of every leaf of a config dataclass (dict values of Dict fields included)."""
+    if dataclasses.is_dataclass(obj):
+        for f in dataclasses.fields(obj):
+            yield from _fields(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _fields(v, f"{path}.{k}")
+    else:
+        yield path, obj
+
+
+def value_problems(cfg: "Config") -> list[str]:
+    """Each setting outside its valid range (``RANGES``), each non-finite float, and a world count whose memory
+    (``env.mib_per_world``) exceeds what this machine has available: one line each, naming key and range."""
+    import math
+
+    out = []
+    for key, value in _fields(cfg):
+        if isinstance(value, float) and not math.isfinite(value):
+            out.append(f"{key}={value}: must be a finite number")
+        if key in RANGES and isinstance(value, (int, float)) and not isinstance(value, bool):
+            low, high, open_low = RANGES[key]
+            if (low is not None and (value <= low if open_low else value < low)) or (high is not None and value > high):
+                rng = (f"> {low}" if open_low else f">= {low}") + (f" and <= {high}" if high is not None else "")
+                out.append(f"{key}={value}: must be {rng}")
+    need = cfg.env.num_envs * cfg.env.mib_per_world / 1024
+    free = _available_gib()
+    if free is not None and need > free:
+        out.append(f"env.num_envs={cfg.env.num_envs}: needs about {need:.1f} GiB ({cfg.env.mib_per_world} MiB per "
+                   f"world), this machine has {free:.1f} GiB available; use fewer worlds")
+    return out
+
+
+def _available_gib() -> Optional[float]:
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) / 2**20
+    except OSError:
+        pass
+    return None
+
+
 def to_object(cfg: DictConfig) -> Config:
     """Validate (unknown keys, missing values) and convert to the typed ``Config``."""
     check_known_keys(cfg)
@@ -627,6 +690,38 @@ def default_robot() -> "RobotCfg":
 def default_scene() -> "SceneCfg":
     """The packaged scene (conf/scene/soccer.yaml)."""
     return packaged_group("scene", "soccer", SceneCfg)
+
+
+def override_value_problem(key: str, value: str, schema: type = None) -> Optional[str]:
+    """Why ``value`` cannot be the value of the int, float or bool setting ``key``, in one line; None if it can
+    (or the key is not such a setting, or the value is a sweep, a list, an interpolation or null)."""
+    t = schema or Config
+    import typing
+
+    for part in key.split("."):
+        if typing.get_origin(t) in (dict, Dict):   # a table (of terms, joints): the part is an entry's name
+            t = _unwrap_optional(typing.get_args(t)[1])
+            continue
+        if not dataclasses.is_dataclass(t):
+            return None
+        hints = _resolved_hints(t)
+        if part not in hints:
+            return None
+        t = _unwrap_optional(hints[part])
+    v = value.strip()
+    if t not in (int, float, bool) or not v or "," in v or v[0] in "[{$'\"" or v.lower() in ("null", "none"):
+        return None
+    try:
+        if t is bool and v.lower() not in ("true", "false"):
+            raise ValueError
+        if t is int:
+            int(v)
+        if t is float:
+            float(v)
+    except ValueError:
+        return f"{key}={value}: {key} is {'an' if t is int else 'a'} {t.__name__}" + (
+            " (true or false)" if t is bool else "")
+    return None
 
 
 def override_key_problem(key: str, schema: type = None) -> Optional[str]:

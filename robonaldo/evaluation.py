@@ -66,6 +66,8 @@ def summarize(df: pd.DataFrame) -> dict:
         out[m] = float(100.0 * df[m].mean())
     out["shot_error"] = float(df.shot_error.mean())
     out["peak_speed"] = float(df.peak_speed.mean())
+    if "peak_speed_post" in df:   # the peak after the first kick-foot contact (0 without contact)
+        out["peak_speed_post"] = float(df.peak_speed_post.mean())
     out["direction_cos"] = float(np.nanmean(df.direction_cos)) if df.direction_cos.notna().any() else float("nan")
     out["failures"] = {k: int(v) for k, v in df.failure.value_counts().items()}
     return out
@@ -113,8 +115,10 @@ def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
     return OmegaConf.to_object(node)
 
 
-def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
-    """``checkpoint=`` (a path or a run id), else the run of ``experiment=<row>``'s chain with this seed."""
+def resolve_checkpoint(cfg: Config, train_root: Path, newest: bool = False) -> Path:
+    """``checkpoint=`` (a path, run id or models:NAME), else the run of ``experiment=<row>``'s chain with this
+    seed, else with ``newest`` (play, export: as Isaac Lab's play takes the latest run) the newest checkpoint of
+    the newest recorded run, said so."""
     exp = cfg.experiment
     if exp.row != "none":
         missing = missing_features(exp.chain)
@@ -129,8 +133,13 @@ def resolve_checkpoint(cfg: Config, train_root: Path) -> Path:
     if exp.row != "none":
         return runs.resolve_chain(exp.chain, cfg.seed, cfg.motion.name, cfg.train.experiment,
                                   train_root, f"experiment={exp.row} (chain {describe_chain(exp.chain)})")
-    raise EvalError("no checkpoint: pass checkpoint=PATH|RUN_ID (of robonaldo train; see robonaldo runs) "
-                    "or experiment=<row>")
+    found = [r for r in runs.find_runs(train_root) if r.newest_checkpoint is not None] if newest else []
+    if found:
+        print(f"no checkpoint= given: taking the newest run, {found[-1].id} ({found[-1].newest_checkpoint.name}, "
+              f"stage {found[-1].stage}, method {found[-1].method})", flush=True)
+        return found[-1].newest_checkpoint
+    raise EvalError("no checkpoint: pass checkpoint=PATH|RUN_ID|models:NAME (of robonaldo train; see robonaldo runs "
+                    f"and robonaldo models list) or experiment=<row>{'; no run under ' + str(train_root) if newest else ''}")
 
 
 def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> dict:
@@ -181,15 +190,40 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     from robonaldo.modes import planner_active
 
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
-               "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage,
+               "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage, "training": training_scale(ckpt, cfg),
                "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
-    print(json.dumps(jsonio.finite_or_none({k: summary[k] for k in ("episodes", *METRICS)}), indent=1))
+    print(metrics_line(summary))
     print(f"wrote {run_dir / 'summary.json'} and {run_dir / 'episodes.parquet'}")
     return summary
 
 
 EVAL_STATE = "eval_state.json"
+UNITS = {"success_05": "%", "success_10": "%", "contact": "%", "alive": "%", "shot_error": "m", "peak_speed": "m/s",
+         "peak_speed_post": "m/s"}
+
+
+def metrics_line(summary: dict) -> str:
+    """The metrics with their units, one line (summary.json has the numbers)."""
+    def fmt(k: str) -> str:
+        v = summary.get(k)
+        return f"{k} --" if v is None or v != v else f"{k} {v:.3g} {UNITS[k]}"
+
+    return f"{summary['episodes']} episodes: " + ", ".join(fmt(k) for k in UNITS if k in summary)
+
+
+def training_scale(ckpt: Path, cfg: Config) -> dict:
+    """What the checkpoint's stage was trained with against the paper's scale (appendix "PPO" and "Simulation":
+    ``train.paper_iterations`` x ``env.paper_num_envs`` x steps per rollout): iterations, env steps, hours (None
+    where not recorded) and the fraction."""
+    infos = runs.load_infos(ckpt)
+    saved = infos.get("config") or {}
+    spi = saved.get("env", {}).get("num_envs", cfg.env.num_envs) * cfg.method.ppo.num_steps_per_env
+    progress = infos.get("progress") or runs.prior_progress(ckpt, spi)
+    paper = cfg.train.paper_iterations * cfg.env.paper_num_envs * cfg.method.ppo.num_steps_per_env
+    return {"iterations": progress["iterations"], "env_steps": progress["env_steps"], "hours": progress["hours"],
+            "num_envs": saved.get("env", {}).get("num_envs"), "paper_env_steps": paper,
+            "fraction_of_paper": progress["env_steps"] / paper}
 
 
 def part_name(batch: int) -> str:

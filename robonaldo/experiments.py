@@ -87,11 +87,16 @@ def experiment_status(root) -> list[dict]:
     chain under ``root``/train, and how many eval results under ``root`` are placed in it."""
     from pathlib import Path
 
-    from robonaldo.runs import find_runs
+    from robonaldo.runs import find_runs, load_infos, newest_per_training
 
     root = Path(root)
-    runs = find_runs(root / "train") if (root / "train").is_dir() else []
-    chains = [chain_key(r.chain) for r in runs if r.chain and r.newest_checkpoint is not None]
+    runs = newest_per_training(find_runs(root / "train")) if (root / "train").is_dir() else []   # one per lineage
+    trained: dict[tuple, list[dict]] = {}
+    for r in runs:
+        if r.chain and r.newest_checkpoint is not None:
+            progress = load_infos(r.newest_checkpoint).get("progress") or {}
+            trained.setdefault(chain_key(r.chain), []).append(
+                {"iterations": progress.get("iterations", r.iterations), "env_steps": progress.get("env_steps")})
     placed: dict[str, int] = {}
     if root.is_dir() and any(root.rglob("summary.json")):
         from robonaldo.report import find_results, place
@@ -104,5 +109,6 @@ def experiment_status(root) -> list[dict]:
         key = chain_key(r.chain)
         out.append({"order": r.order, "row": r.row, "regime": r.regime, "chain": describe_chain(r.chain),
                     "status": "trainable" if not missing else f"not implemented: needs {', '.join(missing)}",
-                    "trained_lineages": sum(c == key for c in chains), "results": placed.get(r.row, 0)})
+                    "trained_lineages": len(trained.get(key, [])), "training": trained.get(key, []),
+                    "budget": [step.budget for step in r.chain], "results": placed.get(r.row, 0)})
     return out

@@ -188,9 +188,7 @@ def export_onnx(cfg: Config, out: Path, order: str, train_root: Path | None = No
 
     if order not in ORDERS:
         raise DeployError(f"--joint-order {order!r}: valid orders are {', '.join(ORDERS)}")
-    if not cfg.checkpoint:
-        raise DeployError("no checkpoint: pass checkpoint=PATH|RUN_ID (of robonaldo train; see robonaldo runs)")
-    ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root) if train_root is None else train_root)
+    ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root) if train_root is None else train_root, newest=True)
     cfg = checkpoint_config(ckpt, cfg)
     env = SoccerEnv(dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset), num_envs=min(cfg.env.num_envs, 4),
                     device="cpu", evaluation=True)

@@ -100,32 +100,61 @@ def user_error_types() -> tuple[type[Exception], ...]:
 def bench_job(cfg: DictConfig) -> None:
     from robonaldo.bench import run_bench
 
-    config = typed(cfg)
-    with user_errors("bench", *user_error_types()):
+    with discarded_if_empty(run_dir()), user_errors("bench", *user_error_types()):
+        config = typed(cfg)
         run_bench(config, run_dir())
+
+
+HYDRA_OWN = (".hydra", ".write_check")   # what Hydra (and OutputCheck) put in every run dir
+
+
+def holds_nothing(folder: Path) -> bool:
+    """A run dir with nothing but Hydra's own files, logs and empty files: a command that failed or did nothing."""
+    for p in folder.rglob("*"):
+        rel = p.relative_to(folder).parts
+        if p.is_file() and rel[0] not in HYDRA_OWN and p.suffix != ".log" and p.stat().st_size > 0:
+            return False
+    return True
+
+
+@contextlib.contextmanager
+def discarded_if_empty(folder: Path):
+    """Remove the run dir after the job when it holds nothing (``holds_nothing``): a failed or empty command leaves
+    no run behind."""
+    import shutil
+
+    try:
+        yield
+    finally:
+        if folder.is_dir() and holds_nothing(folder):
+            shutil.rmtree(folder, ignore_errors=True)
+            for parent in list(folder.parents)[:3]:   # the <date>/ (and sweep) folders it was alone in
+                if parent == Path.cwd() or not parent.is_dir() or any(parent.iterdir()):
+                    break
+                parent.rmdir()
 
 
 def train_job(cfg: DictConfig) -> None:
     from robonaldo.train import train
 
-    config = typed(cfg)
-    with user_errors("train", *user_error_types()):
+    with discarded_if_empty(run_dir()), user_errors("train", *user_error_types()):
+        config = typed(cfg)
         train(config, run_dir())
 
 
 def play_job(cfg: DictConfig) -> None:
     from robonaldo.play import play
 
-    config = typed(cfg)
-    with user_errors("play", *user_error_types()):
+    with discarded_if_empty(run_dir()), user_errors("play", *user_error_types()):
+        config = typed(cfg)
         play(config, run_dir())
 
 
 def eval_job(cfg: DictConfig) -> None:
     from robonaldo.evaluation import run_eval
 
-    config = typed(cfg)
-    with user_errors("eval", *user_error_types()):
+    with discarded_if_empty(run_dir()), user_errors("eval", *user_error_types()):
+        config = typed(cfg)
         try:
             run_eval(config, run_dir())
         except KeyboardInterrupt:

@@ -16,10 +16,13 @@ import shutil
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
+
 from robonaldo import jsonio, runs
 
 MANIFEST = "model.json"
 CURVE = "progress.csv"
+FIGURE = "curve.png"
 ONNX = "policy.onnx"
 README = "README.md"
 EVAL_KEYS = ("episodes", "alive", "contact", "shot_error", "peak_speed", "success_05", "success_10")
@@ -143,6 +146,7 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
     curve = [r for r in _read_curve(shipped_curve) if r["iteration"] <= iteration] if shipped_curve.is_file() \
         else [*earlier, *rows]
     _write_curve(dest / CURVE, curve)
+    plot_curve(curve, dest / FIGURE, name)
     manifest = {"name": name, "checkpoint": shipped.name, "sha256": jsonio.sha256_of(shipped), "iteration": iteration,
                 "stage": lineage["stage"], "method": lineage["method"], "ablation": lineage["ablation"],
                 "motion": lineage["motion"], "seed": lineage["seed"], "num_envs": config["env"]["num_envs"],
@@ -155,6 +159,37 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
         p.with_name(p.name + ".sha256").unlink(missing_ok=True)
     write_readme(Path(models_root))
     return shipped
+
+
+def plot_curve(rows: list[dict], path: Path, name: str) -> Path:
+    """The training curve over all pieces (mean episode length and tracking reward against cumulative env steps,
+    with the cumulative hours on top), each piece's start marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = [r.get("cumulative_env_steps") for r in rows]
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4))
+    for a, key, label in ((ax[0], "mean_episode_length", "mean episode length (steps)"),
+                          (ax[1], "tracking_reward", "tracking reward (sum of terms)")):
+        a.plot(steps, [r.get(key) for r in rows], lw=0.8)
+        a.set_xlabel("cumulative env steps")
+        a.set_ylabel(label)
+        starts = [r for prev, r in zip([None, *rows], rows) if prev is None or prev.get("piece") != r.get("piece")]
+        for r in starts:
+            a.axvline(r.get("cumulative_env_steps"), color="k", ls=":", lw=0.8)
+            a.text(r.get("cumulative_env_steps"), a.get_ylim()[1], f" piece {r.get('piece')}", va="top", fontsize=7)
+        hours = [r.get("cumulative_hours") for r in rows]
+        if rows and all(h is not None for h in hours):
+            top = a.secondary_xaxis("top", functions=(
+                lambda x: np.interp(x, steps, hours), lambda h: np.interp(h, hours, steps)))
+            top.set_xlabel("cumulative hours")
+    fig.suptitle(f"models:{name}: {len(rows)} iterations in {len(starts) if rows else 0} pieces")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def record_onnx(dest: Path, onnx: Path, result: dict) -> None:

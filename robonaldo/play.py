@@ -127,14 +127,14 @@ def play(cfg: Config, run_dir: Path) -> dict:
     p = cfg.play
     if p.viewer and not has_display():
         raise PlayError("--viewer needs a display, and this machine has none (DISPLAY is unset); write a video "
-                        "instead: --video out.mp4")
+                        "instead: --video out.gif")
     if not p.viewer and p.video is None:
-        raise PlayError("say what to show: --video out.mp4|out.gif (offscreen, MUJOCO_GL=egl on a headless "
+        raise PlayError("say what to show: --video out.gif|out.mp4 (offscreen, MUJOCO_GL=egl on a headless "
                         "machine) or --viewer")
     if p.video is not None:
         check_video_path(Path(p.video))
     logging.getLogger("OpenGL").setLevel(logging.WARNING)
-    ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root))
+    ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root), newest=True)
     print(f"playing {ckpt} in regime {cfg.regime.name}", flush=True)
     cfg = checkpoint_config(ckpt, cfg)
     cfg = dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)

@@ -12,16 +12,15 @@ from __future__ import annotations
 import glob
 import io
 import json
+import math
 import re
-import shutil
-import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from robonaldo import jsonio
+from robonaldo import jsonio, tex
 from robonaldo.config import ExperimentCfg, ReportCfg
 from robonaldo.evaluation import METRICS, summarize
 from robonaldo.experiments import describe_chain, plain_label, row_of, table_rows
@@ -41,12 +40,14 @@ REGIME_LABEL = {"free_kick": "Free-kick", "moving": "Moving"}
 IGNORED_KEYS = ("seed", "checkpoint", "hydra", "eval", "env", "bench", "sim", "device", "logger", "experiment",
                 "stage", "motion", "train", "resume", "init_from", "report")
 CAPTION = (r"\textbf{Simulation results and ablations.} Shot err. is nearest ball--target distance; suc. denotes "
-           r"success rates with shot error less than 0.5/1.0\,m; $v_\mathrm{ball}^{max}$ is peak post-contact ball "
-           r"speed. Free-kick uses a stationary ball; moving-ball shooting redirects a ground ball launched at 0--5 m/s. "
-           r"Contact denotes the ratio of envs where the robot contacts with ball. Ablated variants warm-start from the "
-           r"corresponding \method{} stage checkpoint. Nominal policies and metrics are bold. Here: mean $\pm$ std over "
-           r"training seeds ($n$ per row: distinct training lineages; the episodes of several evaluation seeds of one "
-           r"checkpoint are pooled into one sample); rows without results are --.")
+           r"success rates with shot error less than 0.5/1.0\,m; $v_\mathrm{ball}^{max}$ is the peak ball speed over "
+           r"the whole episode (as in the paper's free-kick PPO row, it is not only post-contact; paper\_comparison.csv "
+           r"gives the post-contact peak beside it). Free-kick uses a stationary ball; moving-ball shooting redirects a "
+           r"ground ball launched at 0--5 m/s. Contact denotes the ratio of envs where the kicking foot touches the "
+           r"ball. Ablated variants warm-start from the corresponding \method{} stage checkpoint. Nominal policies and "
+           r"metrics are bold. Here: mean $\pm$ std over training seeds ($n$ per row: distinct training lineages, no "
+           r"$\pm$ for one; the episodes of several evaluation seeds of one checkpoint are pooled into one sample); rows "
+           r"without results are --.")
 
 
 class ReportError(ValueError):
@@ -181,17 +182,39 @@ def pooled_metrics(sample: list[Result]) -> dict:
 
 def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
     """Per group (row): mean and std (ddof 0) over training seeds of the pooled metrics, and n seeds."""
-    recs = []
+    recs, scale = [], []
     for name, results in groups.items():
         check_consistent(name, results)
         for sample in samples(name, results):
             metrics = pooled_metrics(sample)
-            recs.append({"row": name, **{m: metrics[m] for m in METRICS}})
+            recs.append({"row": name, **{m: metrics.get(m, math.nan) for m in (*METRICS, *EXTRA_METRICS)}})
+            trained = [(r.summary.get("training") or {}) for r in sample]
+            scale.append({"row": name, "env_steps": min((t.get("env_steps", math.nan) for t in trained), default=math.nan),
+                          "paper_env_steps": max((t.get("paper_env_steps", math.nan) for t in trained), default=math.nan)})
     df = pd.DataFrame(recs)
     g = df.groupby("row", sort=False)
     mean, std = g.mean(), g.std(ddof=0).fillna(0.0)
     out = pd.concat({"mean": mean, "std": std}, axis=1)
     out[("n", "")] = g.size()
+    trained = pd.DataFrame(scale).groupby("row", sort=False)   # the least-trained sample of each row
+    out[("env_steps", "")] = trained.env_steps.min()
+    out[("paper_env_steps", "")] = trained.paper_env_steps.max()
+    return out
+
+
+EXTRA_METRICS = ("peak_speed_post",)   # in the comparison CSV, not in Table 1
+
+
+def below_scale(agg: pd.DataFrame) -> dict[str, str]:
+    """Rows trained below the paper's scale (or whose scale was not recorded), each with what it was trained."""
+    out = {}
+    for row in agg.index:
+        steps = agg.loc[row, ("env_steps", "")] if ("env_steps", "") in agg.columns else math.nan
+        paper = agg.loc[row, ("paper_env_steps", "")] if ("paper_env_steps", "") in agg.columns else math.nan
+        if steps != steps or paper != paper:
+            out[row] = "training scale not recorded"
+        elif steps < paper:
+            out[row] = f"{steps:.2g} env steps, {100 * steps / paper:.2g}\,\% of the paper's {paper:.2g}"
     return out
 
 
@@ -202,9 +225,10 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
     missing, cells = [], []
     for r in reg:
         if r.row in agg.index:
+            n = int(agg.loc[r.row, ("n", "")])
+            spread = {m: f"\\pm{agg.loc[r.row, ('std', m)]:.{DECIMALS[m]}f}" if n > 1 else "" for m in METRICS}
             cells.append([REGIME_LABEL[r.regime]] + [
-                f"${agg.loc[r.row, ('mean', m)]:.{DECIMALS[m]}f}\\pm{agg.loc[r.row, ('std', m)]:.{DECIMALS[m]}f}$"
-                for m in METRICS] + [str(int(agg.loc[r.row, ("n", "")]))])
+                f"${agg.loc[r.row, ('mean', m)]:.{DECIMALS[m]}f}{spread[m]}$" for m in METRICS] + [str(n)])
         else:
             missing.append(r.row)
             cells.append([REGIME_LABEL[r.regime]] + ["--"] * len(METRICS) + ["--"])
@@ -223,8 +247,12 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
             for i, v in zip(idx, vals):
                 bold.iloc[i, j + 1] = v == best
     styler = df.style.apply(lambda _: np.where(bold, "boldmath:--wrap;", ""), axis=None)
+    small = below_scale(agg)
+    caption = CAPTION + ("" if not small else " $^\\dagger$ Trained below the paper's scale (" + "; ".join(
+        f"{tex.escape(plain_label(next(r.label for r in reg if r.row == row)))}: {what}" for row, what in small.items()
+        if any(r.row == row for r in reg)) + "): not comparable with the paper's rows.")
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
-                            caption=CAPTION, label="tab:main")
+                            caption=caption, label="tab:main")
     latex = latex.replace(r"\boldmath{", r"{\boldmath").replace("\\centering\n", "\\centering\\small\n", 1)
     latex = latex.replace(r"\label{tab:main}", r"\label{tab:main}\label{tab:ablation}")
     out, seen = [], set()
@@ -236,13 +264,13 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                         out.append(r"\addlinespace[3pt]")
                     out.append(f"\\multicolumn{{9}}{{l}}{{\\emph{{{SECTIONS[r.section]}}}}} \\\\")
                     seen.add(r.section)
-                label = f"\\textbf{{{r.label}}}" if r.nominal else r.label
+                label = (f"\\textbf{{{r.label}}}" if r.nominal else r.label) + ("$^\\dagger$" if r.row in small else "")
                 line = f"\\quad {label}" + line[len(r.row):]
         out.append(line)
-    tex = "\n".join(out).replace(r"\begin{tabular}", r"\resizebox{\linewidth}{!}{%" + "\n" + r"\begin{tabular}")
-    tex = tex.replace(r"\end{tabular}", r"\end{tabular}}")
-    tex = tex.replace(" & Regime &", r"Entry & Regime &")
-    return tex + "\n", missing
+    latex = "\n".join(out).replace(r"\begin{tabular}", r"\resizebox{\linewidth}{!}{%" + "\n" + r"\begin{tabular}")
+    latex = latex.replace(r"\end{tabular}", r"\end{tabular}}")
+    latex = latex.replace(" & Regime &", r"Entry & Regime &")
+    return latex + "\n", missing
 
 
 def comparison(agg: pd.DataFrame) -> pd.DataFrame:
@@ -251,11 +279,12 @@ def comparison(agg: pd.DataFrame) -> pd.DataFrame:
     for r in table_rows():
         if r.row not in agg.index:
             continue
-        for m in METRICS:
+        scale = {"env_steps": agg.loc[r.row, ("env_steps", "")], "paper_env_steps": agg.loc[r.row, ("paper_env_steps", "")]}
+        for m in (*METRICS, *EXTRA_METRICS):
             ours = float(agg.loc[r.row, ("mean", m)])
-            paper = float(r.paper[m])
+            paper = float(r.paper[m]) if m in r.paper else math.nan
             out.append({"row": r.row, "metric": m, "ours": ours, "paper": paper, "difference": ours - paper,
-                        "n_training_seeds": int(agg.loc[r.row, ("n", "")])})
+                        "n_training_seeds": int(agg.loc[r.row, ("n", "")]), **scale})
     return pd.DataFrame(out)
 
 
@@ -358,11 +387,33 @@ def read_trials_csv(path: Path) -> pd.DataFrame:
     missing = [c for c in need if c not in df.columns]
     if missing:
         raise ReportError(f"{path}: missing columns {missing}; a trials CSV has {need}")
+    for c in ("target_y", "shot_error", "peak_speed_post"):
+        values = pd.to_numeric(df[c], errors="coerce")
+        bad = df.index[values.isna() & df[c].notna()]
+        if len(bad):
+            raise ReportError(f"{path}: column {c} needs numbers; row {bad[0] + 2} has {df[c][bad[0]]!r}")
+        df[c] = values
     for c in ("contact", "alive"):
-        df[c] = df[c].astype(bool)
+        words = df[c].map(lambda v: TRUTH.get(str(v).strip().lower()))
+        bad = df.index[words.isna()]
+        if len(bad):
+            raise ReportError(f"{path}: column {c} needs true/false (or 1/0); row {bad[0] + 2} has {df[c][bad[0]]!r}")
+        df[c] = words.astype(bool)
     if "regime" not in df.columns:
         df["regime"] = "free_kick"
+    if "source" in df.columns:
+        odd = sorted(set(df.source.astype(str)) - set(TRIAL_SOURCES))
+        if odd:
+            raise ReportError(f"{path}: unknown source {odd[0]!r} in column source; valid: {', '.join(TRIAL_SOURCES)}")
+    unknown = sorted(set(df.regime.astype(str)) - set(TRIAL_REGIMES))
+    if unknown:
+        raise ReportError(f"{path}: unknown regime {unknown[0]!r} in column regime; valid: {', '.join(TRIAL_REGIMES)}")
     return df
+
+
+TRUTH = {"true": True, "1": True, "1.0": True, "yes": True, "false": False, "0": False, "0.0": False, "no": False}
+TRIAL_REGIMES = ("free_kick", "moving")
+TRIAL_SOURCES = ("hardware", "sim2sim")   # column source of a trials CSV: real trials, or robonaldo sim2sim's
 
 
 def load_episodes(run: Result) -> pd.DataFrame:
@@ -390,22 +441,6 @@ PREAMBLE = r"""\documentclass{article}
 """
 
 
-def compile_pdf(tex: Path) -> str:
-    exe = shutil.which("pdflatex")
-    if exe is None:
-        return "pdflatex not found: .tex written, not compiled"
-    r = subprocess.run([exe, "-interaction=nonstopmode", "-halt-on-error", tex.name], cwd=tex.parent,
-                       capture_output=True, text=True, timeout=120)
-    if r.returncode != 0:   # everything else is written: say where the log is
-        errors = [line for line in r.stdout.splitlines() if line.startswith("!")]
-        return f"pdflatex failed on {tex} ({'; '.join(errors[:3]) or 'see the log'}): {tex.with_suffix('.log')}"
-    return f"compiled {tex.with_suffix('.pdf')}"
-
-
-def _tex_escape(text: str) -> str:
-    return re.sub(r"([_%&#$])", r"\\\1", text)
-
-
 def find_videos(patterns: list[str]) -> list[Path]:
     """Videos of ``robonaldo play`` runs recorded under the report's inputs (their play.json)."""
     seen = []
@@ -427,10 +462,11 @@ def _slug(name: str) -> str:
 
 
 def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area: list[float],
-                trials_csv: Path | None = None, stage_defaults: dict | None = None) -> dict:
+                trials_csv: Path | None = None, stage_defaults: dict | None = None, perception=None) -> dict:
     """Everything ``robonaldo report`` writes into ``out``. ``settings``: conf's ``report``; ``target_area``:
     the goal-plane target area (``scene.target_area``, width and height in m); ``stage_defaults``: the packaged
-    config of each stage, for the appendix tables' stages without a reported run."""
+    config of each stage, for the appendix tables' stages without a reported run; ``perception``: conf's
+    ``deploy.perception`` (the simulated perception of sim2sim, in the perception table)."""
     trials = read_trials_csv(trials_csv) if trials_csv is not None else None   # before any work
     jsonio.make_dir(out)
     results = find_results(patterns)
@@ -453,38 +489,49 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     if trials is not None:
         free, moving = trials[trials.regime == "free_kick"], trials[trials.regime == "moving"]
         source = f"the trials of {trials_csv}"
+        kinds = set(trials.source) if "source" in trials else {"unstated"}
+        kind = kinds.pop() if len(kinds) == 1 else "unstated"
     else:   # the simulated episodes of the nominal row of each regime, not every run pooled
         nominal = {r.regime: r.row for r in table_rows() if r.nominal}
         free, moving = by_row.get(nominal.get("free_kick")), by_row.get(nominal.get("moving"))
         source = (f"simulated episodes of the rows {nominal.get('free_kick')} (free-kick) and {nominal.get('moving')} "
                   "(moving-ball)")
-    from robonaldo.report_tables import (appendix_tables, real_world_latex, real_world_rows, related_work_latex,
-                                         stage_configs)
+        kind = "simulation"
+    from robonaldo.report_tables import (AppendixError, appendix_tables, perception_latex, real_world_latex,
+                                         real_world_rows, related_work_latex, stage_configs)
 
     rw = real_world_rows(None if free is None or not len(free) else free,
                          None if moving is None or not len(moving) else moving, settings.launch_speed, target_area[0])
     jsonio.write_text(out / "real_world_format.csv", rw.to_csv())
-    rw_tex = real_world_latex(rw, _tex_escape(source)) if len(rw) else "% no free-kick or moving-ball results for tab:hardware\n"
+    rw_tex = real_world_latex(rw, tex.escape(source), kind) if len(rw) else "% no free-kick or moving-ball results for tab:hardware\n"
     related = related_work_latex(dict(settings.related_work), list(settings.related_concurrent),
                                  settings.related_ours)
-    appendix = appendix_tables(stage_configs([r.summary.get("checkpoint") for r in results
-                                              if r.summary.get("checkpoint")], stage_defaults))
+    if perception is not None:
+        related += "\n" + perception_latex(dict(settings.perception_modules), perception)
+    try:
+        appendix = appendix_tables(stage_configs([r.summary.get("checkpoint") for r in results
+                                                  if r.summary.get("checkpoint")], stage_defaults))
+    except AppendixError as e:
+        raise ReportError(str(e)) from None
     jsonio.write_text(out / "appendix_tables.tex", appendix)
-    comp_tex = comp.style.format(precision=3).hide(axis="index").to_latex(
-        hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
+    comp_tex = comp.style.format(precision=3, escape="latex").format_index(escape="latex", axis=1).hide(
+        axis="index").to_latex(hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
     figs = "".join(f"\\begin{{figure}}[h!]\\centering\\includegraphics[width=\\linewidth]{{{Path(f).name}}}"
-                   f"\\caption{{{_tex_escape(Path(f).stem)}}}\\end{{figure}}\n"
+                   f"\\caption{{{tex.escape(Path(f).stem)}}}\\end{{figure}}\n"
                    for f in figures if str(f).endswith(".pdf"))
     videos = find_videos(patterns)
     video_tex = ("\\section*{Videos}\n\\begin{itemize}\n" + "".join(
-        f"\\item \\href{{file://{v}}}{{\\texttt{{{_tex_escape(str(v))}}}}}\n" for v in videos) + "\\end{itemize}\n"
+        f"\\item {tex.href(v)}\n" for v in videos) + "\\end{itemize}\n"
         if videos else "")
-    doc = PREAMBLE + tex_table + "\n" + comp_tex.replace("_", r"\_") + "\n" + rw_tex + "\n" + related + "\n" \
+    doc = PREAMBLE + tex_table + "\n" + comp_tex + "\n" + rw_tex + "\n" + related + "\n" \
         + "\\clearpage\n\\section*{Heatmaps}\n" + figs + video_tex \
         + "\\clearpage\n\\section*{Appendix tables (from the reported runs' configs)}\n" + appendix \
         + "\n\\end{document}\n"
     jsonio.write_text(out / "report.tex", doc)
-    compiled = compile_pdf(out / "report.tex")
+    try:
+        compiled, failed = tex.compile_pdf(out / "report.tex") or "pdflatex not found: .tex written, not compiled", None
+    except tex.TexError as e:
+        compiled, failed = str(e), e
     with_results = [r.row for r in table_rows() if r.row in placement.rows]
     result = {"runs": len(results), "rows_with_results": with_results, "rows_missing": missing,
               "n_training_seeds": {name: int(agg.loc[name, ("n", "")]) for name in placement.groups},
@@ -492,4 +539,6 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
                             for name, rs in placement.unmatched.items()],
               "figures": [str(p) for p in figures], "latex": compiled}
     jsonio.write(out / "report.json", result)
+    if failed is not None:   # everything else is written
+        raise ReportError(str(failed))
     return result

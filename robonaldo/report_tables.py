@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from robonaldo.config import Config
+from robonaldo.tex import escape
 
 RW_COLUMNS = [r"$n_\text{total}$", r"$n_\text{valid}$", r"0.5m suc. (\%) $\uparrow$", r"1.0m suc. (\%) $\uparrow$",
               r"Shot err. (m) $\downarrow$", r"$v_\text{ball}$ (m/s) $\uparrow$", r"Contact (\%) $\uparrow$",
@@ -52,15 +53,23 @@ def real_world_rows(free_kick: pd.DataFrame | None, moving: pd.DataFrame | None,
     return pd.DataFrame(rows).T
 
 
-def real_world_latex(rw: pd.DataFrame, source: str) -> str:
-    """``tab:hardware`` in the paper's layout (Free-kick group with indented sides, the Moving-ball row)."""
+TRIAL_TITLES = {"hardware": r"\textbf{Real-world shooting results.}",
+                "sim2sim": r"\textbf{Simulated shooting trials (sim-to-sim through the deploy loop; not hardware).}",
+                "simulation": r"\textbf{Simulated shooting results in the hardware table's layout (Table-1 evaluation "
+                              r"episodes, not the hardware protocol; not hardware).}",
+                "unstated": r"\textbf{Shooting trials (the CSV does not say whether they are simulated or real).}"}
+
+
+def real_world_latex(rw: pd.DataFrame, source: str, kind: str) -> str:
+    """``tab:hardware`` in the paper's layout (Free-kick group with indented sides, the Moving-ball row), titled by
+    what the trials are (``TRIAL_TITLES``: hardware, sim2sim, simulation, unstated); ``source`` is LaTeX."""
     labels = {"Overall": r"\quad Overall", **{s: rf"\quad\quad {s}" for s in SIDES}, "Moving-ball": r"\textit{Moving-ball}"}
     df = rw.rename(index=labels)
     df.columns = RW_COLUMNS
     tex = df.style.format(precision=1, na_rep="--").to_latex(
         hrules=True, column_format="@{}lcccccccc@{}", position="t", position_float="centering",
-        caption=r"\textbf{Real-world shooting results.} Metrics follow \cref{tab:main}; moving-ball targets are "
-                r"random. Here: " + source + ".", label="tab:hardware")
+        caption=TRIAL_TITLES[kind] + r" Metrics follow \cref{tab:main}; moving-ball targets are random. Here: "
+                + source + ".", label="tab:hardware")
     out = []
     for line in tex.splitlines():
         if line.startswith(r"\quad Overall") and r"\midrule" in out[-1]:
@@ -95,6 +104,24 @@ def related_work_latex(rows: dict[str, list[bool]], concurrent: list[str], ours:
     return tex.replace(header, grouped, 1)
 
 
+def perception_latex(modules: dict[str, list], perception) -> str:
+    """``tab:perception``: the paper's perception modules (``report.perception_modules``), then the simulated
+    perception that ``robonaldo sim2sim`` runs (``deploy.perception``), so the table says what the simulated
+    hardware trials saw."""
+    mark = {True: r"\cmark", False: r"\xmark", None: "--"}
+    rows = {escape(k): [escape(v[0]), escape(v[1]), mark[v[2]], mark[v[3]]] for k, v in modules.items()}
+    sim = (rf"Simulated (sim2sim): {perception.rate_hz:g}\,Hz, noise {perception.noise_m:g}\,m, dropout "
+           rf"{perception.dropout:g}, stale after {perception.stale_s:g}\,s" if perception.enabled
+           else "Simulated (sim2sim): off, the true ball every step")
+    rows[sim] = ["--", f"{1000 / perception.rate_hz:.0f} (period)" if perception.enabled else "--", "--", r"\cmark"]
+    df = pd.DataFrame(rows, index=["Range", "Lat. (ms)", "Fast ball", "Onboard"]).T
+    df.index.name = "Module"
+    return df.style.to_latex(hrules=True, column_format="lcccc", position="h", position_float="centering",
+                             caption=r"\textbf{Perception modules.} The paper's, and (last row) the simulated "
+                                     r"perception of robonaldo sim2sim (conf/deploy: deploy.perception).",
+                             label="tab:perception") + "\n"
+
+
 # -- appendix tables from the trained configs ------------------------------------------------------------------
 
 def with_ancestors(checkpoints: list[Path]) -> list[Path]:
@@ -117,10 +144,29 @@ def with_ancestors(checkpoints: list[Path]) -> list[Path]:
     return out
 
 
+def stage_ids() -> list[int]:
+    """The stages of the packaged config (``conf/stage/<id>.yaml``)."""
+    from importlib import resources
+
+    return sorted(int(f.name[:-5]) for f in resources.files("robonaldo.conf").joinpath("stage").iterdir()
+                  if f.name.endswith(".yaml"))
+
+
+def _nominal(chain: list[dict]) -> bool:
+    """A chain of the full method: every step RoboNaldo without ablation (the runs the appendix describes)."""
+    return bool(chain) and all(s.get("method") == "robonaldo" and s.get("ablation") == "none" for s in chain)
+
+
+class AppendixError(ValueError):
+    """A reported run's config cannot be laid over its stage's default (another version's, or damaged)."""
+
+
 def stage_configs(checkpoints: list[Path], defaults: dict[int, Config] | None = None) -> dict[int, tuple[Config, str]]:
-    """The training config of each stage among ``checkpoints`` and their ancestors (the first found), else the
-    stage's entry of ``defaults`` (the packaged configs, from the CLI): ``{stage: (config, source)}``. A saved
-    config is laid over its stage's default, so keys a newer version added keep their defaults."""
+    """The training config of each stage from the reported checkpoints and their ancestors whose chain is the full
+    method's (RoboNaldo, no ablation: the method the appendix tables describe; a baseline's or an ablation's run
+    never stands for a stage), else the stage's entry of ``defaults`` (the packaged configs): ``{stage: (config,
+    source)}``, the source naming the run and its method. A saved config is laid over its stage's default, so keys
+    a newer version added keep their defaults; one that does not fit raises ``AppendixError``."""
     from omegaconf import OmegaConf
 
     from robonaldo import runs
@@ -129,21 +175,24 @@ def stage_configs(checkpoints: list[Path], defaults: dict[int, Config] | None = 
     found: dict[int, tuple[Config, str]] = {}
     for ckpt in with_ancestors(checkpoints):
         try:
-            saved = runs.load_infos(Path(ckpt)).get("config")
-        except Exception:  # noqa: BLE001 - a missing or unreadable checkpoint: its stage falls back to the default
+            infos = runs.load_infos(Path(ckpt))
+        except (OSError, runs.UnsafeCheckpoint):  # not on this machine, or damaged: its stage falls back (named)
             continue
-        if not saved or saved.get("stage", {}).get("id") in found:
+        saved, lineage = infos.get("config"), infos.get("lineage") or {}
+        if not saved or not _nominal(lineage.get("chain") or []) or saved.get("stage", {}).get("id") in found:
             continue
         stage = int(saved["stage"]["id"])
         base = OmegaConf.structured(defaults[stage] if stage in defaults else Config)
         try:
             merged = OmegaConf.to_object(OmegaConf.merge(base, {k: v for k, v in saved.items() if k in base}))
-        except Exception:  # noqa: BLE001 - a config of another version that does not fit: its stage falls back
-            continue
-        found[stage] = (merged, f"run {Path(ckpt).parent.name}")
+        except Exception as e:  # noqa: BLE001 - OmegaConf raises several kinds; say which checkpoint
+            raise AppendixError(f"{ckpt}: its stage-{stage} config does not fit this version's schema "
+                                f"({type(e).__name__}: {str(e).splitlines()[0]})") from None
+        found[stage] = (merged, f"run {lineage.get('run', Path(ckpt).parent.name)} (method {lineage.get('method')}, "
+                                f"ablation {lineage.get('ablation')})")
     for stage, cfg in defaults.items():
         if stage not in found:
-            found[stage] = (cfg, "packaged default (no reported run)")
+            found[stage] = (cfg, "packaged default (no reported run of the full method)")
     return dict(sorted(found.items()))
 
 
@@ -151,7 +200,7 @@ def _latex(df: pd.DataFrame, caption: str, label: str, precision: int = 3) -> st
     """Plain-text cells, index and header escaped for LaTeX."""
     st = df.style.format(precision=precision, na_rep="--", escape="latex")
     st = st.format_index(escape="latex", axis=0).format_index(escape="latex", axis=1)
-    return st.to_latex(hrules=True, position="h", position_float="centering", caption=caption.replace("_", r"\_"),
+    return st.to_latex(hrules=True, position="h", position_float="centering", caption=escape(caption),
                        label=label) + "\n"
 
 

@@ -256,6 +256,28 @@ def eval_done(summary_dirs: list[Path], checkpoint: Path, regime: str, seed: int
     return None
 
 
+def next_train_step(plan: Plan, seed: int, root: Path) -> Optional[tuple[TrainJob, list[str], str]]:
+    """The first step of the plan's chain (one row) with seed ``seed`` that is not trained to its budget: the job,
+    its overrides (its budget, and ``resume``/``init_from`` by lineage, as ``run`` would give them) and what it
+    does; None when every step is done (``robonaldo train experiment=<row>``)."""
+    jobs = [j for level in plan.levels() for j in level if j.seed == seed]
+    for i, job in enumerate(jobs):
+        cfg = job_config(plan, job)
+        status, found = train_status(job, cfg, root)
+        if status == "done":
+            continue
+        own = [*job.overrides(), f"train.max_iterations={cfg.train.max_iterations}"]
+        where = f"step {i + 1} of {len(jobs)} of its chain ({job.name}, {cfg.train.max_iterations} iterations)"
+        if status == "resume":
+            return job, [*own, "resume=true", f"checkpoint={found.id}"], f"{where}: resuming {found.id} at " \
+                f"{found.iterations}"
+        if job.parent is None:
+            return job, own, f"{where}: from a random policy"
+        parent = train_status(plan.train[job.parent], job_config(plan, plan.train[job.parent]), root)[1]
+        return job, [*own, f"init_from={parent.id}"], f"{where}: from {parent.id}"
+    return None
+
+
 # --- running ----------------------------------------------------------------------------------------------------
 
 def _stamp() -> str:
@@ -360,7 +382,10 @@ def run(plan: Plan, out: Path, launcher: str = "joblib") -> dict:
             if d not in results:
                 results.append(d)
     from robonaldo.report import make_report
+    from robonaldo.report_tables import stage_ids
 
-    report = make_report([str(d) for d in results], out / "report", base.report, base.scene.target_area, None)
+    defaults = {s: plan.compose([*config_overrides(plan.overrides), f"stage={s}"]) for s in stage_ids()}
+    report = make_report([str(d) for d in results], out / "report", base.report, base.scene.target_area, None,
+                         stage_defaults=defaults, perception=base.deploy.perception)
     print(f"report: {out / 'report'}: rows {report['rows_with_results']}; without results: {report['rows_missing']}")
     return report

@@ -49,9 +49,12 @@ class UnsafeCheckpoint(RuntimeError):
 
 def checkpoint_signature(cfg: Config, env) -> dict:
     """What must agree between a checkpoint and the config that loads it."""
+    from robonaldo.motion.paths import resolve_motion_path
+
     obs = env.get_observations()
     return {"actor_obs": int(obs["actor"].shape[-1]), "critic_obs": int(obs["critic"].shape[-1]),
             "num_actions": env.num_actions, "robot": cfg.robot.name, "motion": cfg.motion.name,
+            "motion_sha256": jsonio.sha256_of(resolve_motion_path(cfg.motion)),
             "hidden": list(cfg.method.ppo.actor_hidden_dims), "method": cfg.method.name,
             "rnn": None if cfg.method.ppo.rnn is None else dataclasses.asdict(cfg.method.ppo.rnn)}
 
@@ -60,7 +63,8 @@ def check_compatible(infos: dict | None, signature: dict, path: Path) -> None:
     saved = (infos or {}).get("signature")
     if saved is None:
         raise CheckpointMismatch(f"{path} carries no RoboNaldo config signature; it was not written by robonaldo train")
-    diff = {k: (saved.get(k), v) for k, v in signature.items() if saved.get(k) != v}
+    # a key an older checkpoint does not record (motion_sha256) is not compared
+    diff = {k: (saved.get(k), v) for k, v in signature.items() if k in saved and saved[k] != v}
     if diff:
         lines = ", ".join(f"{k}: checkpoint {a!r} vs config {b!r}" for k, (a, b) in diff.items())
         raise CheckpointMismatch(f"{path} was trained with another config ({lines}); "
@@ -115,6 +119,14 @@ def checkpoint_lineage(path: Path) -> dict | None:
 def checkpoint_iteration(path: Path) -> int:
     """The iteration of ``model_<iteration>.pt`` (``iteration + 1`` iterations are done)."""
     return int(Path(path).stem.split("_", 1)[1])
+
+
+def remove_partial_writes(run_dir: Path) -> list[Path]:
+    """Remove the torn writes (``.<name>.partial``, ``jsonio.atomic``) a kill left in a run dir; returns them."""
+    torn = sorted(Path(run_dir).glob(".*.partial"))
+    for p in torn:
+        p.unlink(missing_ok=True)
+    return torn
 
 
 def checkpoints(run_dir: Path) -> list[Path]:
@@ -384,7 +396,9 @@ def resolve_parent(cfg: Config, root: Path) -> Optional[dict]:
         raise LineageError(
             f"stage {cfg.stage.id} starts from a {_what(parent_stage, cfg)}, but {root} has none with a checkpoint: "
             f"train it first (robonaldo train stage={parent_stage} seed={cfg.seed} ...), pass init_from=RUN_ID|PATH, "
-            "or start from a random policy with stage.init_from_stage=null")
+            "or start from a random policy with stage.init_from_stage=null"
+            + ("; a Table-1 row trains by name, each step of its chain in turn: robonaldo train experiment=<row> "
+               "(robonaldo experiments lists them)" if cfg.method.name != "robonaldo" else ""))
     if len(found) > 1:
         raise LineageError(
             f"stage {cfg.stage.id} starts from a {_what(parent_stage, cfg)}, and {len(found)} fit; pass "

@@ -20,6 +20,7 @@ import torch
 
 from robonaldo import jsonio
 from robonaldo.config import Config
+from robonaldo.tex import escape
 from robonaldo.export import DeployError, PolicyFile
 
 CSV_NAME, TABLE_NAME, SUMMARY_NAME = "trials.csv", "hardware_table.tex", "summary.json"
@@ -158,9 +159,11 @@ def run_sim2sim(policy_path: Path, cfg: Config, out: Path, video: Path | None) -
         row, steps = run_trial(policy, cfg, scene, motion, p, record=video is not None and p["trial"] == which)
         rows.append(row)
         recorded = steps or recorded
-        print(f"trial {p['trial'] + 1}/{len(plan)} {p['regime']} {p['side']}: contact {row['contact']}, alive "
-              f"{row['alive']}, shot error {row['shot_error']:.2f} m, speed {row['peak_speed_post']:.2f} m/s", flush=True)
+        shot = (f"shot error {row['shot_error']:.2f} m, speed {row['peak_speed_post']:.2f} m/s" if row["contact"]
+                else "no contact")
+        print(f"trial {p['trial'] + 1}/{len(plan)} {p['regime']} {p['side']}: alive {row['alive']}, {shot}", flush=True)
     df = pd.DataFrame(rows)
+    df["source"] = "sim2sim"   # simulated trials (robonaldo report --trials titles them so)
     df = df[CSV_FIRST + [c for c in df.columns if c not in CSV_FIRST]]
     out.mkdir(parents=True, exist_ok=True)
     jsonio.write_text(out / CSV_NAME, df.to_csv(index=False))
@@ -169,20 +172,20 @@ def run_sim2sim(policy_path: Path, cfg: Config, out: Path, video: Path | None) -
                          cfg.scene.target_area[0])
     source = (f"sim-to-sim, {policy.path.name} ({policy.order} order) through the deploy loop, perception "
               f"{'on' if cfg.deploy.perception.enabled else 'off'}")
-    tex = real_world_latex(rw, source.replace("_", r"\_"))
+    tex = real_world_latex(rw, escape(source), "sim2sim")
     jsonio.write_text(out / TABLE_NAME, tex)
     summary = {"policy": str(policy.path), "joint_order": policy.order, "checkpoint": policy.meta.get("checkpoint"),
                "perception": cfg.deploy.perception.enabled, "trials": len(df),
                "table": jsonio.finite_or_none(rw.to_dict(orient="index"))}
     if video is not None and recorded:
-        summary.update(write_trial_video(recorded, cfg, video, rows[which]))
+        summary.update(write_trial_video(recorded, cfg, video, rows[which], out))
     jsonio.write(out / SUMMARY_NAME, summary)
     return {**summary, "latex": tex, "out": str(out)}
 
 
-def write_trial_video(steps: list[dict], cfg: Config, video: Path, row: dict) -> dict:
-    """The trial's video (``play.video_frames`` / ``write_video``) and a PNG of its contact frame (without a contact:
-    the end of the warm-up)."""
+def write_trial_video(steps: list[dict], cfg: Config, video: Path, row: dict, out: Path) -> dict:
+    """The trial's video (``play.video_frames`` / ``write_video``) and, in ``out``, a PNG of its contact frame
+    (without a contact: the end of the warm-up)."""
     from PIL import Image
 
     from robonaldo.play import video_frames, write_video
@@ -192,6 +195,6 @@ def write_trial_video(steps: list[dict], cfg: Config, video: Path, row: dict) ->
     stand = int(round(cfg.deploy.fsm.stand_s * cfg.deploy.control_hz))
     shown = row["contact_step"] if row["contact_step"] >= 0 else stand + cfg.deploy.warmup_steps
     i = int(min(max(shown, 0), len(frames) - 1))
-    png = Path(video).with_name(Path(video).stem + "_frame.png")
+    png = Path(out) / (Path(video).stem + "_frame.png")
     Image.fromarray(frames[i]).save(png)
     return {"video": str(path), "frame": str(png), "video_trial": int(row["trial"]), "frame_step": i}

@@ -5,9 +5,12 @@ cores free when the process first asks (``/proc/stat`` sampled for ``SAMPLE_S``;
 this one's), divided among the jobs that a launcher runs side by side (Hydra's joblib ``n_jobs``: each of k jobs
 on n free cores gets about n/k threads), and at least 1. A positive count is used as given.
 
-Waiting threads do not spin: ``robonaldo`` sets ``OMP_WAIT_POLICY=PASSIVE`` before torch is imported (unless the
-environment sets it), so torch's OpenMP pool sleeps between parallel regions instead of burning the cores that
-another job needs. MuJoCo's rollout pool already sleeps when idle.
+Waiting threads do not keep spinning: ``robonaldo`` sets ``GOMP_SPINCOUNT=10000`` before torch is imported (unless
+the environment sets it or ``OMP_WAIT_POLICY``), so torch's OpenMP pool spins for a few microseconds between
+parallel regions and then sleeps, instead of libgomp's default of 300,000 spins that burn the cores another job
+needs. ``OMP_WAIT_POLICY=PASSIVE`` (no spin at all) measured 1.37x slower PPO updates on an idle 2-core machine
+(1.25 s against 0.91 s at 256 worlds); 10,000 spins measured as fast as the default. MuJoCo's rollout pool already
+sleeps when idle.
 """
 
 from __future__ import annotations
@@ -88,7 +91,13 @@ def describe(settings: dict[str, int], jobs: int | None = None, free: float | No
     auto = max(1, int(free + 0.5) // jobs)
     parts = ", ".join(f"{k}={v if v > 0 else f'auto -> {auto}'}" for k, v in settings.items())
     return (f"threads: {parts} ({free:.1f} of {cores()} cores free, {jobs} parallel job{'s' * (jobs > 1)}; "
-            f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')})")
+            f"{wait_policy()})")
+
+
+def wait_policy() -> str:
+    """The OpenMP wait settings of this process's environment."""
+    return ", ".join(f"{k}={os.environ[k]}" for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT") if k in os.environ) or \
+        "OpenMP wait: libgomp's default"
 
 
 def launcher_jobs(launcher: dict | None) -> int:

@@ -271,11 +271,14 @@ class Interrupted(Exception):
     """SIGINT or SIGTERM during training: the run saves a checkpoint and exits 130."""
 
 
-def train(cfg: Config, run_dir: Path) -> Path:
-    """Train one stage in ``run_dir``; returns the final checkpoint path."""
+def train(cfg: Config, run_dir: Path) -> Optional[Path]:
+    """Train one stage in ``run_dir``; returns the final checkpoint path (None when there is nothing to train)."""
     from robonaldo.env import SoccerEnv
 
     require_implemented(cfg)  # before anything is resolved or written
+    if cfg.train.max_iterations <= 0:
+        print(f"train.max_iterations={cfg.train.max_iterations}: nothing to train; no run is written", flush=True)
+        return None
     started = time.time()
     size, rank, local = distributed()
     writer = rank == 0   # the one writer of checkpoints, logs and records
@@ -290,6 +293,7 @@ def train(cfg: Config, run_dir: Path) -> Path:
     parent = None if cfg.resume else runs.resolve_parent(cfg, root)
 
     os.environ.setdefault("WANDB_MODE", "offline")
+    os.environ.setdefault("WANDB_SILENT", "true")   # no summary block before the one-line done:, no per-save warnings
     os.environ.setdefault("WANDB_DIR", str(run_dir))
     torch.manual_seed(cfg.seed)
     print(f"building {cfg.env.num_envs} worlds on {cfg.sim.backend} ({cfg.device}), motion {cfg.motion.name} ...",
@@ -317,6 +321,8 @@ def train(cfg: Config, run_dir: Path) -> Path:
           f"{cfg.method.name}, ablation {cfg.ablation.name}, {cfg.train.max_iterations} iterations of {env.num_envs} x "
           f"{p.num_steps_per_env} steps", flush=True)
     if resumed is not None:
+        for torn in runs.remove_partial_writes(Path(resumed["checkpoint"]).parent):
+            print(f"removed {torn}, a write cut short when the run was killed", flush=True)
         runs.check_compatible(runs.load_infos(Path(resumed["checkpoint"])), signature, resumed["checkpoint"])
         runner.load(resumed["checkpoint"])
         runner.current_learning_iteration += 1

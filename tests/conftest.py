@@ -1,6 +1,12 @@
+import os
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# The tests never read or write the user's motion cache (~/.cache/robonaldo): a fresh one per session, holding the
+# official right_kick imported from ../shared/ where it is there (motion_cache below).
+os.environ["ROBONALDO_CACHE"] = tempfile.mkdtemp(prefix="robonaldo-test-cache-")
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 REFERENCE = SHARED / "reference"
@@ -30,3 +36,18 @@ def require(path: Path) -> Path:
     if not path.exists():
         pytest.skip(f"{path} not available (../shared/ sits beside the checkout in CI)")
     return path
+
+
+@pytest.fixture(scope="session", autouse=True)
+def motion_cache():
+    """The session's motion cache, with ``right_kick`` imported from ../shared/reference/motions when present."""
+    cache = Path(os.environ["ROBONALDO_CACHE"])
+    source = REFERENCE / "motions" / "right_kick.npz"
+    if source.is_file():
+        from typer.testing import CliRunner
+
+        from robonaldo.cli import app
+
+        r = CliRunner().invoke(app, ["motion", "import", str(source), "--order", "isaaclab"])
+        assert r.exit_code == 0, r.output
+    return cache

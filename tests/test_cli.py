@@ -54,7 +54,8 @@ def test_train_cfg_job_prints_composed_stage():
 def test_cfg_job_validates_like_a_run(tmp_path):
     r = runner.invoke(app, ["train", "--cfg", "job", "+env.num_envz=3"])
     assert r.exit_code == 1
-    assert "unknown key(s) ['num_envz'] under 'env'" in r.output and "num_envs: 64" not in r.output
+    assert "unknown config key 'env.num_envz'" in r.output and "did you mean 'env.num_envs'" in r.output
+    assert "num_envs: 64" not in r.output
     assert not (tmp_path / "outputs").exists()
 
 
@@ -117,18 +118,12 @@ def test_errors_a_user_hits_are_one_clear_line():
     assert r.exit_code == 1 and "--trials missing.csv: no such file" in r.output and "Traceback" not in r.output
 
 
-def test_training_on_an_unfetched_motion_says_how_to_get_it():
-    from robonaldo.compose import compose_config
-    from robonaldo.motion.format import MotionFormatError
-    from robonaldo.motion.paths import resolve_motion_path
-
-    try:
-        if resolve_motion_path(compose_config(["motion=right_kick"]).motion).exists():
-            pytest.skip("right_kick is in this machine's motion cache")
-    except MotionFormatError:
-        pass
+def test_training_on_an_unfetched_motion_says_how_to_get_it(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROBONALDO_CACHE", str(tmp_path / "empty-cache"))   # right_kick neither packaged nor cached
+    monkeypatch.chdir(tmp_path)
     r = runner.invoke(app, ["train", "motion=right_kick", "env.num_envs=2"])
     assert r.exit_code == 1 and "robonaldo motion fetch" in r.output and "motion import" in r.output
+    assert not list((tmp_path / "outputs").rglob("*.log")), "a failed command leaves no run dir"
 
 
 def test_ctrl_c_before_a_command_handles_it_is_one_line_and_status_130(monkeypatch, capsys):

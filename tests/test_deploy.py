@@ -296,7 +296,8 @@ def test_sim2sim_writes_the_hardware_table_trials_csv_and_a_video(exported, tmp_
 
         with Image.open(tmp_path / "trial.gif") as im:
             assert im.n_frames == int(round((0.6 + 0.3) * 50)) and im.size == (80, 60)
-        assert (tmp_path / "trial_frame.png").is_file()
+        assert (tmp_path / "s2s" / "trial_frame.png").is_file()   # in --out, wherever the video goes
+    assert set(df.source) == {"sim2sim"} and "Simulated shooting trials" in r.output and "Real-world" not in r.output
 
 
 def test_both_orders_drive_the_robot_identically_through_the_loop(exported):

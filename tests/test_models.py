@@ -57,7 +57,7 @@ def test_ship_keeps_one_checkpoint_the_whole_curve_and_resolves_by_name(two_piec
     shipped = models.ship(run_dir.parent / "piece1" / "model_1.pt", "stage1", root, models.paper_env_steps(cfg))
     shipped = models.ship(run_dir / "model_3.pt", "stage1", root, models.paper_env_steps(cfg))
     assert sorted(p.name for p in shipped.parent.iterdir()) == [
-        "model.json", "model_3.pt", "model_3.pt.sha256", "progress.csv"]   # the older checkpoint is gone
+        "curve.png", "model.json", "model_3.pt", "model_3.pt.sha256", "progress.csv"]   # the older one is gone
     assert jsonio.hash_problem(shipped) is None
     curve = models._read_curve(shipped.parent / "progress.csv")
     assert [r["iteration"] for r in curve] == [0, 1, 2, 3] and [r["piece"] for r in curve] == [1, 1, 2, 2]

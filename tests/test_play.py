@@ -31,7 +31,7 @@ def test_play_refuses_a_viewer_without_a_display_and_nothing_to_show(tmp_path, m
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     r = runner.invoke(app, ["play", "checkpoint=x.pt", "--viewer"])
-    assert r.exit_code == 1 and "--viewer needs a display" in r.output and "--video out.mp4" in r.output
+    assert r.exit_code == 1 and "--viewer needs a display" in r.output and "--video out.gif" in r.output
     r = runner.invoke(app, ["play", "checkpoint=x.pt"])
     assert r.exit_code == 1 and "say what to show" in r.output
 

@@ -201,7 +201,7 @@ def test_real_world_table_counts_valid_launches():
     assert t.loc["Overall", "shot_error"] == r"$0.65\pm0.25$"     # mean +- std of 0.4 and 0.9, in math mode
     assert t.loc["Moving-ball", "n_total"] == 2
     # the paper's layout: a Free-kick group with indented overall and sides, then the Moving-ball row
-    tex = real_world_latex(t, "test").splitlines()
+    tex = real_world_latex(t, "test", "hardware").splitlines()
     body = tex[tex.index(r"\midrule") + 1:tex.index(r"\bottomrule")]
     assert body[0] == r"\textit{Free-kick} \\" and body[1].startswith(r"\quad Overall & 4 & 2 & 50.0 & 100.0")
     assert body[2] == r"\addlinespace[2pt]" and body[3].startswith(r"\quad\quad Left & 1")
@@ -242,3 +242,124 @@ def test_table1_caption_labels_and_bold_only_for_a_best_method():
     s1 = next(x for x in tex.splitlines() if x.startswith(r"\quad Stage~1 motion tracking"))
     assert s2.count("boldmath") == 1 and "{\\boldmath $2.000" in s2    # the best shot error only: ties mark nothing
     assert "boldmath" not in s1
+
+
+def trials_csv(path: Path, rows: list[dict]) -> Path:
+    pd.DataFrame(rows).to_csv(path, index=False)
+    return path
+
+
+TRIAL = {"target_y": 0.0, "contact": True, "alive": True, "shot_error": 0.4, "peak_speed_post": 9.0,
+         "regime": "free_kick"}
+
+
+@pytest.mark.parametrize("column, value, message", [
+    ("shot_error", "far", "column shot_error needs numbers; row 3 has 'far'"),
+    ("contact", "maybe", "column contact needs true/false"),
+    ("regime", "penalty", "unknown regime 'penalty'"),
+])
+def test_a_bad_trials_csv_is_one_clear_error(tmp_path, column, value, message):
+    from robonaldo.report import read_trials_csv
+
+    path = trials_csv(tmp_path / "t.csv", [TRIAL, {**TRIAL, column: value}])
+    with pytest.raises(ReportError, match=message):
+        read_trials_csv(path)
+    assert read_trials_csv(trials_csv(tmp_path / "ok.csv", [TRIAL, {**TRIAL, "contact": "False"}])).contact.tolist() \
+        == [True, False]
+
+
+def test_tex_from_paths_is_escaped_and_compiled_without_shell_escape(tmp_path, settings):
+    from robonaldo import tex
+
+    assert tex.escape(r"a_b\input{x}%$#&~^") == \
+        r"a\_b\textbackslash{}input\{x\}\%\$\#\&\textasciitilde{}\^{}"
+    rng = np.random.default_rng(3)
+    fake_result(tmp_path / "runs", "a0", (1, 2), "free_kick", rng)
+    hostile = tmp_path / r"x\input{" / "etc" / r"hostname}\write18{touch pwned}_%"   # the path reads \input{/etc/...}
+    hostile.mkdir(parents=True)
+    trials = trials_csv(hostile / "t.csv", [TRIAL] * 3)
+    out = tmp_path / "rep"
+    make_report([str(tmp_path / "runs" / "**")], out, **settings, trials_csv=trials)
+    doc = (out / "report.tex").read_text()
+    assert r"x\textbackslash{}input\{/etc/hostname\}" in doc and r"\input{/etc" not in doc
+    assert not (out / "pwned").exists()
+    if shutil.which("pdflatex"):
+        assert (out / "report.pdf").exists()
+
+
+def test_a_failed_compile_raises_after_writing_the_tex(tmp_path, settings, monkeypatch):
+    from robonaldo import tex
+
+    def broken(path):
+        raise tex.TexError(f"pdflatex failed on {path}: ! Undefined control sequence. (log: x.log)")
+
+    monkeypatch.setattr(tex, "compile_pdf", broken)
+    fake_result(tmp_path / "runs", "a0", (1, 2), "free_kick", np.random.default_rng(4))
+    with pytest.raises(ReportError, match="Undefined control sequence"):
+        make_report([str(tmp_path / "runs" / "**")], tmp_path / "rep", **settings)
+    assert (tmp_path / "rep" / "report.tex").exists() and (tmp_path / "rep" / "report.json").exists()
+
+
+@pytest.mark.parametrize("source, title", [("sim2sim", "Simulated shooting trials"), ("hardware", "Real-world"),
+                                           (None, "does not say whether they are simulated")])
+def test_trials_are_titled_by_their_source_and_simulation_never_real_world(tmp_path, settings, source, title):
+    rng = np.random.default_rng(5)
+    fake_result(tmp_path / "runs", "a0", (1, 2), "free_kick", rng)
+    rows = [TRIAL] * 3 if source is None else [{**TRIAL, "source": source}] * 3
+    out = tmp_path / "rep"
+    make_report([str(tmp_path / "runs" / "**")], out, **settings, trials_csv=trials_csv(tmp_path / "t.csv", rows))
+    doc = (out / "report.tex").read_text()
+    assert title in doc
+    if source != "hardware":
+        assert "Real-world" not in doc
+    make_report([str(tmp_path / "runs" / "**")], tmp_path / "rep2", **settings)   # no trials: Table-1 episodes
+    doc = (tmp_path / "rep2" / "report.tex").read_text()
+    assert "Simulated shooting results in the hardware table" in doc and "Real-world" not in doc
+
+
+def test_one_training_seed_prints_no_spread_and_rows_below_the_papers_scale_are_marked(tmp_path):
+    rng = np.random.default_rng(6)
+    d = fake_result(tmp_path, "a0", (1,), "free_kick", rng)
+    summary = json.loads((d / "summary.json").read_text())
+    summary["training"] = {"env_steps": 3.1e7, "paper_env_steps": 9.8304e9}
+    (d / "summary.json").write_text(json.dumps(summary))
+    fake_result(tmp_path, "b0", (1, 2), "free_kick", rng)   # no training record: scale not recorded
+    agg = aggregate(place(find_results([str(tmp_path)])).rows)
+    tex, _ = table1(agg)
+    row = next(line for line in tex.splitlines() if line.startswith(r"\quad Stage~1"))
+    assert r"\pm" not in row and row.split(" & ")[0].endswith(r"$^\dagger$")
+    assert "3.1e+07 env steps, 0.32" in tex and "training scale not recorded" in tex
+
+
+def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_path):
+    import dataclasses
+
+    from robonaldo import runs
+    from robonaldo.compose import compose_config
+    from robonaldo.report_tables import AppendixError, appendix_tables, stage_configs
+    from robonaldo.train import asdict_safe
+
+    defaults = {s: compose_config([f"stage={s}"]) for s in (1, 2, 3)}
+
+    def checkpoint(name: str, method: str, w_motion: float) -> Path:
+        cfg = defaults[2]
+        cfg = dataclasses.replace(cfg, stage=dataclasses.replace(cfg.stage, w_motion=w_motion))
+        lineage = {"run": name, "stage": 2, "method": method, "ablation": "none",
+                   "chain": [{"stage": 2, "method": method, "ablation": "none", "seed": 0, "run": name}]}
+        path = tmp_path / name / "model_9.pt"
+        path.parent.mkdir()
+        runs.save_checkpoint({"infos": {"config": asdict_safe(cfg), "lineage": lineage}}, path)
+        return path
+
+    ppo, ours = checkpoint("ppo_run", "ppo", 0.0), checkpoint("our_run", "robonaldo", 0.75)
+    configs = stage_configs([ppo, ours], defaults)
+    assert configs[2][0].stage.w_motion == 0.75 and configs[2][1] == "run our_run (method robonaldo, ablation none)"
+    assert configs[1][1].startswith("packaged default")
+    tables = appendix_tables(configs)
+    assert "our\\_run (method robonaldo" in tables and "ppo\\_run" not in tables
+    (ours.parent / "model_9.pt").unlink()
+    runs.save_checkpoint({"infos": {"config": {"stage": {"id": 2, "w_motion": "lots"}},
+                                    "lineage": {"run": "bad", "chain": [{"method": "robonaldo", "ablation": "none"}]}}},
+                         ours)
+    with pytest.raises(AppendixError, match="does not fit this version's schema"):
+        stage_configs([ours], defaults)

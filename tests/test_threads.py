@@ -63,14 +63,14 @@ def test_free_cores_sees_another_busy_process():
     assert beside <= alone - 0.5, (alone, beside)
 
 
-def test_robonaldo_sets_a_passive_openmp_wait_before_torch():
-    code = "import os, robonaldo, torch; print(os.environ['OMP_WAIT_POLICY'])"
-    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+def test_robonaldo_sets_a_short_openmp_spin_before_torch():
+    code = "import os, robonaldo, torch; print(os.environ.get('GOMP_SPINCOUNT'), os.environ.get('OMP_WAIT_POLICY'))"
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "PASSIVE"
-    out = subprocess.run([sys.executable, "-c", code], env={**env, "OMP_WAIT_POLICY": "ACTIVE"}, capture_output=True,
+    assert out.stdout.split() == ["10000", "None"]
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "OMP_WAIT_POLICY": "PASSIVE"}, capture_output=True,
                          text=True, check=True)
-    assert out.stdout.strip() == "ACTIVE"   # an explicit setting wins
+    assert out.stdout.split() == ["None", "PASSIVE"]   # an explicit setting wins
 
 
 def test_cfg_job_says_how_the_threads_resolve_for_the_launchers_jobs(free):

@@ -4,6 +4,7 @@ resume, refusals, checkpoint compatibility, the run records and ``robonaldo runs
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from typer.testing import CliRunner
@@ -116,11 +117,14 @@ def test_sweep_pairs_each_seed_with_its_own_stage1_parent(in_tmp):
     assert [(x["stage"], x["seed"]) for x in rows] == [(1, 0), (1, 1), (2, 0), (2, 1)]
     assert all(x["iterations"] == 1 and x["checkpoint"].endswith("model_0.pt") for x in rows)
     assert [x["parent"] for x in rows[2:]] == [stage1[0], stage1[1]]
-    r = runner.invoke(app, ["runs"])
+    r = runner.invoke(app, ["runs", "--wide"])
     assert r.exit_code == 0, r.output
     for col in ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "checkpoint"):
         assert col in r.output
     assert stage1[0] in r.output and "model_0.pt" in r.output
+    r = runner.invoke(app, ["runs"])   # narrow: fits a terminal
+    assert r.exit_code == 0 and "--wide" in r.output and "synth_kick" not in r.output
+    assert max(len(line) for line in r.output.splitlines()) <= 120
 
 
 def test_several_candidates_refuse_and_init_from_a_run_id_chooses(in_tmp):
@@ -225,3 +229,53 @@ def test_resuming_a_finished_run_does_nothing_and_writes_nothing(in_tmp):
     assert "the run has done its 2 iterations; nothing to do" in r.output
     assert sorted(p.relative_to(in_tmp) for p in in_tmp.rglob("*.pt")) == before   # no model_2.pt
     assert len(run_records(in_tmp)) == 1                                               # no new run record
+
+
+def test_train_experiment_row_trains_the_next_step_of_its_chain(in_tmp):
+    r = train("experiment=ppo_free_kick")
+    assert r.exit_code == 0, r.output
+    assert "experiment=ppo_free_kick: step 1 of 1 of its chain" in r.output and "from a random policy" in r.output
+    assert "stage=2 method=ppo" in r.output and "train.max_iterations=4" in r.output   # the row's budget: 2 stages
+    ppo = newest(run_records(in_tmp), stage=2, method="ppo")
+    assert ppo["parent"] is None
+    r = train("experiment=ppo_free_kick")
+    assert r.exit_code == 0 and "every step of its chain is trained for seed 0" in r.output
+
+    r = train("experiment=stage1_to_3")
+    assert r.exit_code == 0, r.output
+    assert "step 1 of 2" in r.output and "stage=1 method=robonaldo" in r.output
+    s1 = newest(run_records(in_tmp), stage=1)
+    r = train("experiment=stage1_to_3")
+    assert r.exit_code == 0, r.output
+    assert "step 2 of 2" in r.output and f"from {s1['run']}" in r.output
+    s3 = newest(run_records(in_tmp), stage=3)
+    assert [c["stage"] for c in s3["chain"]] == [1, 3] and s3["parent"]["run"] == s1["run"]
+
+
+def test_failing_or_empty_commands_leave_no_run_dir(in_tmp):
+    for args, code, said in ((["stage=2"], 1, "has none with a checkpoint"),      # no stage-1 parent
+                             (["train.max_iterations=0"], 0, "nothing to train; no run is written"),
+                             (["motion.file=/nonexistent.npz"], 1, "does not exist")):
+        r = train(*args)
+        assert r.exit_code == code and said in r.output and "Traceback" not in r.output, r.output
+    assert not in_tmp.exists() or not [p for p in in_tmp.rglob("*") if p.is_file()], list(in_tmp.rglob("*"))
+
+
+def test_resume_removes_torn_writes_and_checks_the_motions_content(in_tmp):
+    assert train("stage=1").exit_code == 0
+    s1 = newest(run_records(in_tmp), stage=1)
+    run_dir = in_tmp / s1["run"]
+    torn = run_dir / ".model_5.pt.partial"
+    torn.write_bytes(b"cut short")
+    r = train("stage=1", "resume=true", "train.max_iterations=3")
+    assert r.exit_code == 0 and f"removed {torn}" in r.output and not torn.exists()
+    infos = torch.load(run_dir / "model_1.pt", weights_only=True)["infos"]
+    assert len(infos["signature"]["motion_sha256"]) == 64
+    other = in_tmp.parent / "other_kick.npz"
+    from robonaldo.motion.paths import packaged_motion_path
+
+    data = dict(np.load(packaged_motion_path("synth_kick")))
+    data["source"] = np.array("a copy with other bytes")      # the same name and arrays, other content
+    np.savez(other, **data)
+    r = train("stage=1", "resume=true", "train.max_iterations=5", f"motion.file={other}")
+    assert r.exit_code == 1 and "motion_sha256" in r.output and "another config" in r.output

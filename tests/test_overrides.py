@@ -1,0 +1,71 @@
+"""No way around the locks: an override (or a file that feeds overrides) that would import or call code, or a
+Hydra setting outside the allowlist, is refused in one line before any work; the settings users need pass."""
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from robonaldo.cli import app
+from robonaldo.overrides import override_problem, plan_file_problem
+
+runner = CliRunner()
+
+
+@pytest.mark.parametrize("override", [
+    "+hydra.callbacks.x._target_=torch.load",
+    "+hydra.callbacks.x.f=payload.pt",
+    "hydra.callbacks.output_check._target_=builtins.open",
+    "+hydra.job.env_set.X=1",
+    "hydra.job.chdir=true",
+    "+foo._target_=os.system",
+    "hydra.launcher._target_=os.system",
+    "+report={_target_: builtins.exec}",
+    "~hydra.callbacks",
+    "hydra.searchpath=[pkg://os]",
+    "+plan=job0",
+    "--config-dir=/tmp",
+    "--config-name=evil",
+])
+def test_overrides_that_import_or_call_are_refused_before_any_work(override, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", override, "train.max_iterations=1", "env.num_envs=2"])
+    assert r.exit_code == 1, r.output
+    assert r.output.startswith("robonaldo train: ") and len(r.output.strip().splitlines()) == 1, r.output
+    assert "Traceback" not in r.output and not (tmp_path / "outputs").exists()
+
+
+def test_a_plus_key_that_the_schema_lacks_fails_naming_the_valid_keys(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", "+foo=1"])
+    assert r.exit_code == 1 and "unknown config key 'foo'" in r.output and "valid keys of the config" in r.output
+    r = runner.invoke(app, ["eval", "~trian.max_iterations"])
+    assert r.exit_code == 1 and "did you mean 'train'" in r.output
+
+
+@pytest.mark.parametrize("override", ["hydra.run.dir=out/x", "hydra.sweep.dir=out/s", "hydra.sweep.subdir=j",
+                                      "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "hydra.verbose=true",
+                                      "stage=2", "train.max_iterations=3", "+report.related_work.X=[true]"])
+def test_the_settings_users_need_pass(override):
+    assert override_problem(override, [override]) is None
+
+
+def test_plan_files_are_checked_like_overrides(tmp_path):
+    plans = tmp_path / "plan"
+    plans.mkdir()
+    (plans / "job0.yaml").write_text("# @package _global_\ndefaults: [{stage: '2'}, _self_]\nseed: 1\n")
+    search = f"hydra.searchpath=[file://{tmp_path}]"
+    assert override_problem(search, [search, "+plan=job0"]) is None
+    assert override_problem("+plan=job0", [search, "+plan=job0"]) is None
+    (plans / "job1.yaml").write_text("# @package _global_\nhydra:\n  callbacks:\n    x: {_target_: os.system}\n")
+    assert "job1.yaml sets hydra, hydra.callbacks.x._target_" in override_problem(search, [search])
+    (plans / "job1.yaml").write_text("defaults: [{override hydra/launcher: joblib}]\n")
+    assert "defaults[0]" in plan_file_problem(plans / "job1.yaml")
+
+
+def test_reproduce_checks_the_overrides_it_writes_into_every_plan(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["reproduce", "table=main", "rows=stage1_free_kick", "--dry-run",
+                            "+hydra.callbacks.x._target_=os.system"])
+    assert r.exit_code == 1 and "_target_ would import and call code" in r.output
+    assert not Path("outputs").exists()
