@@ -341,6 +341,7 @@ class TrainCfg:
     runs_root: str = MISSING          # where training runs live; a run's id is its dir relative to it
     models_root: str = MISSING        # shipped checkpoints (``checkpoint=models:NAME``; ``robonaldo models``)
     paper_iterations: int = MISSING   # the paper's iterations per stage (its scale, which rows trained below it cite)
+    paper_steps_per_env: int = MISSING  # the paper's environment steps per rollout (its scale, with the above)
     update_threads: int = MISSING     # torch threads of the PPO update and inference on the CPU (0: auto, robonaldo.threads)
     dist_backend: str = MISSING       # torch.distributed backend under torchrun: auto (nccl on cuda, gloo on cpu)
 

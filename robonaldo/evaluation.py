@@ -218,9 +218,12 @@ def training_scale(ckpt: Path, cfg: Config) -> dict:
     where not recorded) and the fraction."""
     infos = runs.load_infos(ckpt)
     saved = infos.get("config") or {}
-    spi = saved.get("env", {}).get("num_envs", cfg.env.num_envs) * cfg.method.ppo.num_steps_per_env
+    spi = saved.get("env", {}).get("num_envs", cfg.env.num_envs) * \
+        saved.get("method", {}).get("ppo", {}).get("num_steps_per_env", cfg.method.ppo.num_steps_per_env)
     progress = infos.get("progress") or runs.prior_progress(ckpt, spi)
-    paper = cfg.train.paper_iterations * cfg.env.paper_num_envs * cfg.method.ppo.num_steps_per_env
+    from robonaldo.models import paper_env_steps
+
+    paper = paper_env_steps(cfg)
     return {"iterations": progress["iterations"], "env_steps": progress["env_steps"], "hours": progress["hours"],
             "num_envs": saved.get("env", {}).get("num_envs"), "paper_env_steps": paper,
             "fraction_of_paper": progress["env_steps"] / paper}

@@ -35,7 +35,7 @@ class ShipError(RuntimeError):
 def paper_env_steps(cfg) -> int:
     """Env steps of one stage at the paper's scale (appendix "PPO" and "Simulation"): its iterations x its
     parallel environments x steps per rollout."""
-    return cfg.train.paper_iterations * cfg.env.paper_num_envs * cfg.method.ppo.num_steps_per_env
+    return cfg.train.paper_iterations * cfg.env.paper_num_envs * cfg.train.paper_steps_per_env
 
 
 def steps_per_iteration(config: dict) -> int:

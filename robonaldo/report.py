@@ -248,9 +248,13 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                 bold.iloc[i, j + 1] = v == best
     styler = df.style.apply(lambda _: np.where(bold, "boldmath:--wrap;", ""), axis=None)
     small = below_scale(agg)
-    caption = CAPTION + ("" if not small else " $^\\dagger$ Trained below the paper's scale (" + "; ".join(
-        f"{tex.escape(plain_label(next(r.label for r in reg if r.row == row)))}: {what}" for row, what in small.items()
-        if any(r.row == row for r in reg)) + "): not comparable with the paper's rows.")
+    labels = {r.row: tex.escape(plain_label(r.label)) for r in reg}
+    grouped: dict[str, list[str]] = {}
+    for row, what in small.items():
+        if row in labels:
+            grouped.setdefault(what, []).append(labels[row])
+    caption = CAPTION + ("" if not grouped else " $^\\dagger$ Trained below the paper's scale, not comparable with "
+                         "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".")
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=caption, label="tab:main")
     latex = latex.replace(r"\boldmath{", r"{\boldmath").replace("\\centering\n", "\\centering\\small\n", 1)

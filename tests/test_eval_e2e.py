@@ -87,7 +87,8 @@ def test_report_pools_eval_seeds_of_one_checkpoint(workdir, monkeypatch):
     # 5 free-kick evals of one checkpoint: pooled into one sample, one training seed
     # a row trained far below the paper's scale carries a dagger and its env steps in the caption
     assert r"\quad Stage~1 motion tracking$^\dagger$ & Free-kick & {\boldmath $" in tex
-    assert "Trained below the paper's scale (Stage 1 motion tracking: " in tex and " env steps, " in tex
+    assert "Trained below the paper's scale, not comparable with its rows: " in tex and " env steps, " in tex
+    assert "(Stage 1 motion tracking)" in tex
     line = next(x for x in tex.splitlines() if x.startswith(r"\quad Stage~1 motion tracking"))
     assert line.rstrip(" \\").endswith("& 1")
     assert "std over training seeds" in tex
