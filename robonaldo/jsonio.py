@@ -102,6 +102,12 @@ def atomic(path: Path) -> Iterator[BinaryIO]:
             raise
         except OSError as e:
             raise WriteFailed(e.errno, e.strerror, str(path)) from e
+        except RuntimeError as e:   # torch.save reports a failed write (a full disk) as a RuntimeError
+            if "write" not in str(e).lower():
+                raise
+            free = _free_bytes(path.parent)
+            code = errno.ENOSPC if free is not None and free < (1 << 20) else errno.EIO
+            raise WriteFailed(code, f"the write failed ({str(e).splitlines()[0][:160]})", str(path)) from e
         finally:
             with contextlib.suppress(OSError):
                 tmp.unlink(missing_ok=True)
@@ -140,7 +146,20 @@ def write_error_message(e: OSError, elsewhere: str) -> str:
                   if isinstance(e, WriteFailed) else "check its permissions, then run it again")
     else:
         advice = "check the path and the disk, then run it again"
-    return f"{what} {where}: {e.strerror or e}. Files written before are intact; {advice}"
+    free = _free_bytes(Path(where).parent) if e.filename is not None else None
+    space = "" if free is None else f" ({free / 2**20:,.0f} MiB free there)"
+    return f"{what} {where}: {e.strerror or e}{space}. Files written before are intact; {advice}"
+
+
+def _free_bytes(folder: Path) -> int | None:
+    import shutil
+
+    for f in (Path(folder), *Path(folder).parents):
+        try:
+            return shutil.disk_usage(f).free
+        except OSError:
+            continue
+    return None
 
 
 def sha256_of(path: Path) -> str:

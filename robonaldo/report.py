@@ -461,6 +461,19 @@ def find_videos(patterns: list[str]) -> list[Path]:
     return seen
 
 
+def figure_caption(stem: str, paper_rows: list[str]) -> str:
+    """A heatmap figure's caption (LaTeX) from its file stem: the Table-1 row it shows, in words."""
+    labels = {r.row: (plain_label(r.label), REGIME_LABEL[r.regime].lower()) for r in table_rows()}
+    name = stem.removeprefix("heatmaps_")
+    if name == "paper":
+        shown = ", ".join(f"{labels[r][0]} ({labels[r][1]})" for r in paper_rows if r in labels)
+        return tex.escape(f"Target-conditioned shooting heatmaps in the paper's layout: {shown}.")
+    if name in labels:
+        return tex.escape(f"Target-conditioned heatmaps: {labels[name][0]} ({labels[name][1]}).")
+    return tex.escape(f"Target-conditioned heatmaps of results that fit no Table 1 row: "
+                      f"{name.removeprefix('unmatched_')}.")
+
+
 def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_")
 
@@ -521,7 +534,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     comp_tex = comp.style.format(precision=3, escape="latex").format_index(escape="latex", axis=1).hide(
         axis="index").to_latex(hrules=True, caption="Ours vs the paper.", label="tab:comparison") if len(comp) else ""
     figs = "".join(f"\\begin{{figure}}[h!]\\centering\\includegraphics[width=\\linewidth]{{{Path(f).name}}}"
-                   f"\\caption{{{tex.escape(Path(f).stem)}}}\\end{{figure}}\n"
+                   f"\\caption{{{figure_caption(Path(f).stem, list(settings.heatmap_rows))}}}\\end{{figure}}\n"
                    for f in figures if str(f).endswith(".pdf"))
     videos = find_videos(patterns)
     video_tex = ("\\section*{Videos}\n\\begin{itemize}\n" + "".join(

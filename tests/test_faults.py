@@ -290,3 +290,26 @@ def test_report_refuses_an_altered_episodes_file(tmp_path):
     flip(path, 0.3)
     with pytest.raises(ReportError, match="sha256 does not match the recorded one .* re-run that eval"):
         load_episodes(Result(tmp_path, {}, {}))
+
+
+def test_a_checkpoint_write_that_torch_reports_as_runtimeerror_is_one_line_with_the_free_space(trained, monkeypatch):
+    import torch
+
+    root, before = trained
+    real = torch.save
+
+    def full_disk(obj, f, *args, **kwargs):
+        if getattr(f, "name", "").endswith("model_2.pt.partial"):
+            f.write(b"half a checkpoint")
+            raise RuntimeError("[enforce fail at inline_container.cc:603] . PytorchStreamWriter failed writing file "
+                               "data/0: file write failed")
+        return real(obj, f, *args, **kwargs)
+
+    monkeypatch.setattr(torch, "save", full_disk)
+    r = runner.invoke(app, ["train", "stage=1", "resume=true", "train.max_iterations=3", *TINY])
+    assert r.exit_code == 1, r.output
+    assert "robonaldo train: cannot write" in r.output and "model_2.pt: the write failed (" in r.output
+    assert "MiB free there). Files written before are intact" in r.output and "Traceback" not in r.output
+    new = [r for r in runs.find_runs(root) if r.resumed_from][0]
+    assert not list(new.dir.glob("model_2.pt*")) and not list(new.dir.glob(".*.partial"))
+    assert {k: v for k, v in snapshot(root).items() if not k.startswith(new.id)} == before

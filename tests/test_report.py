@@ -363,3 +363,11 @@ def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_p
                          ours)
     with pytest.raises(AppendixError, match="does not fit this version's schema"):
         stage_configs([ours], defaults)
+
+
+def test_figure_captions_name_the_row_in_words():
+    from robonaldo.report import figure_caption
+
+    assert figure_caption("heatmaps_stage2_free_kick", []) == "Target-conditioned heatmaps: RoboNaldo stage 2 (free-kick)."
+    assert "Stage 2 zero-shot (moving)" in figure_caption("heatmaps_paper", ["stage2_zero_shot_moving"])
+    assert figure_caption("heatmaps_unmatched_S1_moving", []).endswith(r"fit no Table 1 row: S1\_moving.")
