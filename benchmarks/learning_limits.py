@@ -129,7 +129,7 @@ def main() -> None:
     jsonio.write(args.out / "learning_limits.json", result)
     print(json.dumps(jsonio.finite_or_none({k: v for k, v in result.items() if k != "runs"}), indent=1))
     for label, s in result["runs"].items():
-        print(label, {k: round(v, 4) if isinstance(v, float) else v for k, v in s["end"].items()})
+        print(label, {k: float(f"{v:.3g}") if isinstance(v, float) else v for k, v in s["end"].items()})
 
 
 if __name__ == "__main__":

@@ -38,3 +38,30 @@ def test_cold_after_physics_script_times_each_situation(tmp_path):
     assert {k: list(v) for k, v in medians.items()} == {"nan_guard": situations, "read_state": situations}
     assert all(t > 0 for v in medians.values() for t in v.values())
     assert "after_physics" in r.stdout
+
+
+def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
+    """benchmarks/learning_limits.py on a tiny run of its own and a tiny eval of it: the KL and learning-rate
+    windows, the tracking terms, and the fall frames of the eval, in its JSON and figure."""
+    from typer.testing import CliRunner
+
+    from robonaldo.cli import app
+
+    cli = CliRunner()
+    tiny = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "method.ppo.actor_hidden_dims=[32]",
+            "method.ppo.critic_hidden_dims=[32]", "logger=none", "sim.nthread=1"]
+    r = cli.invoke(app, ["train", *tiny, "train.max_iterations=3", f"hydra.run.dir={tmp_path / 'run'}"])
+    assert r.exit_code == 0, r.output
+    r = cli.invoke(app, ["eval", f"checkpoint={tmp_path / 'run' / 'model_2.pt'}", "eval.episodes=4", "env.num_envs=4",
+                         "sim.nthread=1", f"hydra.run.dir={tmp_path / 'ev'}"])
+    assert r.exit_code == 0, r.output
+    out = tmp_path / "ll"
+    r = subprocess.run([sys.executable, str(SCRIPT.parent / "learning_limits.py"), "--runs", str(tmp_path / "run"),
+                        "--eval", str(tmp_path / "ev"), "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    result = json.loads((out / "learning_limits.json").read_text())
+    run = result["runs"]["run"]
+    assert run["iterations"] == 3 and set(run["terms"]) >= {"motion_body_pos", "motion_anchor_ori"}
+    assert run["end"]["learning_rate"] > 0 and 0 <= run["end"]["lr_at_floor"] <= 1
+    assert result["eval"]["episodes"] == 4 and result["eval"]["fell"] >= result["eval"]["fell_before_strike"]
+    assert (out / "learning_limits.png").stat().st_size > 10000
