@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 2: AMP
 defaults:
   - override /regime: free_kick
+# Budget: S2 (amp): 2 x train.max_iterations (the 2 stages it replaces).
 experiment:
   row: amp_free_kick
   order: 2

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 8: AMP
 defaults:
   - override /regime: moving
+# Budget: S3 (amp): 3 x train.max_iterations (the 3 stages it replaces).
 experiment:
   row: amp_moving
   order: 8

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 17: HDMI-style reward
 defaults:
   - override /regime: free_kick
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo, hdmi_reward): train.max_iterations.
 experiment:
   row: hdmi_reward
   order: 17

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 15: W/o adaptive sampling
 defaults:
   - override /regime: moving
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo): train.max_iterations; S3 (robonaldo, no_adaptive_sampling): train.max_iterations.
 experiment:
   row: no_adaptive_sampling
   order: 15

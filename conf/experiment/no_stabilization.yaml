@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 16: W/o stabilization
 defaults:
   - override /regime: moving
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo): train.max_iterations; S3 (robonaldo, no_stabilization): train.max_iterations.
 experiment:
   row: no_stabilization
   order: 16

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 3: PAiD
 defaults:
   - override /regime: free_kick
+# Budget: S1 (paid): train.max_iterations; S2 (paid): train.max_iterations.
 experiment:
   row: paid_free_kick
   order: 3

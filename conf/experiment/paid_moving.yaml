@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 9: PAiD
 defaults:
   - override /regime: moving
+# Budget: S1 (paid): train.max_iterations; S3 (paid): train.max_iterations. 2 trained stages up to stage 3: fewer iterations in all than the full chain's 3.
 experiment:
   row: paid_moving
   order: 9

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 1: PPO
 defaults:
   - override /regime: free_kick
+# Budget: S2 (ppo): 2 x train.max_iterations (the 2 stages it replaces).
 experiment:
   row: ppo_free_kick
   order: 1

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 7: PPO
 defaults:
   - override /regime: moving
+# Budget: S3 (ppo): 3 x train.max_iterations (the 3 stages it replaces).
 experiment:
   row: ppo_moving
   order: 7

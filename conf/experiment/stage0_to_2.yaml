@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 12: Stage~0$\!\to\!$2
 defaults:
   - override /regime: free_kick
+# Budget: S2 (robonaldo): train.max_iterations. 1 trained stage up to stage 2: fewer iterations in all than the full chain's 2.
 experiment:
   row: stage0_to_2
   order: 12

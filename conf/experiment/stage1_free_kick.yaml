@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 4: Stage~1 motion tracking
 defaults:
   - override /regime: free_kick
+# Budget: S1 (robonaldo): train.max_iterations.
 experiment:
   row: stage1_free_kick
   order: 4

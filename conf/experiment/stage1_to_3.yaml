@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 13: Stage~1$\!\to\!$3
 defaults:
   - override /regime: moving
+# Budget: S1 (robonaldo): train.max_iterations; S3 (robonaldo): train.max_iterations. 2 trained stages up to stage 3: fewer iterations in all than the full chain's 3.
 experiment:
   row: stage1_to_3
   order: 13

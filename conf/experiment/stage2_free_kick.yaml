@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 5: \method{} stage~2
 defaults:
   - override /regime: free_kick
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo): train.max_iterations.
 experiment:
   row: stage2_free_kick
   order: 5

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 14: Stage~2$\!\to\!$3 w/o planner
 defaults:
   - override /regime: moving
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo): train.max_iterations; S3 (robonaldo, no_planner): train.max_iterations.
 experiment:
   row: stage2_to_3_no_planner
   order: 14

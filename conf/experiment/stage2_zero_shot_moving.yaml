@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 10: Stage~2 zero-shot
 defaults:
   - override /regime: moving
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo): train.max_iterations.
 experiment:
   row: stage2_zero_shot_moving
   order: 10

@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 6: \method{} stage~3
 defaults:
   - override /regime: free_kick
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo): train.max_iterations; S3 (robonaldo): train.max_iterations.
 experiment:
   row: stage3_free_kick
   order: 6

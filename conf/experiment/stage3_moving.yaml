@@ -2,6 +2,7 @@
 # Paper Table "Simulation results and ablations", row 11: \method{} stage~3
 defaults:
   - override /regime: moving
+# Budget: S1 (robonaldo): train.max_iterations; S2 (robonaldo): train.max_iterations; S3 (robonaldo): train.max_iterations.
 experiment:
   row: stage3_moving
   order: 11
