@@ -17,7 +17,8 @@ defaults:
   - scene: soccer
   - experiment: none
   - deploy: default           # robonaldo export / sim2sim (conf/deploy/default.yaml)
-  - train: default            # paper scale; train=quick: a bounded CPU run (conf/train/quick.yaml)
+  - train: default            # the paper's 1e5 iterations; train=quick: a bounded CPU run (conf/train/quick.yaml)
+  - scale: cpu                # worlds: cpu (64) | paper (the paper's 4096, for a GPU); recorded in each run's lineage
   - _self_
 
 seed: 0
@@ -27,7 +28,7 @@ checkpoint: null              # eval: a checkpoint path or a run id; train with 
 resume: false                 # train: continue a run (the newest of this stage, seed, method, ablation, motion)
 init_from: null               # train: the parent, a checkpoint path or a run id (default: stage.init_from_stage)
 env:
-  num_envs: 64                # CPU default; the paper trains 4096 on a GPU
+  # num_envs: set by the scale group (cpu: 64, paper: 4096); env.num_envs=N overrides it
   paper_num_envs: 4096        # paper appendix "Simulation": 4096 parallel environments (the paper's scale)
   mib_per_world: 1.1          # measured resident memory per world (README, bench.memory): more worlds than fit refuse
   episode_length_s: 10.0      # paper appendix "Simulation": 10 s (500 steps)

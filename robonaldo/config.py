@@ -347,6 +347,13 @@ class TrainCfg:
 
 
 @dataclass
+class ScaleCfg:
+    """How many worlds a run trains (conf/scale/: ``cpu`` 64, ``paper`` the paper's 4096); in each run's lineage."""
+
+    name: str = MISSING
+
+
+@dataclass
 class EvalCfg:
     """Paper section "Setup and metrics"."""
 
@@ -522,6 +529,7 @@ class Config:
     termination: Dict[str, TermCfg] = field(default_factory=dict)
     events: EventsCfg = field(default_factory=EventsCfg)
     train: TrainCfg = field(default_factory=TrainCfg)
+    scale: ScaleCfg = field(default_factory=ScaleCfg)
     eval: EvalCfg = field(default_factory=EvalCfg)
     bench: BenchCfg = field(default_factory=BenchCfg)
     stage: StageCfg = field(default_factory=StageCfg)

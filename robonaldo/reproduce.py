@@ -176,6 +176,9 @@ def describe(plan: Plan, throughput: Optional[dict], root: Optional[Path] = None
     time at the bench's measured throughput; with ``root``, what lineage says is done."""
     lines = [f"reproduce table={plan.table}: {len(plan.rows)} rows x {len(plan.seeds)} seeds -> {len(plan.train)} train "
              f"jobs in {len(plan.levels())} levels, {len(plan.evals)} eval jobs, 1 report"]
+    base = plan.compose(config_overrides(plan.overrides))
+    lines.append(f"scale: {base.scale.name} ({base.env.num_envs} worlds; the paper's: {base.env.paper_num_envs} worlds "
+                 f"x {base.train.paper_iterations} iterations per stage); jobs continue only runs of this scale")
     if throughput:
         lines.append(f"throughput ({throughput['file']}, {throughput['num_envs']} worlds): PPO iteration "
                      f"{throughput['train']:,.0f} env steps/s, env step {throughput['eval']:,.0f} env steps/s")
@@ -223,10 +226,12 @@ def describe(plan: Plan, throughput: Optional[dict], root: Optional[Path] = None
 # --- what is done (by lineage) ----------------------------------------------------------------------------------
 
 def trainings(job: TrainJob, cfg, root: Path) -> list:
-    """The trainings (newest run of each) of the job's chain, seed, motion and train.experiment."""
+    """The trainings (newest run of each) of the job's chain, seed, motion, train.experiment and scale (its name and
+    worlds: a run of another scale, or one that records none, is never continued as this job)."""
+    scale = {"name": cfg.scale.name, "num_envs": cfg.env.num_envs}   # a job continues only a run of its scale
     found = [r for r in runs.find_runs(root) if chain_key(r.chain) == job.chain and r.seed == job.seed
              and r.motion == cfg.motion.name and r.experiment.get("train") == cfg.train.experiment
-             and r.newest_checkpoint is not None]
+             and r.record.get("scale") == scale and r.newest_checkpoint is not None]
     return runs.newest_per_training(found)
 
 

@@ -252,6 +252,7 @@ def lineage(cfg: Config, rid: str, parent: Optional[dict] = None, resumed: Optio
         chain, parent_ref = [step], None
     return {"run": rid, "created": now(), "stage": cfg.stage.id, "seed": cfg.seed, "method": cfg.method.name,
             "ablation": cfg.ablation.name, "motion": cfg.motion.name,
+            "scale": {"name": cfg.scale.name, "num_envs": cfg.env.num_envs},
             "experiment": {"train": cfg.train.experiment, "row": cfg.experiment.row},
             "parent": parent_ref,
             "resumed_from": None if resumed is None else {k: resumed[k] for k in ("run", "checkpoint", "iteration")},

@@ -279,3 +279,14 @@ def test_resume_removes_torn_writes_and_checks_the_motions_content(in_tmp):
     np.savez(other, **data)
     r = train("stage=1", "resume=true", "train.max_iterations=5", f"motion.file={other}")
     assert r.exit_code == 1 and "motion_sha256" in r.output and "another config" in r.output
+
+
+def test_a_runs_scale_is_in_its_lineage_and_reproduce_continues_only_its_own_scale(in_tmp):
+    assert train("stage=1").exit_code == 0
+    s1 = newest(run_records(in_tmp), stage=1)
+    assert s1["scale"] == {"name": "cpu", "num_envs": 4}
+    dry = ["reproduce", "--dry-run", "seeds=1", "rows=stage1_free_kick", *TINY]
+    r = runner.invoke(app, dry)
+    assert r.exit_code == 0 and "scale: cpu (4 worlds; the paper's: 4096 worlds" in r.output and "[done]" in r.output
+    r = runner.invoke(app, [*dry, "scale=paper", "env.num_envs=4"])   # another scale: not this run's continuation
+    assert r.exit_code == 0 and "scale: paper" in r.output and "[new]" in r.output and "[done]" not in r.output
