@@ -139,6 +139,8 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
         if e["checkpoint"] is None or Path(e.pop("checkpoint")).resolve() not in mine:
             raise ShipError(f"--eval {e['dir']} evaluated another checkpoint than {checkpoint}")
     jsonio.make_dir(dest)
+    before = json.loads((dest / MANIFEST).read_text()) if (dest / MANIFEST).is_file() else {}
+    onnx = before.get("onnx") if before.get("checkpoint") == checkpoint.name and (dest / ONNX).is_file() else None
     older = [p for p in runs.checkpoints(dest) if p.name != checkpoint.name]
     shipped = dest / checkpoint.name
     runs.save_checkpoint({**loaded, "infos": {**infos, "progress": progress}}, shipped)
@@ -152,7 +154,7 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
                 "motion": lineage["motion"], "seed": lineage["seed"], "num_envs": config["env"]["num_envs"],
                 "lineage": lineage, "progress": progress,
                 "paper_scale": {"env_steps": paper, "fraction": progress["env_steps"] / paper},
-                "evals": evaluated, "onnx": None}
+                "evals": evaluated, "onnx": onnx}   # an export of this same checkpoint stays
     jsonio.write(dest / MANIFEST, manifest)
     for p in older:
         p.unlink()

@@ -18,6 +18,7 @@ from robonaldo.features import NotImplementedFeature
 READ_ELSEWHERE = {
     "train.max_iterations": "the training loop (robonaldo train)",
     "train.runs_root": "run lineage: where runs are found (robonaldo train, eval, runs)",
+    "scale.name": "run lineage: the scale a run records, which reproduce matches (robonaldo train, reproduce)",
     "train.update_threads": "the PPO update's torch threads (robonaldo train, bench)",
     "train.dist_backend": "multi-GPU training under torchrun (robonaldo train)",
     "stage.init_from_stage": "stage chaining (robonaldo train)",
