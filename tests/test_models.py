@@ -116,3 +116,20 @@ def test_a_run_id_outside_the_runs_root_is_refused(two_pieces):
     with pytest.raises(runs.LineageError, match="outside the runs root"):
         runs.resolve_reference(f"../{run_dir.parent.name}/{run_dir.name}", other)
     assert runs.resolve_reference(run_dir.name, run_dir.parent)["iteration"] == 3
+
+
+def test_the_shipped_models_resolve_by_name_and_are_intact():
+    root = Path(__file__).resolve().parents[1] / "models"
+    shipped = [m["name"] for m in models.manifests(root)]
+    if not shipped:
+        pytest.skip("no model shipped in models/")
+    for name in shipped:
+        ref = runs.resolve_reference(f"models:{name}", Path("outputs/train"), root)
+        ckpt = Path(ref["checkpoint"])
+        assert jsonio.hash_problem(ckpt) is None, ckpt
+        manifest = json.loads((ckpt.parent / "model.json").read_text())
+        assert manifest["checkpoint"] == ckpt.name and manifest["sha256"] == jsonio.sha256_of(ckpt)
+        progress = runs.load_infos(ckpt)["progress"]
+        assert progress == manifest["progress"] and progress["iterations"] == ref["iteration"] + 1
+        assert all(p["machine"] for p in progress["pieces"])
+        assert f"| models:{name} |" in (root / "README.md").read_text()
