@@ -83,13 +83,14 @@ def test_a_job_is_a_config_of_group_choices_and_values():
     assert cfg["method"] == {"ppo": {"actor_hidden_dims": [16]}} and cfg["init_from"].endswith("/0")
 
 
-def _run(root: Path, rid: str, created: str, chain: list, iterations: int) -> None:
+def _run(root: Path, rid: str, created: str, chain: list, iterations: int, scale=None) -> None:
     d = root / rid
     d.mkdir(parents=True)
     last = chain[-1]
     rec = {"run": rid, "created": created, "stage": last["stage"], "seed": 0, "method": last["method"],
            "ablation": last["ablation"], "motion": "synth_kick", "experiment": {"train": "robonaldo", "row": "none"},
-           "parent": None, "resumed_from": None, "chain": chain}
+           "parent": None, "resumed_from": None, "chain": chain,
+           "scale": scale or {"name": "cpu", "num_envs": 64}}
     (d / "run.json").write_text(json.dumps(rec))
     runs.save_checkpoint({"infos": {"lineage": rec}}, d / f"model_{iterations - 1}.pt")
 
@@ -98,6 +99,9 @@ def test_done_resume_or_new_follows_the_lineage(tmp_path):
     cfg = compose_config(["train.max_iterations=5"])
     job = TrainJob((0, (S1,)), 0, (S1,))
     assert train_status(job, cfg, tmp_path) == ("new", None)
+    _run(tmp_path, "q", "2025-12-31T00:00:00", [{"stage": 1, "method": "robonaldo", "ablation": "none", "seed": 0,
+                                                 "run": "q"}], iterations=3, scale={"name": "paper", "num_envs": 4096})
+    assert train_status(job, cfg, tmp_path) == ("new", None)   # a run of another scale is not this job's
     _run(tmp_path, "a", "2026-01-01T00:00:00", [{"stage": 1, "method": "robonaldo", "ablation": "none", "seed": 0,
                                                  "run": "a"}], iterations=3)
     status, run = train_status(job, cfg, tmp_path)
