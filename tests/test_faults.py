@@ -59,13 +59,21 @@ def test_an_unwritable_output_folder_is_one_line_and_leaves_earlier_runs(trained
 def test_a_read_only_checkpoint_is_one_line_and_leaves_earlier_checkpoints(trained, monkeypatch):
     root, before = trained
     refuse(monkeypatch, "replace", os, "model_2.pt")  # the resumed run's first checkpoint cannot be renamed
+    output = resume_fails_at_the_first_checkpoint(root, before)
+    assert "model_2.pt: Permission denied" in output
+
+
+def resume_fails_at_the_first_checkpoint(root, before) -> str:
+    """Resume the trained run to 3 iterations, whose first checkpoint cannot be written: one line, exit 1, no torn or
+    partial file, every earlier file as it was. Returns the output."""
     r = runner.invoke(app, ["train", "stage=1", "resume=true", "train.max_iterations=3", *TINY])
     assert r.exit_code == 1, r.output
-    assert "robonaldo train: cannot write" in r.output and "model_2.pt: Permission denied" in r.output
-    assert "Files written before are intact" in r.output and "Traceback" not in r.output
+    assert "robonaldo train: cannot write" in r.output and "Files written before are intact" in r.output
+    assert "Traceback" not in r.output
     new = [r for r in runs.find_runs(root) if r.resumed_from][0]
     assert not list(new.dir.glob("model_2.pt*")) and not list(new.dir.glob(".*.partial"))
     assert {k: v for k, v in snapshot(root).items() if not k.startswith(new.id)} == before
+    return r.output
 
 
 def test_a_full_disk_in_report_is_one_line(tmp_path, monkeypatch):
@@ -306,10 +314,5 @@ def test_a_checkpoint_write_that_torch_reports_as_runtimeerror_is_one_line_with_
         return real(obj, f, *args, **kwargs)
 
     monkeypatch.setattr(torch, "save", full_disk)
-    r = runner.invoke(app, ["train", "stage=1", "resume=true", "train.max_iterations=3", *TINY])
-    assert r.exit_code == 1, r.output
-    assert "robonaldo train: cannot write" in r.output and "model_2.pt: the write failed (" in r.output
-    assert "MiB free there). Files written before are intact" in r.output and "Traceback" not in r.output
-    new = [r for r in runs.find_runs(root) if r.resumed_from][0]
-    assert not list(new.dir.glob("model_2.pt*")) and not list(new.dir.glob(".*.partial"))
-    assert {k: v for k, v in snapshot(root).items() if not k.startswith(new.id)} == before
+    output = resume_fails_at_the_first_checkpoint(root, before)
+    assert "model_2.pt: the write failed (" in output and "MiB free there). Files written before are intact" in output
