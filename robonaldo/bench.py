@@ -32,7 +32,7 @@ from mujoco import rollout
 
 from robonaldo import jsonio
 from robonaldo.config import Config
-from robonaldo.threads import resolve as thread_count
+from robonaldo.threads import SHORT_SPIN, resolve as thread_count
 from robonaldo.physics import make_backend
 from robonaldo.scene import build_scene, reset_qpos
 
@@ -243,7 +243,6 @@ def _busy_core():
 
 # Thread policies of the contended row: overrides and the OpenMP wait environment (libgomp's default spin of 300,000
 # or robonaldo's short one, robonaldo.threads); "cores" is this machine's core count.
-SHORT_SPIN = {"GOMP_SPINCOUNT": "10000"}
 CONTEND_POLICIES = {"cores, long spin (before)": ({"sim.nthread": "cores", "train.update_threads": "cores"}, {}),
                     "auto, short spin (default)": ({}, SHORT_SPIN),
                     "1 thread, short spin": ({"sim.nthread": "1", "train.update_threads": "1"}, SHORT_SPIN)}

@@ -89,14 +89,6 @@ def sweep_jobs(overrides: list[str]) -> int:
     return threads.launcher_jobs({"_target_": "joblib", "n_jobs": int(n_jobs)})
 
 
-def thread_line(cfg, jobs: int) -> str:
-    """How the config's thread settings resolve on this machine for ``jobs`` parallel jobs."""
-    from robonaldo import threads
-
-    return "# " + threads.describe({"sim.nthread": cfg.sim.nthread, "sim.torch_threads": cfg.sim.torch_threads,
-                                    "train.update_threads": cfg.train.update_threads}, jobs)
-
-
 def check_override_keys(command: str, overrides: list[str]) -> None:
     """Before any work: an override that imports or calls something, or a Hydra setting outside the allowlist
     (``robonaldo.overrides``), is refused; a misspelt key (``trian.max_iterations=3``), added (``+foo=1``) or
@@ -168,7 +160,9 @@ def _experiment_command(name: str, job: str, doc: str):
             argv += follower_overrides()   # under torchrun, ranks > 0 write nothing
         run_hydra(getattr(hydra_jobs, job), argv)
         if composed is not None and cfg in ("job", "all"):
-            typer.echo(thread_line(composed, sweep_jobs(ctx.args)))
+            from robonaldo.threads import describe_config
+
+            typer.echo("# " + describe_config(composed, sweep_jobs(ctx.args)))
 
     command.__doc__ = doc
     app.command(name, context_settings=HYDRA_STYLE)(command)
@@ -423,24 +417,22 @@ def models_ship(source: Annotated[str, typer.Argument(help="A checkpoint path, r
     models/README.md. The folder keeps only the newest checkpoint."""
     from robonaldo import models
     from robonaldo.compose import compose_config
-    from robonaldo.runs import CheckpointMismatch, LineageError, UnsafeCheckpoint, models_dir, resolve_reference
+    from robonaldo.export import DeployError, export_onnx
+    from robonaldo.hydra_jobs import user_error_types
+    from robonaldo.runs import models_dir, resolve_reference
 
     cfg = compose_config([])
     root = models_dir(cfg.train.models_root)
     try:
         ckpt = Path(resolve_reference(source, Path(cfg.train.runs_root), root)["checkpoint"])
         shipped = models.ship(ckpt, name, root, models.paper_env_steps(cfg), tuple(eval_dirs or ()))
-        for d in eval_dirs or ():
-            models.copy_eval(d, shipped.parent)
         typer.echo(f"shipped {ckpt} -> {shipped}")
         if onnx:
-            from robonaldo.export import DeployError, export_onnx
-
             out = shipped.parent / models.ONNX
             result = export_onnx(compose_config([f"checkpoint={shipped}"]), out, "mujoco")
             models.record_onnx(shipped.parent, out, result)
             typer.echo(f"exported {out} (parity {result['parity_max_abs']:.2e})")
-    except (models.ShipError, LineageError, UnsafeCheckpoint, CheckpointMismatch) as e:
+    except (models.ShipError, DeployError, *user_error_types()) as e:
         fail("models ship", e)
     except OSError as e:
         from robonaldo import jsonio

@@ -216,16 +216,14 @@ def training_scale(ckpt: Path, cfg: Config) -> dict:
     """What the checkpoint's stage was trained with against the paper's scale (appendix "PPO" and "Simulation":
     ``train.paper_iterations`` x ``env.paper_num_envs`` x steps per rollout): iterations, env steps, hours (None
     where not recorded) and the fraction."""
-    infos = runs.load_infos(ckpt)
-    saved = infos.get("config") or {}
-    spi = saved.get("env", {}).get("num_envs", cfg.env.num_envs) * \
-        saved.get("method", {}).get("ppo", {}).get("num_steps_per_env", cfg.method.ppo.num_steps_per_env)
-    progress = infos.get("progress") or runs.prior_progress(ckpt, spi)
-    from robonaldo.models import paper_env_steps
+    from robonaldo.models import paper_env_steps, steps_per_iteration
 
+    infos = runs.load_infos(ckpt)
+    saved = infos["config"]   # checkpoint_config has refused a checkpoint without one
+    progress = runs.progress_of(infos, runs.checkpoint_iteration(ckpt), steps_per_iteration(saved))
     paper = paper_env_steps(cfg)
     return {"iterations": progress["iterations"], "env_steps": progress["env_steps"], "hours": progress["hours"],
-            "num_envs": saved.get("env", {}).get("num_envs"), "paper_env_steps": paper,
+            "num_envs": saved["env"]["num_envs"], "paper_env_steps": paper,
             "fraction_of_paper": progress["env_steps"] / paper}
 
 

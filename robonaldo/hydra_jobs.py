@@ -97,11 +97,17 @@ def user_error_types() -> tuple[type[Exception], ...]:
             NotImplementedFeature, PlayError, RenderUnavailable, UnsafeCheckpoint)
 
 
+@contextlib.contextmanager
+def job(command: str, cfg: DictConfig):
+    """A job's validated config, with its user errors as one line and its run dir removed if it holds nothing."""
+    with discarded_if_empty(run_dir()), user_errors(command, *user_error_types()):
+        yield typed(cfg)
+
+
 def bench_job(cfg: DictConfig) -> None:
     from robonaldo.bench import run_bench
 
-    with discarded_if_empty(run_dir()), user_errors("bench", *user_error_types()):
-        config = typed(cfg)
+    with job("bench", cfg) as config:
         run_bench(config, run_dir())
 
 
@@ -137,24 +143,21 @@ def discarded_if_empty(folder: Path):
 def train_job(cfg: DictConfig) -> None:
     from robonaldo.train import train
 
-    with discarded_if_empty(run_dir()), user_errors("train", *user_error_types()):
-        config = typed(cfg)
+    with job("train", cfg) as config:
         train(config, run_dir())
 
 
 def play_job(cfg: DictConfig) -> None:
     from robonaldo.play import play
 
-    with discarded_if_empty(run_dir()), user_errors("play", *user_error_types()):
-        config = typed(cfg)
+    with job("play", cfg) as config:
         play(config, run_dir())
 
 
 def eval_job(cfg: DictConfig) -> None:
     from robonaldo.evaluation import run_eval
 
-    with discarded_if_empty(run_dir()), user_errors("eval", *user_error_types()):
-        config = typed(cfg)
+    with job("eval", cfg) as config:
         try:
             run_eval(config, run_dir())
         except KeyboardInterrupt:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import json
-import shutil
 from pathlib import Path
 from typing import Optional
 
@@ -109,7 +108,7 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
     into the checkpoint's ``infos["progress"]`` where an older trainer did not), its curve and manifest; drop the
     folder's older checkpoint; rewrite ``models_root/README.md``. ``paper``: the paper's env steps for a stage
     (``paper_env_steps``). ``evals``: robonaldo eval run dirs of this
-    checkpoint, recorded in the manifest. Returns the shipped checkpoint."""
+    checkpoint, recorded in the manifest with their summaries beside it. Returns the shipped checkpoint."""
     if not name or "/" in name or name in (".", "..") or name.startswith("."):
         raise ShipError(f"--name {name!r}: a plain folder name such as stage1")
     checkpoint = Path(checkpoint)
@@ -156,6 +155,8 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
                 "paper_scale": {"env_steps": paper, "fraction": progress["env_steps"] / paper},
                 "evals": evaluated, "onnx": onnx}   # an export of this same checkpoint stays
     jsonio.write(dest / MANIFEST, manifest)
+    for d, e in zip(evals, evaluated):   # each eval's summary beside the model
+        jsonio.write_bytes(dest / f"eval_{e['regime']}.json", (Path(d) / "summary.json").read_bytes())
     for p in older:
         p.unlink()
         p.with_name(p.name + ".sha256").unlink(missing_ok=True)
@@ -256,8 +257,9 @@ robonaldo eval checkpoint=models:stage1 eval.episodes=1024
 robonaldo train stage=1 resume=true checkpoint=models:stage1 ...   # the next piece of its training
 ```
 
-"of paper" is the share of the paper's env steps for one stage (1e5 iterations x 4096 worlds x 24 steps): every
-model here was trained far below the paper's scale, on a CPU. This file is written by `robonaldo models ship`.
+"of paper" is the share of the paper's env steps for one stage (`paper_scale` in model.json: conf's
+train.paper_iterations x env.paper_num_envs x train.paper_steps_per_env). This file is written by
+`robonaldo models ship`.
 
 """
 
@@ -276,8 +278,3 @@ def onnx_of(name: str, models_root: Path) -> Path:
                         f"{', '.join(m['name'] for m in manifests(runs.models_dir(models_root))) or 'none'})")
     return path
 
-
-def copy_eval(eval_dir: Path, dest: Path) -> None:
-    """Keep an eval's summary beside the model (``eval_<regime>.json``)."""
-    summary = json.loads((Path(eval_dir) / "summary.json").read_text())
-    shutil.copyfile(Path(eval_dir) / "summary.json", dest / f"eval_{summary['regime']}.json")

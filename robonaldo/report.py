@@ -208,13 +208,14 @@ EXTRA_METRICS = ("peak_speed_post",)   # in the comparison CSV, not in Table 1
 def below_scale(agg: pd.DataFrame) -> dict[str, str]:
     """Rows trained below the paper's scale (or whose scale was not recorded), each with what it was trained."""
     out = {}
+    scaled = ("env_steps", "") in agg.columns   # an aggregate without the scale columns records none
     for row in agg.index:
-        steps = agg.loc[row, ("env_steps", "")] if ("env_steps", "") in agg.columns else math.nan
-        paper = agg.loc[row, ("paper_env_steps", "")] if ("paper_env_steps", "") in agg.columns else math.nan
+        steps, paper = (agg.loc[row, ("env_steps", "")], agg.loc[row, ("paper_env_steps", "")]) if scaled else \
+            (math.nan, math.nan)
         if steps != steps or paper != paper:
             out[row] = "training scale not recorded"
         elif steps < paper:
-            out[row] = f"{steps:.2g} env steps, {100 * steps / paper:.2g}\,\% of the paper's {paper:.2g}"
+            out[row] = rf"{steps:.2g} env steps, {100 * steps / paper:.2g}\,\% of the paper's {paper:.2g}"
     return out
 
 

@@ -261,25 +261,41 @@ def eval_done(summary_dirs: list[Path], checkpoint: Path, regime: str, seed: int
     return None
 
 
+def train_step(plan: Plan, job: TrainJob, root: Path, configs: dict) -> tuple[str, Optional[object], list[str], str]:
+    """The job's status by lineage (``train_status``) and, unless done, the overrides that train it: its own, its
+    budget, and ``resume=true checkpoint=<run>`` or ``init_from=<its parent's run>``; with what it does, in words.
+    ``configs``: the jobs' configs by chain step, filled as needed."""
+    def config(j: TrainJob):
+        return configs.setdefault(j.chain[-1], job_config(plan, j))
+
+    cfg = config(job)
+    status, found = train_status(job, cfg, root)
+    if status == "done":
+        return status, found, [], f"done ({found.id}, {found.iterations} iterations)"
+    own = [*job.overrides(), *([f"train.max_iterations={cfg.train.max_iterations}"] if job.budget != 1 else [])]
+    if status == "resume":
+        return status, found, [*own, "resume=true", f"checkpoint={found.id}"], \
+            f"resuming {found.id} at {found.iterations}/{cfg.train.max_iterations}"
+    if job.parent is None:
+        return status, found, own, "from a random policy"
+    parent_job = plan.train[job.parent]
+    pstatus, parent = train_status(parent_job, config(parent_job), root)
+    if pstatus != "done":
+        raise ReproduceError(f"train {job.name}: its parent {parent_job.name} is not finished")
+    return status, found, [*own, f"init_from={parent.id}"], f"from {parent.id}"
+
+
 def next_train_step(plan: Plan, seed: int, root: Path) -> Optional[tuple[TrainJob, list[str], str]]:
     """The first step of the plan's chain (one row) with seed ``seed`` that is not trained to its budget: the job,
-    its overrides (its budget, and ``resume``/``init_from`` by lineage, as ``run`` would give them) and what it
-    does; None when every step is done (``robonaldo train experiment=<row>``)."""
+    its overrides (``train_step``, as ``run`` gives them) and what it does; None when every step is done
+    (``robonaldo train experiment=<row>``)."""
     jobs = [j for level in plan.levels() for j in level if j.seed == seed]
+    configs: dict = {}
     for i, job in enumerate(jobs):
-        cfg = job_config(plan, job)
-        status, found = train_status(job, cfg, root)
-        if status == "done":
-            continue
-        own = [*job.overrides(), f"train.max_iterations={cfg.train.max_iterations}"]
-        where = f"step {i + 1} of {len(jobs)} of its chain ({job.name}, {cfg.train.max_iterations} iterations)"
-        if status == "resume":
-            return job, [*own, "resume=true", f"checkpoint={found.id}"], f"{where}: resuming {found.id} at " \
-                f"{found.iterations}"
-        if job.parent is None:
-            return job, own, f"{where}: from a random policy"
-        parent = train_status(plan.train[job.parent], job_config(plan, plan.train[job.parent]), root)[1]
-        return job, [*own, f"init_from={parent.id}"], f"{where}: from {parent.id}"
+        status, _, overrides, what = train_step(plan, job, root, configs)
+        if status != "done":
+            iterations = configs[job.chain[-1]].train.max_iterations
+            return job, overrides, f"step {i + 1} of {len(jobs)} of its chain ({job.name}, {iterations} iterations): {what}"
     return None
 
 
@@ -341,23 +357,11 @@ def run(plan: Plan, out: Path, launcher: str = "joblib") -> dict:
     for d, level in enumerate(plan.levels(), 1):
         todo = []
         for job in level:
-            cfg = configs.setdefault(job.chain[-1], job_config(plan, job))
-            budget = [f"train.max_iterations={cfg.train.max_iterations}"] if job.budget != 1 else []
-            status, found = train_status(job, cfg, root)
-            if status == "done":
-                print(f"train {job.name}: done ({found.id}, {found.iterations} iterations)")
-                continue
-            own = [*job.overrides(), *budget]
-            if status == "resume":
-                print(f"train {job.name}: resuming {found.id} at {found.iterations}/{cfg.train.max_iterations}")
-                own = [*own, "resume=true", f"checkpoint={found.id}"]
-            elif job.parent is not None:
-                parent_job = plan.train[job.parent]
-                pstatus, parent = train_status(parent_job, configs[parent_job.chain[-1]], root)
-                if pstatus != "done":
-                    raise ReproduceError(f"train {job.name}: its parent {parent_job.name} is not finished")
-                own = [*own, f"init_from={parent.id}"]
-            todo.append(own)
+            status, _, own, what = train_step(plan, job, root, configs)
+            if status == "done" or status == "resume":
+                print(f"train {job.name}: {what}")
+            if status != "done":
+                todo.append(own)
         if todo:
             launch(plan, "train", todo, launcher, out, [])
     eval_root = out / "eval"

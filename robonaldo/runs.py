@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import functools
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -351,12 +352,14 @@ def shipped(name: str, models_root: str | Path) -> Path:
     return found[-1]
 
 
-def resolve_reference(value: str, root: Path, models_root: str | Path = "models") -> dict:
+def resolve_reference(value: str, root: Path, models_root: str | Path | None = None) -> dict:
     """``init_from=`` / ``checkpoint=``: a checkpoint path, a run id (its newest usable checkpoint) or
     ``models:NAME`` (a shipped model). Returns ``{run, checkpoint, iteration, lineage, skipped}`` (``lineage``
     None for a checkpoint without a record; ``skipped``: newer checkpoints whose recorded hash did not match,
     with the reason)."""
     if value.startswith(SHIPPED):
+        if models_root is None:
+            raise LineageError(f"{value}: a shipped model's name, but no models root (train.models_root) was given")
         value = str(shipped(value[len(SHIPPED):], models_root))
     path = Path(value)
     if path.is_file():
@@ -442,8 +445,9 @@ def check_resumable(record: dict, cfg: Config, what: str) -> None:
 
 # --- training pieces: one training continued over several machines or sittings ------------------------------
 
+@functools.lru_cache(maxsize=1)
 def machine() -> str:
-    """This machine's CPU model and core count (recorded with each training piece)."""
+    """This machine's CPU model and core count (recorded with each training piece; read once)."""
     import os
     import platform
 
@@ -460,12 +464,16 @@ NO_PROGRESS = {"iterations": 0, "env_steps": 0, "hours": 0.0, "pieces": []}
 
 
 def prior_progress(checkpoint: str | Path, steps_per_iteration: int) -> dict:
-    """What a resumed checkpoint has trained: its ``infos["progress"]`` (iterations, env steps, hours and the
-    pieces that did them), or for a checkpoint without one, one piece of unknown machine and hours."""
-    infos = load_infos(Path(checkpoint))
+    """What a resumed checkpoint has trained (``progress_of`` its infos)."""
+    return progress_of(load_infos(Path(checkpoint)), checkpoint_iteration(checkpoint), steps_per_iteration)
+
+
+def progress_of(infos: dict, iteration: int, steps_per_iteration: int) -> dict:
+    """A checkpoint's ``infos["progress"]`` (iterations, env steps, hours and the pieces that did them), or for a
+    checkpoint of ``iteration`` without one, one piece of unknown machine and hours."""
     if infos.get("progress"):
         return infos["progress"]
-    done = checkpoint_iteration(checkpoint) + 1
+    done = iteration + 1
     piece = {"run": (infos.get("lineage") or {}).get("run"), "machine": None, "started": None,
              "first_iteration": 0, "iterations": done, "env_steps": done * steps_per_iteration, "hours": None}
     return {"iterations": done, "env_steps": piece["env_steps"], "hours": None, "pieces": [piece]}

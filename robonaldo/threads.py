@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 SAMPLE_S = 0.25           # seconds of /proc/stat sampled for the cores other processes keep busy
+SHORT_SPIN = {"GOMP_SPINCOUNT": "10000"}   # libgomp's wait before a thread sleeps (its default: 300,000 spins)
 _jobs = [1]               # jobs run side by side by the launcher of this process (set_parallel_jobs)
 
 
@@ -98,6 +99,19 @@ def wait_policy() -> str:
     """The OpenMP wait settings of this process's environment."""
     return ", ".join(f"{k}={os.environ[k]}" for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT") if k in os.environ) or \
         "OpenMP wait: libgomp's default"
+
+
+def set_openmp_wait() -> None:
+    """``SHORT_SPIN``, unless the environment sets ``OMP_WAIT_POLICY`` or ``GOMP_SPINCOUNT``: call before torch is
+    imported (OpenMP reads it then)."""
+    if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+        os.environ.update(SHORT_SPIN)
+
+
+def describe_config(cfg, jobs: int | None = None) -> str:
+    """``describe`` of a config's three thread settings."""
+    return describe({"sim.nthread": cfg.sim.nthread, "sim.torch_threads": cfg.sim.torch_threads,
+                     "train.update_threads": cfg.train.update_threads}, jobs)
 
 
 def launcher_jobs(launcher: dict | None) -> int:

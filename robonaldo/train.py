@@ -91,9 +91,9 @@ class ProgressLogger(Logger):
     all ranks)."""
 
     def __init__(self, *args, tracking_terms: list[str], steps_per_iteration: int, max_episode_length: int,
-                 prior: dict | None = None, **kwargs):
+                 **kwargs):
         super().__init__(*args, **kwargs)
-        self.prior = prior or runs.NO_PROGRESS   # what earlier pieces of this training did (runs.prior_progress)
+        self.prior = runs.NO_PROGRESS   # what earlier pieces of this training did (runs.prior_progress, set by train)
         self.first, self.started = 0, runs.now()  # this piece's first iteration and start (set by train)
         self.tracking_keys = [f"/Episode_Reward/{name}" for name in tracking_terms]
         self.kl_means: list[torch.Tensor] = []   # filled by the runner during the update
@@ -147,7 +147,6 @@ class ProgressLogger(Logger):
         if self.log_dir:
             append_log(Path(self.log_dir), block.getvalue())
             jsonio.append_line(Path(self.log_dir) / "progress.jsonl", row)
-
 
     def piece(self, run: str | None) -> dict:
         """This piece of the training so far (``runs.with_piece``)."""
@@ -299,8 +298,7 @@ def train(cfg: Config, run_dir: Path) -> Optional[Path]:
     print(f"building {cfg.env.num_envs} worlds on {cfg.sim.backend} ({cfg.device}), motion {cfg.motion.name} ...",
           flush=True)
     if torch.device(cfg.device).type == "cpu":
-        print(threads.describe({"sim.nthread": cfg.sim.nthread, "sim.torch_threads": cfg.sim.torch_threads,
-                                "train.update_threads": cfg.train.update_threads}), flush=True)
+        print(threads.describe_config(cfg), flush=True)
     env = SoccerEnv(cfg, device=cfg.device)
     if writer:
         jsonio.write_text(run_dir / "reward_weights.txt", env.rewards.table() + "\n")
