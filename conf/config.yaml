@@ -39,6 +39,13 @@ eval:
   success_thresholds: [0.5, 1.0]
   weak_shot_speed: 3.0        # m/s, failure label "weak shot" (not in the paper)
   direction_delay_steps: 5    # PAiD's ball-direction metric, 5 control steps after contact
+  # The terminations of a row's `experiment.alive: fall` (not in the paper, which gives no fall rule): the anchor
+  # body (robot.anchor_body) below min_height or tilted past max_tilt_deg from upright. The reference's anchor stays
+  # within 0.745-0.808 m and 2.8 deg (synth_kick). They replace the stage's terminations in evaluation only.
+  fall_terminations:
+    fall_height: {params: {min_height: 0.4}}
+    fall_tilt: {params: {max_tilt_deg: 60.0}}
+    nonfinite_state: {}
 bench:
   num_envs: 256
   steps: 100                  # control steps per measurement

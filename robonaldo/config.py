@@ -22,6 +22,14 @@ class LoggerKind(str, Enum):
     none = "none"
 
 
+class AliveRule(str, Enum):
+    """What ends an evaluation episode as not alive (``experiment.alive``): the stage's terminations, which ended
+    its training episodes, or ``eval.fall_terminations`` (anchor height and tilt, not in the paper)."""
+
+    terminations = "terminations"
+    fall = "fall"
+
+
 @dataclass
 class TermCfg:
     """One row of a term table (mjlab-style): the function of the concept's module named by ``fn``
@@ -362,6 +370,7 @@ class EvalCfg:
     success_thresholds: List[float] = MISSING
     weak_shot_speed: float = MISSING  # m/s: a contact whose peak ball speed stays below is a "weak shot"
     direction_delay_steps: int = MISSING  # PAiD measures the ball direction this many control steps after contact
+    fall_terminations: Dict[str, TermCfg] = field(default_factory=dict)  # the terminations of experiment.alive=fall
 
 
 @dataclass
@@ -400,6 +409,7 @@ class ExperimentCfg:
     chain: List[ChainStepCfg] = MISSING   # the trained stages from the root (a random policy has none before)
     paper: Dict[str, float] = MISSING     # the paper's figures (metric and metric_std)
     nominal: bool = False                 # the paper's nominal policy of its regime (bold in Table 1)
+    alive: AliveRule = MISSING            # the rule that ends an eval episode as not alive (AliveRule)
 
 
 @dataclass

@@ -27,7 +27,7 @@ import pandas as pd
 import torch
 
 from robonaldo import jsonio, runs
-from robonaldo.config import Config, TermCfg
+from robonaldo.config import AliveRule, Config, TermCfg
 from robonaldo.experiments import describe_chain, missing_features, plain_label
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
@@ -115,6 +115,14 @@ def checkpoint_config(ckpt: Path, cfg: Config) -> Config:
     return OmegaConf.to_object(node)
 
 
+def alive_rule_config(cfg: Config) -> Config:
+    """The terminations of evaluation by the row's ``experiment.alive``: the stage's (the checkpoint's own), or the
+    fall rule ``eval.fall_terminations`` in their place."""
+    if AliveRule(cfg.experiment.alive) is AliveRule.terminations:
+        return cfg
+    return dataclasses.replace(cfg, termination=dict(cfg.eval.fall_terminations))
+
+
 def resolve_checkpoint(cfg: Config, train_root: Path, newest: bool = False) -> Path:
     """``checkpoint=`` (a path, run id or models:NAME), else the run of ``experiment=<row>``'s chain with this
     seed, else with ``newest`` (play, export: as Isaac Lab's play takes the latest run) the newest checkpoint of
@@ -156,7 +164,7 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     chosen = f" for experiment={cfg.experiment.row}" if cfg.experiment.row != "none" else ""
     print(f"evaluating {ckpt}{chosen} in regime {cfg.regime.name} ({cfg.eval.episodes} episodes) -> {run_dir}",
           flush=True)
-    cfg = checkpoint_config(ckpt, cfg)
+    cfg = alive_rule_config(checkpoint_config(ckpt, cfg))
     lineage = runs.checkpoint_lineage(ckpt)
     cfg = dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
     target = cfg.eval.episodes
@@ -190,7 +198,8 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     from robonaldo.modes import planner_active
 
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
-               "experiment": cfg.experiment.row, "seed": cfg.seed, "lineage": lineage, "training": training_scale(ckpt, cfg),
+               "experiment": cfg.experiment.row,
+               "alive_rule": AliveRule(cfg.experiment.alive).value, "seed": cfg.seed, "lineage": lineage, "training": training_scale(ckpt, cfg),
                "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
     print(metrics_line(summary))

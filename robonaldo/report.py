@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from robonaldo import jsonio, tex
-from robonaldo.config import ExperimentCfg, ReportCfg
+from robonaldo.config import AliveRule, ExperimentCfg, ReportCfg
 from robonaldo.evaluation import METRICS, summarize
 from robonaldo.experiments import describe_chain, plain_label, row_of, table_rows
 
@@ -254,7 +254,11 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
     for row, what in small.items():
         if row in labels:
             grouped.setdefault(what, []).append(labels[row])
-    caption = CAPTION + ("" if not grouped else " $^\\dagger$ Trained below the paper's scale, not comparable with "
+    falls = [labels[r.row] for r in reg if AliveRule(r.alive) is AliveRule.fall]
+    caption = CAPTION + (" Alive: the episode is not ended by its stage's terminations (anchor and end-effector "
+                         "height against the reference)" + (f"; by the fall rule (anchor height and tilt, "
+                         f"eval.fall\\_terminations) for {', '.join(falls)}" if falls else "") + ".") + (
+        "" if not grouped else " $^\\dagger$ Trained below the paper's scale, not comparable with "
                          "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".")
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=caption, label="tab:main")

@@ -4,6 +4,7 @@ them and gives their thresholds."""
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import torch
@@ -28,6 +29,16 @@ def end_effector_height(env: "SoccerEnv", threshold: float) -> torch.Tensor:
     ee = env.ee_idx
     dz = (env.ref.body_pos_rel_w[:, ee, 2] - env.robot.body_pos_w[:, ee, 2]).abs()
     return (dz > threshold).any(-1)
+
+
+def fall_height(env: "SoccerEnv", min_height: float) -> torch.Tensor:
+    """The anchor body below ``min_height`` (m, world z): the fall rule of ``experiment.alive=fall``."""
+    return env.robot.anchor_pos_w[:, 2] < min_height
+
+
+def fall_tilt(env: "SoccerEnv", max_tilt_deg: float) -> torch.Tensor:
+    """The anchor body tilted more than ``max_tilt_deg`` from upright (the angle between its z axis and world up)."""
+    return -down_z_in_frame(env.robot.anchor_quat_w) < math.cos(math.radians(max_tilt_deg))
 
 
 def nonfinite_state(env: "SoccerEnv") -> torch.Tensor:

@@ -196,3 +196,20 @@ def test_stage3_rows_train_evaluate_and_report_by_lineage(tmp_path, monkeypatch)
     rep = strict_json((tmp_path / "rep" / "report.json").read_text())
     assert rep["rows_with_results"] == ["stage3_moving", "stage2_to_3_no_planner"] and rep["unmatched"] == []
     assert (tmp_path / "rep" / "heatmaps_paper.png").exists()
+
+
+def test_the_rows_alive_rule_picks_the_terminations_of_evaluation(workdir, checkpoint, monkeypatch):
+    """experiment.alive=fall swaps the stage's tracking terminations for the fall rule (eval.fall_terminations):
+    the untrained policy drifts from the reference long before its anchor falls, so its episodes last longer."""
+    monkeypatch.chdir(workdir)
+    lengths = {}
+    for rule in ("terminations", "fall"):
+        r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", f"experiment.alive={rule}", "eval.episodes=4",
+                                "env.num_envs=4", "sim.nthread=2", f"hydra.run.dir=outputs/eval/alive_{rule}"])
+        assert r.exit_code == 0, r.output
+        summary = strict_json((workdir / "outputs" / "eval" / f"alive_{rule}" / "summary.json").read_text())
+        assert summary["alive_rule"] == rule
+        lengths[rule] = pd.read_parquet(workdir / "outputs" / "eval" / f"alive_{rule}" / "episodes.parquet")["length_steps"]
+    assert lengths["fall"].mean() > lengths["terminations"].mean()
+    r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", "experiment.alive=sideways"])
+    assert r.exit_code == 1 and "experiment.alive" in r.output and "fall" in r.output, r.output

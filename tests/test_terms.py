@@ -702,3 +702,18 @@ def test_feet_air_time_rewards_landings_after_long_swings_while_asked_to_move():
     env.last_air_time = t([[0.4, 0.0], [0.1, 0.0], [0.4, 0.0], [0.4, 0.0]])
     env.first_contact = t([[True, False], [True, False], [True, False], [True, False]], torch.bool)
     close(rewards.feet_air_time(env, threshold=0.15, min_command=0.01), [0.25, -0.05, 0.0, 0.0])
+
+
+def test_fall_rule_terms_read_the_anchors_height_and_tilt():
+    import math
+    from types import SimpleNamespace
+
+    from robonaldo.terminations import fall_height, fall_tilt
+
+    tilt = math.radians(70.0)   # about x: q = (cos t/2, sin t/2, 0, 0)
+    quat = torch.tensor([[1.0, 0.0, 0.0, 0.0], [math.cos(tilt / 2), math.sin(tilt / 2), 0.0, 0.0]])
+    env = SimpleNamespace(robot=SimpleNamespace(anchor_pos_w=torch.tensor([[0.0, 0.0, 0.78], [0.0, 0.0, 0.3]]),
+                                                anchor_quat_w=quat))
+    assert fall_height(env, min_height=0.4).tolist() == [False, True]
+    assert fall_tilt(env, max_tilt_deg=60.0).tolist() == [False, True]
+    assert fall_tilt(env, max_tilt_deg=80.0).tolist() == [False, False]

@@ -7,4 +7,5 @@ experiment:
   section: null
   regime: null
   chain: []
+  alive: terminations   # experiment.alive: the stage's terminations end an episode as not alive (or: fall)
   paper: {}

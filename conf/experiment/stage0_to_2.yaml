@@ -11,4 +11,5 @@ experiment:
   regime: free_kick
   # Stage 2 from a random policy (stage.init_from_stage=null): no Stage 1
   chain: [{stage: 2, method: robonaldo, ablation: none}]
+  alive: terminations   # experiment.alive: the stage's terminations end an episode as not alive (or: fall)
   paper: {success_05: 0.0, success_10: 0.3, shot_error: 4.302, peak_speed: 4.586, contact: 18.8, alive: 1.2, success_05_std: 0.0, success_10_std: 0.1, shot_error_std: 0.016, peak_speed_std: 0.21, contact_std: 0.5, alive_std: 0.1}

@@ -11,4 +11,5 @@ experiment:
   section: main_free_kick
   regime: free_kick
   chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none}]
+  alive: terminations   # experiment.alive: the stage's terminations end an episode as not alive (or: fall)
   paper: {success_05: 28.8, success_10: 65.5, shot_error: 0.899, peak_speed: 14.792, contact: 82.1, alive: 100.0, success_05_std: 1.3, success_10_std: 0.6, shot_error_std: 0.012, peak_speed_std: 0.011, contact_std: 0.3, alive_std: 0.0}

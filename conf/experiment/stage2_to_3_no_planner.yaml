@@ -11,4 +11,5 @@ experiment:
   regime: moving
   chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none},
           {stage: 3, method: robonaldo, ablation: no_planner}]
+  alive: terminations   # experiment.alive: the stage's terminations end an episode as not alive (or: fall)
   paper: {success_05: 0.9, success_10: 3.9, shot_error: 3.283, peak_speed: 4.71, contact: 19.1, alive: 18.9, success_05_std: 0.3, success_10_std: 0.3, shot_error_std: 0.024, peak_speed_std: 0.006, contact_std: 1.1, alive_std: 1.0}

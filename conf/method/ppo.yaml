@@ -6,7 +6,8 @@
 # Terminations: the stage's (termination/default: anchor and end-effector height against the reference, anchor
 # orientation), although this method never observes the reference. A policy that does not follow the kick is ended
 # as the reference's right ankle rises (0.56 m at frames 272-283); the paper's PPO row (alive 0.0 %) suggests it did
-# the same. Evaluation's alive is this rule too: not ended by a termination before the time-out.
+# the same. Evaluation's alive is this rule too (the row files' experiment.alive: terminations; `fall` evaluates with
+# eval.fall_terminations instead): not ended by a termination before the time-out.
 defaults:
   - /method/robonaldo@method
   - override /observation: no_reference
