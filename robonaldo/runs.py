@@ -95,16 +95,23 @@ def load_checkpoint(path: Path, map_location: str = "cpu") -> dict:
     if problem := jsonio.hash_problem(path, required=False):
         raise UnsafeCheckpoint(f"{path}: {problem}; refusing to load it (a torn or damaged file)")
     try:
-        return torch.load(path, weights_only=True, map_location=map_location)
+        loaded = torch.load(path, weights_only=True, map_location=map_location)
     except (PermissionError, FileNotFoundError):
         raise
     except pickle.UnpicklingError as e:
         raise UnsafeCheckpoint(f"{path} holds more than tensors and plain data (it needs pickled objects: "
-                               f"{str(e).splitlines()[0][:200]}); refusing to load it, since that could run code. "
+                               f"{_first_line(e)}); refusing to load it, since that could run code. "
                                "Checkpoints of robonaldo train hold only tensors and plain data") from None
-    except (RuntimeError, EOFError, OSError) as e:
-        raise UnsafeCheckpoint(f"{path} cannot be read ({type(e).__name__}: {str(e).splitlines()[0][:200]}): "
+    except Exception as e:   # torch raises RuntimeError, EOFError, IndexError, ... on a torn or foreign file
+        raise UnsafeCheckpoint(f"{path} cannot be read ({type(e).__name__}: {_first_line(e)}): "
                                "a torn or damaged file") from None
+    if not isinstance(loaded, dict):
+        raise UnsafeCheckpoint(f"{path} holds a {type(loaded).__name__}, not a checkpoint of robonaldo train")
+    return loaded
+
+
+def _first_line(e: BaseException) -> str:
+    return (str(e).splitlines() or [type(e).__name__])[0][:200]
 
 
 def load_infos(path: Path) -> dict:
@@ -118,8 +125,16 @@ def checkpoint_lineage(path: Path) -> dict | None:
 
 
 def checkpoint_iteration(path: Path) -> int:
-    """The iteration of ``model_<iteration>.pt`` (``iteration + 1`` iterations are done)."""
-    return int(Path(path).stem.split("_", 1)[1])
+    """The iteration of ``model_<iteration>.pt`` (``iteration + 1`` iterations are done); a checkpoint under
+    another name gives the iteration it records."""
+    import re
+
+    if match := re.fullmatch(r"model_(\d+)", Path(path).stem):
+        return int(match.group(1))
+    iteration = load_checkpoint(path).get("iter")
+    if not isinstance(iteration, int):
+        raise UnsafeCheckpoint(f"{path} records no iteration: not a checkpoint of robonaldo train")
+    return iteration
 
 
 def remove_partial_writes(run_dir: Path) -> list[Path]:

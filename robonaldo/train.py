@@ -243,9 +243,15 @@ class RoboNaldoRunner(OnPolicyRunner):
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
              map_location: str | None = None) -> dict:
         loaded = runs.load_checkpoint(Path(path), map_location or "cpu")
-        if self.alg.load(loaded, load_cfg, strict):
-            self.current_learning_iteration = loaded["iter"]
-        return loaded["infos"]
+        try:
+            if self.alg.load(loaded, load_cfg, strict):
+                self.current_learning_iteration = loaded["iter"]
+        except (KeyError, RuntimeError, ValueError) as e:  # torch's size mismatch / missing keys, a broken state
+            first = next((ln.strip() for ln in str(e).splitlines() if "size mismatch" in ln), str(e).splitlines()[0]
+                         if str(e) else type(e).__name__)
+            raise runs.CheckpointMismatch(f"{path}: its weights do not fit this config's networks ({first}); its "
+                                          "signature says otherwise, so the file was edited or damaged") from None
+        return loaded.get("infos", {})
 
     def _update_with_threads(self, threads: int) -> None:
         """The PPO update and the policy's inference run with ``threads`` torch threads (matmuls, while the

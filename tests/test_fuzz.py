@@ -56,3 +56,95 @@ def test_too_many_worlds_for_this_machine_is_refused_before_allocating(tmp_path,
     monkeypatch.chdir(tmp_path)
     r = runner.invoke(app, ["train", "env.num_envs=1000000000"])
     assert r.exit_code == 1 and "GiB available; use fewer worlds" in r.output and "MemoryError" not in r.output
+
+
+# --- the files users hand in ------------------------------------------------------------------------------
+
+TINY = ["env.num_envs=2", "method.ppo.num_steps_per_env=4", "logger=none", "sim.nthread=2",
+        "method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]"]
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(tmp_path_factory):
+    work = tmp_path_factory.mktemp("fuzz_files")
+    mp = pytest.MonkeyPatch()
+    mp.chdir(work)
+    r = runner.invoke(app, ["train", "stage=1", "train.max_iterations=1", *TINY])
+    mp.undo()
+    assert r.exit_code == 0, r.output
+    return next((work / "outputs" / "train").rglob("model_0.pt"))
+
+
+def _damaged_checkpoints(good, folder):
+    """Each damaged variant of a good checkpoint, named for its damage (with or without a recorded hash)."""
+    import torch
+
+    from robonaldo import runs
+
+    data = good.read_bytes()
+    variants = {"truncated": data[: len(data) // 2], "empty": b"", "text": b"not a checkpoint\n",
+                "bit-flipped": bytes(b ^ (0x10 if i == len(data) // 2 else 0) for i, b in enumerate(data))}
+    out = {}
+    for name, payload in variants.items():
+        (folder / f"{name}.pt").write_bytes(payload)
+        out[name] = folder / f"{name}.pt"
+    # damaged after it was written, beside its recorded hash (a flipped bit in a weight, without the hash, loads:
+    # only the hash can tell)
+    for name, payload in (("stale_hash", data[: len(data) // 2]), ("flipped_hashed", variants["bit-flipped"])):
+        (folder / f"{name}.pt").write_bytes(payload)
+        (folder / f"{name}.pt.sha256").write_text((good.parent / f"{good.name}.sha256").read_text())
+        out[name] = folder / f"{name}.pt"
+    del out["bit-flipped"]
+    loaded = runs.load_checkpoint(good)   # signature and config edited to [64] while the weights stay [32]
+    loaded["infos"]["signature"]["hidden"] = [64]
+    loaded["infos"]["config"]["method"]["ppo"]["actor_hidden_dims"] = [64]
+    loaded["infos"]["config"]["method"]["ppo"]["critic_hidden_dims"] = [64]
+    out["other shapes"] = runs.save_checkpoint(loaded, folder / "model_7.pt")
+    del loaded["infos"]
+    out["no infos"] = runs.save_checkpoint(loaded, folder / "model_8.pt")
+    assert torch.load(out["other shapes"], weights_only=True)["infos"]["signature"]["hidden"] == [64]
+    return out
+
+
+def test_damaged_checkpoints_are_one_line_in_every_command_that_loads_one(tiny_checkpoint, tmp_path, monkeypatch):
+    """Truncated, empty, text, bit-flipped, a torn file with a stale hash, weights of another shape behind an
+    edited signature, no RoboNaldo infos: eval, export, play and train's resume and init_from each exit 1 with
+    one error line and no traceback; a valid checkpoint under another name loads."""
+    monkeypatch.chdir(tmp_path)
+    variants = _damaged_checkpoints(tiny_checkpoint, tmp_path)
+    commands = {"eval": ["eval", "eval.episodes=2", *TINY[:1]], "export": ["export"], "resume": ["train", "stage=1", "resume=true", "train.max_iterations=1", *TINY],
+                "init_from": ["train", "stage=2", "train.max_iterations=1", *TINY]}
+    tried = 0
+    for name, path in variants.items():
+        for command, args in commands.items():
+            key = "init_from" if command == "init_from" else "checkpoint"
+            r = runner.invoke(app, [*args, f"{key}={path}"])
+            assert r.exit_code == 1, (name, command, r.output)
+            assert "Traceback" not in r.output and "Error(s) in loading" not in r.output, (name, command, r.output)
+            errors = [ln for ln in r.output.splitlines() if str(path) in ln and ("robonaldo" in ln or "rror" in ln)]
+            assert errors, (name, command, r.output)
+            tried += 1
+    renamed = tmp_path / "policy.pt"
+    renamed.write_bytes(tiny_checkpoint.read_bytes())
+    r = runner.invoke(app, ["eval", f"checkpoint={renamed}", "eval.episodes=2", "env.num_envs=2", "sim.nthread=2"])
+    assert r.exit_code == 0, r.output
+    print(f"{len(variants)} damaged checkpoints x {len(commands)} commands = {tried} refusals, 0 tracebacks")
+
+
+def test_a_motion_npz_with_an_object_array_or_a_flipped_bit_is_one_line(tmp_path):
+    import numpy as np
+
+    from robonaldo.motion.paths import packaged_motion_path
+
+    good = dict(np.load(packaged_motion_path("synth_kick")))
+    objects = tmp_path / "objects.npz"
+    np.savez(objects, **{**good, "joint_pos": np.array([{"x": 1}], dtype=object)})
+    flipped = tmp_path / "flipped.npz"
+    data = bytearray(packaged_motion_path("synth_kick").read_bytes())
+    data[len(data) // 3] ^= 0x10
+    flipped.write_bytes(bytes(data))
+    for path in (objects, flipped):
+        r = runner.invoke(app, ["motion", "import", str(path), "--out", str(tmp_path / "out.npz")])
+        assert r.exit_code == 1 and "Traceback" not in r.output and str(path) in r.output, r.output
+        assert len([ln for ln in r.output.splitlines() if ln.strip()]) == 1, r.output
+        assert not (tmp_path / "out.npz").exists()

@@ -130,20 +130,26 @@ def _require_file(path: Path) -> None:
         raise MotionFormatError(f"{path}: no such file")
 
 
-def read_official_npz(path: Path) -> dict[str, np.ndarray]:
-    """The arrays of an official (BeyondMimic/RoboNaldo) npz, validated: shapes, finiteness, 50 Hz."""
-    _require_file(path)
-    try:
-        z = np.load(path, allow_pickle=False)
-    except Exception as e:  # noqa: BLE001 - zip errors: say which file
-        raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: {e})") from None
-    with z:
+def _read_official_arrays(path: Path) -> tuple[dict[str, np.ndarray], float]:
+    """The arrays and fps, read whole (np.load is lazy: a CRC error or an object array shows on access)."""
+    with np.load(path, allow_pickle=False) as z:
         missing = [k for k in (*ARRAYS, "fps") if k not in z.files]
         if missing:
             raise MotionFormatError(f"{path}: missing keys {missing}; an official motion npz has "
                                     f"{[*ARRAYS, 'fps']} (joints [T, 29], bodies [T, 30, 3|4], quaternions wxyz)")
-        arrays = {k: np.asarray(z[k], dtype=np.float64) for k in ARRAYS}
-        fps = float(np.asarray(z["fps"]).reshape(-1)[0])
+        return {k: np.asarray(z[k], dtype=np.float64) for k in ARRAYS}, float(np.asarray(z["fps"]).reshape(-1)[0])
+
+
+def read_official_npz(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an official (BeyondMimic/RoboNaldo) npz, validated: shapes, finiteness, 50 Hz."""
+    _require_file(path)
+    try:
+        arrays, fps = _read_official_arrays(path)
+    except MotionFormatError:
+        raise
+    except Exception as e:  # noqa: BLE001 - zip/CRC errors, object arrays (pickles): say which file
+        raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: "
+                                f"{(str(e).splitlines() or [''])[0]})") from None
     validate_arrays(arrays, str(path))
     if abs(fps - FPS) > 1e-6:
         raise MotionFormatError(f"{path}: fps is {fps:g}; an official npz is consumed at {FPS:g} Hz "
