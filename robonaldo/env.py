@@ -27,6 +27,7 @@ from robonaldo.physics import check_device, make_backend, may_be_set
 from robonaldo.scene import actuator_params, build_scene, default_joint_pos, joint_names
 from robonaldo.scene.soccer import BodyStates
 from robonaldo.soccer_state import SoccerState
+from robonaldo.streams import WorldStreams
 
 
 @dataclass
@@ -83,7 +84,7 @@ class SoccerEnv:
         check_device(str(self.device))
         if self.device.type == "cpu":
             torch.set_num_threads(thread_count(cfg.sim.torch_threads))
-        self.gen = torch.Generator(device=self.device).manual_seed(cfg.seed)
+        self.random = WorldStreams(n, cfg.seed, self.device)   # every world's draws: its own stream
         torch.manual_seed(cfg.seed)
         self.scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
         self.layout = self.scene.layout
@@ -301,6 +302,10 @@ class SoccerEnv:
 
     # -- resets ------------------------------------------------------------------------------------------
     def _reset(self, ids: torch.Tensor) -> None:
+        with self.random.worlds(ids):   # the samplers and randomizations draw from these worlds' streams
+            self._reset_worlds(ids)
+
+    def _reset_worlds(self, ids: torch.Tensor) -> None:
         n, ev = ids.numel(), self.events.sampler
         frames = ev["start_frame"](self, n) if self.modes is None else self.modes.start_frames(n, self.device)
         qpos, qvel = ev["robot_state"](self, frames)
@@ -332,7 +337,7 @@ class SoccerEnv:
 
     def reset_all(self, seed: int) -> TensorDict:
         """Reseed and reset every world (a new evaluation batch starts from the same state on any run)."""
-        self.gen.manual_seed(seed)
+        self.random.reseed(seed)
         self._reset(self.all_ids)
         self._plan()
         self._obs = self._compute_obs(self.all_ids)

@@ -6,7 +6,8 @@ Three kinds of term, each selected by a table in conf/ and called with its ``par
   change nothing;
 - reset randomizations (conf/dr ``reset``): ``fn(env, ids, **params)``, drawn per episode;
 - interval randomizations (conf/dr ``interval``): ``fn(env, due, **params)`` with ``due`` a bool mask [N].
-Every random draw uses ``env.gen`` on ``env.device``.
+Every random draw comes from the drawing worlds' own streams (``env.random``, robonaldo/streams.py): a reset draws
+for the reset worlds only, so it never changes another world's draws.
 """
 
 from __future__ import annotations
@@ -22,9 +23,10 @@ if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
 
 
-def uniform(env: "SoccerEnv", shape, low, high) -> torch.Tensor:
-    """U(low, high) of ``shape``; scalar bounds stay Python numbers, per-axis bounds become tensors once."""
-    u = torch.rand(shape, generator=env.gen, device=env.device)
+def uniform(env: "SoccerEnv", shape, low, high, where: torch.Tensor | None = None) -> torch.Tensor:
+    """U(low, high) of ``shape`` from the drawing worlds' streams (``env.random``; ``where``: which of them consume
+    it); scalar bounds stay Python numbers, per-axis bounds become tensors once."""
+    u = env.random.rand(shape, where)
     if isinstance(low, (int, float)) and isinstance(high, (int, float)):
         return u.mul_(high - low).add_(low)
     low, span = _bounds(low, high, env.device)
@@ -44,18 +46,18 @@ def _bounds(low, high, device: torch.device) -> tuple[torch.Tensor, torch.Tensor
     return _BOUNDS[key]
 
 
-def sym(env: "SoccerEnv", shape, bound) -> torch.Tensor:
+def sym(env: "SoccerEnv", shape, bound, where: torch.Tensor | None = None) -> torch.Tensor:
     """U(-bound, bound); ``bound`` a number or one per axis."""
     if isinstance(bound, (int, float)):
-        return uniform(env, shape, -bound, bound)
-    return uniform(env, shape, [-float(b) for b in bound], [float(b) for b in bound])
+        return uniform(env, shape, -bound, bound, where)
+    return uniform(env, shape, [-float(b) for b in bound], [float(b) for b in bound], where)
 
 
 # -- samplers: start frame -------------------------------------------------------------------------------------
 
 def sampled_start_frame(env: "SoccerEnv", n: int) -> torch.Tensor:
     """BeyondMimic's start-frame sampling (motion.sampling: adaptive, uniform or start)."""
-    return env.motion.sample_start(n, env.gen)
+    return env.motion.sample_start(n, env.random)
 
 
 def fixed_start_frame(env: "SoccerEnv", n: int, frame: int) -> torch.Tensor:
@@ -197,7 +199,7 @@ def randomize_joint_default_offset(env: "SoccerEnv", ids: torch.Tensor, bound: f
 
 def randomize_actuator_delay(env: "SoccerEnv", ids: torch.Tensor, steps) -> None:
     """The command reaches the actuators U{steps} control steps late."""
-    env.delay[ids] = torch.randint(steps[0], steps[1] + 1, (ids.numel(),), generator=env.gen, device=env.device)
+    env.delay[ids] = env.random.randint(steps[0], steps[1] + 1, (ids.numel(),))
 
 
 def max_delay_steps(dr_reset: dict) -> int:
@@ -212,7 +214,7 @@ def max_delay_steps(dr_reset: dict) -> int:
 def push_robot(env: "SoccerEnv", due: torch.Tensor, lin_vel, ang_vel) -> None:
     """Random base pushes: root velocity += U(ranges) (world linear, body angular) where ``due``."""
     n = env.num_envs
-    delta = torch.cat([sym(env, (n, 3), lin_vel), sym(env, (n, 3), ang_vel)], dim=-1) * due[:, None]
+    delta = torch.cat([sym(env, (n, 3), lin_vel, due), sym(env, (n, 3), ang_vel, due)], dim=-1) * due[:, None]
     qvel = env.backend.qvel.clone()  # the backend's precision: worlds not due are written back unchanged
     qvel[:, 0:6] += delta.to(qvel)
     env.backend.set_qvel(env.all_ids, qvel)

@@ -252,7 +252,7 @@ class ObservationManager:
         self.critic_index = [gather(self.actor + self.critic_extra, h) for h in range(self.h)]
 
     def _noise(self, shape, bound) -> torch.Tensor:
-        return (torch.rand(shape, generator=self.env.gen, device=self.env.device) * 2 - 1) * bound
+        return (self.env.random.rand(shape) * 2 - 1) * bound
 
     def push(self, reset_ids: torch.Tensor | None = None) -> None:
         """Append the current sample; worlds ``reset_ids`` have their whole history filled with it."""
@@ -341,4 +341,4 @@ class EventManager:
             if may_be_set(due):
                 fn(env, due)
                 lo, hi = self.intervals[i]
-                self.timers[i] = torch.where(due, events.uniform(env, (env.num_envs,), lo, hi), self.timers[i])
+                self.timers[i] = torch.where(due, events.uniform(env, (env.num_envs,), lo, hi, where=due), self.timers[i])

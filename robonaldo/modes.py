@@ -21,6 +21,7 @@ from torch import Tensor
 
 from robonaldo.planner import Command, make_controller
 from robonaldo.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, yaw_quat
+from robonaldo.streams import as_stream
 
 if TYPE_CHECKING:
     from robonaldo.env import SoccerEnv
@@ -105,15 +106,15 @@ class KickModes:
         self.mode = torch.where(back, LOCO, self.mode)
         return torch.where(back, torch.full_like(f, self.cfg.loco_frame), nxt)
 
-    def sample_entry(self, n: int, gen: torch.Generator, device) -> Tensor:
+    def sample_entry(self, n: int, random, device, where: Tensor | None = None) -> Tensor:
         """Entry offsets in [0, 2w] (frame = tau_kick - w + offset): adaptive over the window (failures while
         kicking, plus uniform_ratio / B), uniform under ablation=no_adaptive_sampling, none at evaluation."""
         w = self.cfg.window
         if not self.jitter:
             return torch.full((n,), w, dtype=torch.long, device=device)
         if not self.adaptive:
-            return torch.randint(0, 2 * w + 1, (n,), generator=gen, device=device)
-        return torch.multinomial(self.entry_probabilities(), n, replacement=True, generator=gen)
+            return as_stream(random, device).randint(0, 2 * w + 1, (n,), where)
+        return as_stream(random, device).choice(self.entry_probabilities(), n, where)
 
     def entry_probabilities(self) -> Tensor:
         p = self.entry_failed + self.uniform_ratio / self.entry_failed.numel()
@@ -133,7 +134,7 @@ class KickModes:
         policy observes: the controller's, or the held stabilization pose."""
         cmd = self.controller.command(env)
         trig = cmd.trigger & (self.mode == LOCO)
-        entry = self.sample_entry(env.num_envs, env.gen, env.device)
+        entry = self.sample_entry(env.num_envs, env.random, env.device, where=trig)
         env.frame = torch.where(trig, self.cfg.tau_kick - self.cfg.window + entry, env.frame)
         self.entry = torch.where(trig, entry, self.entry)
         self.mode = torch.where(trig, KICK, self.mode)

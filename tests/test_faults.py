@@ -316,3 +316,32 @@ def test_a_checkpoint_write_that_torch_reports_as_runtimeerror_is_one_line_with_
     monkeypatch.setattr(torch, "save", full_disk)
     output = resume_fails_at_the_first_checkpoint(root, before)
     assert "model_2.pt: the write failed (" in output and "MiB free there). Files written before are intact" in output
+
+
+def test_one_worlds_reset_never_changes_another_worlds_draws():
+    """Per-world random streams: an extra reset of world 0 (as after its NaN) leaves every other world's
+    observations (their noise) and rewards exactly those of a run without it, step after step, while world 0's
+    own draws change."""
+    from robonaldo.compose import compose_config
+    from robonaldo.env import SoccerEnv
+
+    cfg = compose_config(["stage=2", "env.num_envs=4", "sim.nthread=1"])
+    obs, rewards = {}, {}
+    for injected in (False, True):
+        env = SoccerEnv(cfg, device="cpu")
+        try:
+            env.reset_all(7)
+            actions = torch.zeros(env.num_envs, env.num_actions)
+            seen, got = [], []
+            for step in range(12):
+                if injected and step == 3:
+                    env._reset(torch.tensor([0]))
+                o, r, _, _ = env.step(actions)
+                seen.append(o["actor"].clone())
+                got.append(r.clone())
+            obs[injected], rewards[injected] = torch.stack(seen), torch.stack(got)
+        finally:
+            env.close()
+    assert torch.equal(obs[True][:, 1:], obs[False][:, 1:])
+    assert torch.equal(rewards[True][:, 1:], rewards[False][:, 1:])
+    assert not torch.equal(obs[True][:, 0], obs[False][:, 0])

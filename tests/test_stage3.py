@@ -113,7 +113,7 @@ def test_kick_entry_sampling_is_adaptive_unless_ablated():
         m = env.modes
         m.entry_failed.zero_()
         m.entry_failed[3] = 10.0
-        draws = m.sample_entry(4000, env.gen, env.device)
+        draws = m.sample_entry(4000, torch.Generator().manual_seed(0), env.device)
         assert (draws == 3).float().mean() > 0.9
     finally:
         env.close()
@@ -121,7 +121,7 @@ def test_kick_entry_sampling_is_adaptive_unless_ablated():
     try:
         m = env.modes
         m.entry_failed[3] = 10.0
-        draws = m.sample_entry(4000, env.gen, env.device)
+        draws = m.sample_entry(4000, torch.Generator().manual_seed(0), env.device)
         share = (draws == 3).float().mean()
         assert abs(share - 1 / (2 * m.cfg.window + 1)) < 0.02
     finally:

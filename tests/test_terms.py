@@ -434,7 +434,9 @@ def test_nonfinite_state():
 # -- events: pure samplers ---------------------------------------------------------------------------------------------
 
 def _event_env(**kw):
-    return NS(device=torch.device("cpu"), gen=torch.Generator().manual_seed(0), **kw)
+    from robonaldo.streams import GeneratorStream
+
+    return NS(device=torch.device("cpu"), random=GeneratorStream(torch.Generator().manual_seed(0)), **kw)
 
 
 def test_goal_area_target_bounds():
@@ -649,7 +651,8 @@ TESTED = {
     observations: {"ref_joint_pos", "ref_joint_vel", "anchor_pos_b", "anchor_ori_b", "base_ang_vel", "joint_pos_rel",
                    "joint_vel", "last_action", "ball_pos_b", "target_pos_b", "body_pos_b", "body_ori_b",
                    "body_lin_vel_b", "body_ang_vel_b", "base_lin_vel", "projected_gravity", "ref_anchor_ang_vel_b"},
-    terminations: {"anchor_height", "anchor_orientation", "end_effector_height", "instability", "nonfinite_state"},
+    terminations: {"anchor_height", "anchor_orientation", "end_effector_height", "instability", "nonfinite_state",
+                   "fall_height", "fall_tilt"},
 }
 
 

@@ -18,6 +18,7 @@ from torch import Tensor
 from robonaldo.config import MotionCfg
 from robonaldo.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, yaw_quat
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
+from robonaldo.streams import as_stream
 
 SAMPLING_MODES = ("adaptive", "uniform", "start")
 
@@ -132,19 +133,20 @@ class MotionLibrary:
         return _relative(pos[:, a], quat[:, a], pos, quat, robot_anchor_pos_w, robot_anchor_quat_w)
 
     # --- start frames (section 3.4) -------------------------------------------------------------------
-    def sample_start(self, n: int, generator: Optional[torch.Generator] = None) -> Tensor:
-        """Start frames [n] for ``cfg.sampling``: adaptive, uniform (randint over [0, T)) or start (0)."""
-        t = self.num_frames
+    def sample_start(self, n: int, random=None) -> Tensor:
+        """Start frames [n] for ``cfg.sampling``: adaptive, uniform (randint over [0, T)) or start (0).
+        ``random``: the env's per-world streams, or a torch.Generator (``streams.as_stream``)."""
+        t, random = self.num_frames, as_stream(random, self.device)
         if self.cfg.sampling == "start":
             return torch.zeros(n, dtype=torch.long, device=self.device)
         if self.cfg.sampling == "uniform":
-            return torch.randint(0, t, (n,), generator=generator, device=self.device)
-        bins = self.sample_bins(n, generator)
-        u = torch.rand(n, generator=generator, device=self.device)
+            return random.randint(0, t, (n,))
+        bins = self.sample_bins(n, random)
+        u = random.rand((n,))
         return ((bins + u) / self.num_bins * (t - 1)).long()
 
-    def sample_bins(self, n: int, generator: Optional[torch.Generator] = None) -> Tensor:
-        return torch.multinomial(self.sampling_probabilities(), n, replacement=True, generator=generator)
+    def sample_bins(self, n: int, random=None) -> Tensor:
+        return as_stream(random, self.device).choice(self.sampling_probabilities(), n)
 
     def sampling_probabilities(self) -> Tensor:
         """p_b = failed_b + uniform_ratio / B, smoothed by the non-causal kernel w_k = lambda^k / sum
@@ -187,13 +189,12 @@ class MotionLibrary:
         return self._metrics[1]
 
     # --- Stage 3 kick entry (paper appendix "Heuristic planner") --------------------------------------
-    def sample_kick_entry(self, n: int, tau_kick: int, window: int,
-                          generator: Optional[torch.Generator] = None) -> Tensor:
+    def sample_kick_entry(self, n: int, tau_kick: int, window: int, random=None) -> Tensor:
         """Frames uniform in [tau_kick - window, tau_kick + window], clamped to the clip."""
         if not 0 <= tau_kick < self.num_frames:
             raise ValueError(f"tau_kick={tau_kick} is outside the motion's frames [0, {self.num_frames - 1}] "
                              f"(the motion has no locomotion-to-kick boundary?)")
-        offset = torch.randint(-window, window + 1, (n,), generator=generator, device=self.device)
+        offset = as_stream(random, self.device).randint(-window, window + 1, (n,))
         return torch.clamp(tau_kick + offset, 0, self.num_frames - 1)
 
 
