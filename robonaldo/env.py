@@ -285,9 +285,9 @@ class SoccerEnv:
             self.frame = (self.frame + 1).clamp(max=self.motion.num_frames - 1)
         self.events.interval(self)
         dones = self.terminated | time_out
-        ended = {f"/Terminations/{k}": fired.sum() for k, fired in self.terminations.fired.items()}
-        self.extras = {"time_outs": time_out, "log": {"/Metrics/instabilities_total": self.instabilities, **ended,
-                                                      "/Terminations/instability": unstable.sum()}}
+        ended = {f"Terminations/{k}": fired.sum() for k, fired in self.terminations.fired.items()}
+        self.extras = {"time_outs": time_out, "log": {"Metrics/instabilities_total": self.instabilities, **ended,
+                                                      "Terminations/instability": unstable.sum()}}
         if amp_next is not None:
             self.extras["amp_next"] = amp_next
         done_ids = dones.nonzero().flatten()  # the step's one host sync: which worlds to reset
@@ -360,17 +360,17 @@ class SoccerEnv:
         log = self.extras["log"]
         length_s = (self.episode_length_buf[ids].float() * self.step_dt).clamp(min=self.step_dt)
         per_term = (self.rewards.sums.index_select(1, ids) / length_s).mean(1)
-        log.update({f"/Episode_Reward/{name}": v for name, v in zip(self.rewards.episode_sums, per_term.unbind())})
+        log.update({f"Episode_Reward/{name}": v for name, v in zip(self.rewards.episode_sums, per_term.unbind())})
         if self.terminations.fired:
             fired = torch.stack(list(self.terminations.fired.values())).index_select(1, ids).float().mean(1)
-            log.update({f"/Episode_Termination/{name}": v for name, v in zip(self.terminations.fired, fired.unbind())})
-        log["/Metrics/contact_rate"] = self.soccer.contacted[ids].float().mean()
-        log["/Metrics/success_rate"] = self.soccer.success[ids].float().mean()
-        log["/Metrics/termination_rate"] = self.terminated[ids].float().mean()
+            log.update({f"Episode_Termination/{name}": v for name, v in zip(self.terminations.fired, fired.unbind())})
+        log["Metrics/contact_rate"] = self.soccer.contacted[ids].float().mean()
+        log["Metrics/success_rate"] = self.soccer.success[ids].float().mean()
+        log["Metrics/termination_rate"] = self.terminated[ids].float().mean()
         if self.modes is not None:
-            log["/Metrics/kick_trigger_rate"] = (self.modes.trigger_step[ids] >= 0).float().mean()
+            log["Metrics/kick_trigger_rate"] = (self.modes.trigger_step[ids] >= 0).float().mean()
         for k, v in self.motion.metrics().items():
-            log[f"/Motion/{k}"] = v
+            log[f"Motion/{k}"] = v
 
     def _compute_obs(self, reset_ids: torch.Tensor, amp_next: torch.Tensor | None = None) -> TensorDict:
         self.observations.push(reset_ids)

@@ -24,15 +24,16 @@ RW_COLUMNS = [r"$n_\text{total}$", r"$n_\text{valid}$", r"0.5m suc. (\%) $\uparr
 SIDES = ("Left", "Center", "Right")
 
 
-def _pm(x: pd.Series) -> str:
-    return f"${x.mean():.2f}\\pm{x.std(ddof=0):.2f}$" if len(x) else "--"
+def _pm(mean: float, std: float) -> str:
+    return "--" if mean != mean else f"${mean:.2f}\\pm{std:.2f}$"
 
 
 def real_world_rows(free_kick: pd.DataFrame | None, moving: pd.DataFrame | None, launch_speed: float,
                     width: float) -> pd.DataFrame:
     """Table "Real-world shooting results": free-kick overall and by target side (left / centre / right thirds of
     the target width), and moving-ball; success, shot error and speed over valid launches (contact with at least
-    ``launch_speed`` post-contact), contact and alive over all attempts."""
+    ``launch_speed`` post-contact), contact and alive over all attempts. Numbers only (NaN: no valid launch);
+    ``real_world_latex`` writes the mean +- std cells."""
     groups: dict[str, pd.DataFrame] = {}
     if free_kick is not None:
         side = np.where(free_kick.target_y > width / 6, "Left",
@@ -46,11 +47,12 @@ def real_world_rows(free_kick: pd.DataFrame | None, moving: pd.DataFrame | None,
         valid = t[t.contact.astype(bool) & (t.peak_speed_post >= launch_speed)]
         rate = (lambda v: 100 * v.mean()) if len(valid) else (lambda v: np.nan)
         rows[name] = {"n_total": len(t), "n_valid": len(valid), "success_05": rate(valid.shot_error.le(0.5)),
-                      "success_10": rate(valid.shot_error.le(1.0)), "shot_error": _pm(valid.shot_error),
-                      "speed": _pm(valid.peak_speed_post),
+                      "success_10": rate(valid.shot_error.le(1.0)),
+                      **{f"{k}{tail}": (fn(v) if len(v) else np.nan) for k, v in (("shot_error", valid.shot_error),
+                         ("speed", valid.peak_speed_post)) for tail, fn in (("", np.mean), ("_std", np.std))},
                       "contact": 100 * t.contact.astype(bool).mean() if len(t) else np.nan,
                       "alive": 100 * t.alive.astype(bool).mean() if len(t) else np.nan}
-    return pd.DataFrame(rows).T
+    return pd.DataFrame(rows).T.astype({"n_total": int, "n_valid": int})
 
 
 TRIAL_TITLES = {"hardware": r"\textbf{Real-world shooting results.}",
@@ -64,7 +66,10 @@ def real_world_latex(rw: pd.DataFrame, source: str, kind: str) -> str:
     """``tab:hardware`` in the paper's layout (Free-kick group with indented sides, the Moving-ball row), titled by
     what the trials are (``TRIAL_TITLES``: hardware, sim2sim, simulation, unstated); ``source`` is LaTeX."""
     labels = {"Overall": r"\quad Overall", **{s: rf"\quad\quad {s}" for s in SIDES}, "Moving-ball": r"\textit{Moving-ball}"}
-    df = rw.rename(index=labels)
+    df = rw.rename(index=labels).copy()
+    for k in ("shot_error", "speed"):
+        df[k] = [_pm(m, sd) for m, sd in zip(df[k], df[f"{k}_std"])]
+    df = df.drop(columns=["shot_error_std", "speed_std"])
     df.columns = RW_COLUMNS
     tex = df.style.format(precision=1, na_rep="--").to_latex(
         hrules=True, column_format="@{}lcccccccc@{}", position="t", position_float="centering",

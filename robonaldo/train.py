@@ -95,7 +95,7 @@ class ProgressLogger(Logger):
         super().__init__(*args, **kwargs)
         self.prior = runs.NO_PROGRESS   # what earlier pieces of this training did (runs.prior_progress, set by train)
         self.first, self.started = 0, runs.now()  # this piece's first iteration and start (set by train)
-        self.tracking_keys = [f"/Episode_Reward/{name}" for name in tracking_terms]
+        self.tracking_keys = [f"Episode_Reward/{name}" for name in tracking_terms]
         self.kl_means: list[torch.Tensor] = []   # filled by the runner during the update
         self.steps_per_iteration = steps_per_iteration
         self.max_episode_length = max_episode_length
@@ -129,12 +129,12 @@ class ProgressLogger(Logger):
         self.kl_means.clear()
         losses = {f"loss_{k}": float(v) for k, v in kw["loss_dict"].items()}
         keys = sorted({k for e in episodes for k in e})
-        terms = {k.removeprefix("/Episode_Reward/"): mean(k) for k in keys if k.startswith("/Episode_Reward/")}
+        terms = {k.removeprefix("Episode_Reward/"): mean(k) for k in keys if k.startswith("Episode_Reward/")}
         # episodes each termination ended in this iteration (instability included)
-        ended = {k.removeprefix("/Terminations/"): int(sum(float(e[k].sum()) for e in episodes if k in e))
-                 for k in keys if k.startswith("/Terminations/")}
+        ended = {k.removeprefix("Terminations/"): int(sum(float(e[k].sum()) for e in episodes if k in e))
+                 for k in keys if k.startswith("Terminations/")}
         row = {"iteration": it, "env_steps_per_s": self.steps_per_iteration / (kw["collect_time"] + kw["learn_time"]),
-               "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("/Metrics/contact_rate"),
+               "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("Metrics/contact_rate"),
                "action_std": float(kw["action_std"].detach().mean()), "learning_rate": float(kw["learning_rate"]),
                "mean_kl": kl, "elapsed_s": time.time() - self.start, **self.cumulative(), **losses, **{f"reward/{k}": v for k, v in terms.items()},
                **{f"terminations/{k}": v for k, v in ended.items()}}

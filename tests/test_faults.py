@@ -183,8 +183,8 @@ def test_a_nan_in_one_world_resets_it_alone_and_is_counted():
         obs, rew, done, extras = step_injecting(env, nan)
         assert done.tolist() == [False, True, False]
         assert env.terminations.fired["nonfinite_state"].tolist() == [False, True, False]
-        assert extras["log"]["/Terminations/nonfinite_state"] == 1
-        assert extras["log"]["/Episode_Termination/nonfinite_state"] == 1.0
+        assert extras["log"]["Terminations/nonfinite_state"] == 1
+        assert extras["log"]["Episode_Termination/nonfinite_state"] == 1.0
         assert env.episode_length_buf.tolist() == [length[0] + 1, 0, length[2] + 1]
         assert torch.isfinite(env.backend.qpos).all() and torch.isfinite(env.backend.qvel).all()
         assert torch.isfinite(env.backend.sensordata).all()

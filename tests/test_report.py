@@ -198,7 +198,9 @@ def test_real_world_table_counts_valid_launches():
     assert t.loc["Overall", "success_05"] == 50.0 and t.loc["Overall", "success_10"] == 100.0
     assert t.loc["Overall", "contact"] == 75.0 and t.loc["Overall", "alive"] == 75.0
     assert t.loc["Left", "n_total"] == 1 and t.loc["Right", "n_valid"] == 0
-    assert t.loc["Overall", "shot_error"] == r"$0.65\pm0.25$"     # mean +- std of 0.4 and 0.9, in math mode
+    assert t.loc["Overall", "shot_error"] == pytest.approx(0.65) and t.loc["Overall", "shot_error_std"] == pytest.approx(0.25)
+    assert np.isnan(t.loc["Right", "shot_error"])   # numbers only: no valid launch is NaN (null in JSON), never "--"
+    assert r"& $0.65\pm0.25$ &" in real_world_latex(t, "test", "hardware")   # mean +- std in math mode
     assert t.loc["Moving-ball", "n_total"] == 2
     # the paper's layout: a Free-kick group with indented overall and sides, then the Moving-ball row
     tex = real_world_latex(t, "test", "hardware").splitlines()

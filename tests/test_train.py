@@ -290,3 +290,15 @@ def test_a_runs_scale_is_in_its_lineage_and_reproduce_continues_only_its_own_sca
     assert r.exit_code == 0 and "scale: cpu (4 worlds; the paper's: 4096 worlds" in r.output and "[done]" in r.output
     r = runner.invoke(app, [*dry, "scale=paper", "env.num_envs=4"])   # another scale: not this run's continuation
     assert r.exit_code == 0 and "scale: paper" in r.output and "[new]" in r.output and "[done]" not in r.output
+
+
+def test_tensorboard_tags_are_group_slash_name_without_a_leading_slash(in_tmp):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    r = train("stage=1", "train.max_iterations=1")
+    assert r.exit_code == 0, r.output
+    events = next(in_tmp.rglob("events.out.tfevents.*"))
+    tags = EventAccumulator(str(events)).Reload().Tags()["scalars"]
+    assert tags and not [t for t in tags if t.startswith("/")], tags
+    groups = {t.split("/")[0] for t in tags}
+    assert {"Metrics", "Terminations", "Loss", "Perf"} <= groups, groups   # ours beside rsl-rl's
