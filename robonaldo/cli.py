@@ -446,7 +446,7 @@ def experiments(root: Annotated[Path, typer.Option(help="Where runs and results 
                 as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):
     """The rows of Table 1 and their status: trainable (or what is missing), the trained lineages of the row's chain
     (every seed; the iterations and env steps of each lineage's last stage), eval results placed in the row."""
-    from robonaldo.experiments import experiment_status
+    from robonaldo.status import experiment_status
 
     rows = experiment_status(root)
     if as_json:

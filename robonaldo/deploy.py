@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 import torch
 
-from robonaldo.config import Config, FsmCfg, KalmanCfg, PerceptionCfg
+from robonaldo.config import Config, KalmanCfg, PerceptionCfg
 from robonaldo.export import DeployError, PolicyFile
 from robonaldo.rotations import quat_apply, quat_conj, quat_mul, yaw_quat
 from robonaldo.scene.soccer import BodyStates

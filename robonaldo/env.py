@@ -10,9 +10,6 @@ advance the reference -> interval events -> resets -> observations. All state is
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
-
 import torch
 from tensordict import TensorDict
 
@@ -28,29 +25,7 @@ from robonaldo.scene import actuator_params, build_scene, default_joint_pos, joi
 from robonaldo.scene.soccer import BodyStates
 from robonaldo.soccer_state import SoccerState
 from robonaldo.streams import WorldStreams
-
-
-@dataclass
-class Reference(BodyStates):
-    """The reference at each world's frame, with BeyondMimic's anchor-relative body poses (computed on first
-    use: rewards and terminations need them, observations do not)."""
-
-    joint_pos: torch.Tensor = None
-    joint_vel: torch.Tensor = None
-    relative: Callable[[], tuple[torch.Tensor, torch.Tensor]] = None
-    _rel: tuple[torch.Tensor, torch.Tensor] | None = None
-
-    @property
-    def body_pos_rel_w(self) -> torch.Tensor:
-        if self._rel is None:
-            self._rel = self.relative()
-        return self._rel[0]
-
-    @property
-    def body_quat_rel_w(self) -> torch.Tensor:
-        if self._rel is None:
-            self._rel = self.relative()
-        return self._rel[1]
+from robonaldo.context import Reference
 
 
 def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,

@@ -20,10 +20,10 @@ import torch
 from robonaldo.rotations import quat_apply_inverse, quat_from_euler_xyz, quat_from_yaw, quat_mul, yaw_from_quat
 
 if TYPE_CHECKING:
-    from robonaldo.env import SoccerEnv
+    from robonaldo.context import TaskContext
 
 
-def uniform(env: "SoccerEnv", shape, low, high, where: torch.Tensor | None = None) -> torch.Tensor:
+def uniform(env: "TaskContext", shape, low, high, where: torch.Tensor | None = None) -> torch.Tensor:
     """U(low, high) of ``shape`` from the drawing worlds' streams (``env.random``; ``where``: which of them consume
     it); scalar bounds stay Python numbers, per-axis bounds become tensors once."""
     u = env.random.rand(shape, where)
@@ -46,7 +46,7 @@ def _bounds(low, high, device: torch.device) -> tuple[torch.Tensor, torch.Tensor
     return _BOUNDS[key]
 
 
-def sym(env: "SoccerEnv", shape, bound, where: torch.Tensor | None = None) -> torch.Tensor:
+def sym(env: "TaskContext", shape, bound, where: torch.Tensor | None = None) -> torch.Tensor:
     """U(-bound, bound); ``bound`` a number or one per axis."""
     if isinstance(bound, (int, float)):
         return uniform(env, shape, -bound, bound, where)
@@ -55,16 +55,16 @@ def sym(env: "SoccerEnv", shape, bound, where: torch.Tensor | None = None) -> to
 
 # -- samplers: start frame -------------------------------------------------------------------------------------
 
-def sampled_start_frame(env: "SoccerEnv", n: int) -> torch.Tensor:
+def sampled_start_frame(env: "TaskContext", n: int) -> torch.Tensor:
     """BeyondMimic's start-frame sampling (motion.sampling: adaptive, uniform or start)."""
     return env.motion.sample_start(n, env.random)
 
 
-def fixed_start_frame(env: "SoccerEnv", n: int, frame: int) -> torch.Tensor:
+def fixed_start_frame(env: "TaskContext", n: int, frame: int) -> torch.Tensor:
     return torch.full((n,), frame, dtype=torch.long, device=env.device)
 
 
-def frames_before_strike(env: "SoccerEnv", n: int, lead_s: float) -> torch.Tensor:
+def frames_before_strike(env: "TaskContext", n: int, lead_s: float) -> torch.Tensor:
     """Start ``lead_s`` before the reference's strike frame (frame 0 for a motion without one)."""
     strike = env.motion.strike_frame
     frame = max(strike - int(round(lead_s / env.step_dt)), 0) if strike >= 0 else 0
@@ -73,7 +73,7 @@ def frames_before_strike(env: "SoccerEnv", n: int, lead_s: float) -> torch.Tenso
 
 # -- samplers: robot -----------------------------------------------------------------------------------------------
 
-def reference_state_init(env: "SoccerEnv", frames: torch.Tensor, pos_xy: float, pos_z: float, roll_pitch: float,
+def reference_state_init(env: "TaskContext", frames: torch.Tensor, pos_xy: float, pos_z: float, roll_pitch: float,
                          yaw: float, lin_vel, ang_vel, joint_pos: float):
     """RSI: the reference root pose and joints at ``frames`` plus BeyondMimic's uniform noise. Returns the
     robot's (qpos [n, 7 + nj], qvel [n, 6 + nj]), float32 on the env device."""
@@ -94,7 +94,7 @@ def reference_state_init(env: "SoccerEnv", frames: torch.Tensor, pos_xy: float, 
     return qpos, qvel
 
 
-def default_pose_init(env: "SoccerEnv", frames: torch.Tensor, pos_xy: float, yaw: float, joint_pos: float):
+def default_pose_init(env: "TaskContext", frames: torch.Tensor, pos_xy: float, yaw: float, joint_pos: float):
     """The default standing pose (robot.default_joint_pos at robot.init_height, at rest) where the reference's
     root stands at ``frames``, facing its heading, plus uniform noise: the start of a method that learns without
     the reference (baselines.md section 5a, "default-pose init, no reference-state init")."""
@@ -111,7 +111,7 @@ def default_pose_init(env: "SoccerEnv", frames: torch.Tensor, pos_xy: float, yaw
 
 # -- samplers: ball and target -------------------------------------------------------------------------------------
 
-def stage_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, spawn_xy: float, speed_xy: float):
+def stage_ball(env: "TaskContext", n: int, frames: torch.Tensor, spawn_xy: float, speed_xy: float):
     """Ball around the nominal ball within +-spawn_xy, rolling at U(0, speed_xy) in a uniform heading
     (Table "Three-stage curriculum")."""
     ball = env.ball_nominal.repeat(n, 1)
@@ -122,7 +122,7 @@ def stage_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, spawn_xy: float, 
     return ball, vel
 
 
-def regime_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, half_width: float, speed, incoming_half_angle_deg: float,
+def regime_ball(env: "TaskContext", n: int, frames: torch.Tensor, half_width: float, speed, incoming_half_angle_deg: float,
                 arrival_jitter_s: float, arrival_s: float | None = None):
     """A launched ball (paper "Setup and metrics"; Stage 3's training ball): aimed at a random point of a
     square of +-``half_width`` around the nominal ball, launched at U(speed) from within +-incoming_half_angle of -x, arriving
@@ -144,7 +144,7 @@ def regime_ball(env: "SoccerEnv", n: int, frames: torch.Tensor, half_width: floa
     return ball, direction * v[:, None]
 
 
-def goal_area_target(env: "SoccerEnv", n: int) -> torch.Tensor:
+def goal_area_target(env: "TaskContext", n: int) -> torch.Tensor:
     """Uniform on the goal plane's target area (scene.target_area: width along y centred on 0, height from 0)."""
     width, height = env.target_area
     return torch.stack([torch.full((n,), env.goal_plane_x, device=env.device), sym(env, (n,), width / 2),
@@ -160,7 +160,7 @@ def restitution_to_dampratio(e: torch.Tensor) -> torch.Tensor:
     return torch.where(e > 0, (-ln / torch.sqrt(math.pi**2 + ln**2)).clamp(max=1.0), 1.0)
 
 
-def nominal(env: "SoccerEnv", field: str, index) -> torch.Tensor:
+def nominal(env: "TaskContext", field: str, index) -> torch.Tensor:
     """The compiled model's ``field[index]`` as float32 on the env device (what a randomization varies around),
     converted once per field and index."""
     cache = env.scene.__dict__.setdefault("_nominal_cache", {})
@@ -170,7 +170,7 @@ def nominal(env: "SoccerEnv", field: str, index) -> torch.Tensor:
     return cache[key]
 
 
-def randomize_robot_contact(env: "SoccerEnv", ids: torch.Tensor, static_friction, dynamic_friction,
+def randomize_robot_contact(env: "TaskContext", ids: torch.Tensor, static_friction, dynamic_friction,
                             restitution) -> None:
     """Robot geoms' friction and bounce. MuJoCo has one sliding coefficient: the dynamic draw, kept <= the
     static one (PhysX's consistent materials); restitution becomes the contact's damping ratio."""
@@ -185,19 +185,19 @@ def randomize_robot_contact(env: "SoccerEnv", ids: torch.Tensor, static_friction
     env.backend.set_model_field("geom_solref", ids, solref, index=geoms)
 
 
-def randomize_torso_com(env: "SoccerEnv", ids: torch.Tensor, offset) -> None:
+def randomize_torso_com(env: "TaskContext", ids: torch.Tensor, offset) -> None:
     """Torso (anchor body) centre of mass moved by U(+-offset) in its body frame."""
     torso = env.scene.body_id(env.layout.anchor_body)
     ipos = nominal(env, "body_ipos", torso)
     env.backend.set_model_field("body_ipos", ids, ipos + sym(env, (ids.numel(), 3), offset), index=torso)
 
 
-def randomize_joint_default_offset(env: "SoccerEnv", ids: torch.Tensor, bound: float) -> None:
+def randomize_joint_default_offset(env: "TaskContext", ids: torch.Tensor, bound: float) -> None:
     """Joint default offsets (an encoder bias the policy must tolerate)."""
     env.encoder_bias[ids] = sym(env, (ids.numel(), env.num_actions), bound)
 
 
-def randomize_actuator_delay(env: "SoccerEnv", ids: torch.Tensor, steps) -> None:
+def randomize_actuator_delay(env: "TaskContext", ids: torch.Tensor, steps) -> None:
     """The command reaches the actuators U{steps} control steps late."""
     env.delay[ids] = env.random.randint(steps[0], steps[1] + 1, (ids.numel(),))
 
@@ -211,7 +211,7 @@ def max_delay_steps(dr_reset: dict) -> int:
 
 # -- interval randomizations -----------------------------------------------------------------------------------------
 
-def push_robot(env: "SoccerEnv", due: torch.Tensor, lin_vel, ang_vel) -> None:
+def push_robot(env: "TaskContext", due: torch.Tensor, lin_vel, ang_vel) -> None:
     """Random base pushes: root velocity += U(ranges) (world linear, body angular) where ``due``."""
     n = env.num_envs
     delta = torch.cat([sym(env, (n, 3), lin_vel, due), sym(env, (n, 3), ang_vel, due)], dim=-1) * due[:, None]

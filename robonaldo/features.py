@@ -6,14 +6,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from robonaldo.chain import (IMPLEMENTED_ABLATIONS, IMPLEMENTED_METHODS, IMPLEMENTED_STAGES, chain_key, describe_chain,
+                             unbuilt_steps)
+
 if TYPE_CHECKING:
     from robonaldo.config import Config
 
-# What the code implements today; a stage, method or ablation is added here when its code lands.
-IMPLEMENTED_STAGES = (1, 2, 3)
-# methods: RoboNaldo and the baselines of Table 1 (baselines.md section 5): pure PPO, AMP, PAiD
-IMPLEMENTED_METHODS = ("robonaldo", "ppo", "amp", "paid")
-IMPLEMENTED_ABLATIONS = ("none", "no_planner", "no_stabilization", "no_adaptive_sampling", "hdmi_reward")
 # term tables with an option name: a run's (stage, method, ablation) must say which one it trained with
 NAMED_TABLES = ("observation", "reward", "events")
 REWARD_WEIGHTS = ("stage", "table")
@@ -30,7 +28,7 @@ class NotImplementedFeature(NotImplementedError):
     pass
 
 
-def missing_features(cfg: "Config") -> list[str]:
+def unbuilt_features(cfg: "Config") -> list[str]:
     """Names of the features ``cfg`` configures that are not implemented, with what would be needed."""
     values = {"stage": cfg.stage.id, "method": cfg.method.name, "ablation": cfg.ablation.name,
               "sim.backend": cfg.sim.backend, "motion.after_last_frame": cfg.motion.after_last_frame}
@@ -41,12 +39,10 @@ def missing_features(cfg: "Config") -> list[str]:
 def experiment_mismatch(cfg: "Config") -> list[str]:
     """What an ``experiment=<row>`` needs that the code lacks, or that the composed config does not carry: the
     config must train or evaluate one step of the row's chain (its stage, method and ablation)."""
-    from robonaldo.experiments import chain_key, describe_chain, missing_features as chain_missing
-
     exp = cfg.experiment
     if exp.row == "none":
         return []
-    out = [f"experiment={exp.row} needs {m}" for m in chain_missing(exp.chain)]
+    out = [f"experiment={exp.row} needs {m}" for m in unbuilt_steps(exp.chain)]
     step = (cfg.stage.id, cfg.method.name, cfg.ablation.name)
     if not out and step not in chain_key(exp.chain):
         out.append(f"experiment={exp.row} is {describe_chain(exp.chain)}, but this config is stage {step[0]} with "
@@ -95,7 +91,7 @@ def combination_problems(cfg: "Config") -> list[str]:
 
 
 def require_implemented(cfg: "Config") -> None:
-    missing = missing_features(cfg)
+    missing = unbuilt_features(cfg)
     if missing:
         built = ", ".join(f"{k} in {sorted(v)}" for k, v in IMPLEMENTED.items())
         raise NotImplementedFeature("configured but not implemented yet: " + "; ".join(missing)

@@ -22,7 +22,7 @@ from robonaldo.physics import may_be_set
 
 if TYPE_CHECKING:
     from robonaldo.config import Config, ObservationCfg
-    from robonaldo.env import SoccerEnv
+    from robonaldo.context import TaskContext
 
 
 class TermTableError(ValueError):
@@ -152,7 +152,7 @@ class RewardManager:
         self.loco_factor = w_loco / st.w_motion if curriculum and planner_active(cfg) and w_loco is not None else None
         self.mode = "the stage's group weights" if curriculum else f"method {cfg.method.name}'s table weights"
 
-    def compute(self, env: "SoccerEnv") -> torch.Tensor:
+    def compute(self, env: "TaskContext") -> torch.Tensor:
         if not self.terms:
             return torch.zeros(env.num_envs, device=env.device)
         values = torch.stack([t.fn(env).float() for t in self.terms])
@@ -204,7 +204,7 @@ class ObservationManager:
     buffer [clean/noisy, N, history, D]; each vector is then one concatenation and one precomputed gather (a
     permutation into the table's layout, one per ring position)."""
 
-    def __init__(self, env: "SoccerEnv", cfg: "ObservationCfg"):
+    def __init__(self, env: "TaskContext", cfg: "ObservationCfg"):
         self.env, self.h = env, cfg.history
         def make(table: str, rows: dict) -> list[ObservationTerm]:
             return [ObservationTerm(k, bind(observations, table, k, t.fn, t.params, leading=1), t.history, t.noise)
@@ -292,7 +292,7 @@ class TerminationManager:
         self.terms = {k: bind(terminations, "termination", k, t.fn, t.params, leading=1) for k, t in table.items()}
         self.fired = {k: torch.zeros(num_envs, dtype=torch.bool, device=device) for k in self.terms}
 
-    def compute(self, env: "SoccerEnv") -> torch.Tensor:
+    def compute(self, env: "TaskContext") -> torch.Tensor:
         out = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
         for k, fn in self.terms.items():
             self.fired[k] = fn(env)
@@ -309,7 +309,7 @@ class EventManager:
     """The reset samplers (conf/events, with an evaluation regime's replacing them), the per-episode
     randomizations and the interval randomizations with their timers (conf/dr)."""
 
-    def __init__(self, env: "SoccerEnv", cfg: "Config", evaluation: bool):
+    def __init__(self, env: "TaskContext", cfg: "Config", evaluation: bool):
         rows: dict[str, Any] = {k: getattr(cfg.events, k) for k in SAMPLER_ARGS}
         if evaluation:
             unknown = sorted(set(cfg.regime.events) - set(SAMPLER_ARGS))
@@ -328,13 +328,13 @@ class EventManager:
             self.intervals.append(tuple(t.params["interval_s"]))
         self.timers = torch.full((len(self.intervals), env.num_envs), float("inf"), device=env.device)
 
-    def randomize(self, env: "SoccerEnv", ids: torch.Tensor) -> None:
+    def randomize(self, env: "TaskContext", ids: torch.Tensor) -> None:
         for fn in self.reset_terms:
             fn(env, ids)
         for i, (lo, hi) in enumerate(self.intervals):
             self.timers[i, ids] = events.uniform(env, (ids.numel(),), lo, hi)
 
-    def interval(self, env: "SoccerEnv") -> None:
+    def interval(self, env: "TaskContext") -> None:
         for i, fn in enumerate(self.interval_terms):
             self.timers[i] -= env.step_dt
             due = self.timers[i] <= 0

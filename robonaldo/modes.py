@@ -24,7 +24,7 @@ from robonaldo.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, y
 from robonaldo.streams import as_stream
 
 if TYPE_CHECKING:
-    from robonaldo.env import SoccerEnv
+    from robonaldo.context import TaskContext
 
 LOCO, KICK, STAB = 0, 1, 2
 MODE_NAMES = ("locomotion", "kick", "stabilization")
@@ -39,7 +39,7 @@ def planner_active(cfg) -> bool:
 
 
 class KickModes:
-    def __init__(self, env: "SoccerEnv", evaluation: bool):
+    def __init__(self, env: "TaskContext", evaluation: bool):
         cfg, p = env.cfg, env.cfg.stage.planner
         removes = set(cfg.ablation.removes)
         n, dev, lib = env.num_envs, env.device, env.motion
@@ -86,14 +86,14 @@ class KickModes:
     def start_frames(self, n: int, device) -> Tensor:
         return torch.full((n,), self.cfg.loco_frame, dtype=torch.long, device=device)
 
-    def reset(self, env: "SoccerEnv", ids: Tensor) -> None:
+    def reset(self, env: "TaskContext", ids: Tensor) -> None:
         self.mode[ids] = LOCO
         self.stab_left[ids] = 0
         self.trigger_step[ids] = -1
         self.controller.reset(env, ids)
 
     # -- the clock ---------------------------------------------------------------------------------------------------
-    def advance(self, env: "SoccerEnv") -> Tensor:
+    def advance(self, env: "TaskContext") -> Tensor:
         """The next frame of every world after a step, with the kick -> stabilization -> locomotion switches."""
         f = env.frame
         nxt = torch.where(self.mode == LOCO, torch.full_like(f, self.cfg.loco_frame),
@@ -129,7 +129,7 @@ class KickModes:
         self._entry_failed_now.zero_()
 
     # -- the high-level command ---------------------------------------------------------------------------------
-    def plan(self, env: "SoccerEnv") -> None:
+    def plan(self, env: "TaskContext") -> None:
         """Query the controller, apply its triggers (snap the clock, place the reference), and set the command the
         policy observes: the controller's, or the held stabilization pose."""
         cmd = self.controller.command(env)

@@ -22,7 +22,7 @@ from robonaldo.rotations import quat_apply, quat_apply_inverse, quat_from_yaw, q
 
 if TYPE_CHECKING:
     from robonaldo.config import ControllerCfg, PlannerCfg
-    from robonaldo.env import SoccerEnv
+    from robonaldo.context import TaskContext
 
 
 # -- the appendix's formulas ----------------------------------------------------------------------------------------
@@ -87,12 +87,12 @@ class Command:
 class HighLevelController(Protocol):
     name: str
 
-    def reset(self, env: "SoccerEnv", ids: Tensor) -> None: ...
+    def reset(self, env: "TaskContext", ids: Tensor) -> None: ...
 
-    def command(self, env: "SoccerEnv") -> Command: ...
+    def command(self, env: "TaskContext") -> Command: ...
 
 
-def _anchor_z(env: "SoccerEnv") -> Tensor:
+def _anchor_z(env: "TaskContext") -> Tensor:
     """The command's height: the reference anchor's (the paper's command is horizontal)."""
     return env.motion.anchor_pos_w(env.frame)[:, 2]
 
@@ -106,10 +106,10 @@ class HeuristicPlanner:
         self.cfg = cfg
         self.p_offset = torch.tensor(cfg.p_offset, dtype=torch.float32, device=device)
 
-    def reset(self, env: "SoccerEnv", ids: Tensor) -> None:
+    def reset(self, env: "TaskContext", ids: Tensor) -> None:
         pass
 
-    def command(self, env: "SoccerEnv") -> Command:
+    def command(self, env: "TaskContext") -> Command:
         c = self.cfg
         anchor_pos, anchor_quat = env.robot.anchor_pos_w, env.robot.anchor_quat_w
         predicted = predicted_ball_position(env.ball_pos[:, :2], env.ball_vel[:, :2], c.horizon_s)
@@ -140,10 +140,10 @@ class ScriptedController:
         self.moves = torch.tensor([[s.forward, s.lateral, s.yaw] for s in cfg.segments],
                                   dtype=torch.float32, device=device)
 
-    def reset(self, env: "SoccerEnv", ids: Tensor) -> None:
+    def reset(self, env: "TaskContext", ids: Tensor) -> None:
         pass
 
-    def command(self, env: "SoccerEnv") -> Command:
+    def command(self, env: "TaskContext") -> Command:
         step = env.episode_length_buf
         seg = torch.searchsorted(self.until, step, right=True).clamp(max=len(self.until) - 1)
         move = self.moves[seg]

@@ -122,7 +122,8 @@ def show_in_viewer(steps: list[dict], cfg: Config, step_dt: float) -> None:
 
 def play(cfg: Config, run_dir: Path) -> dict:
     from robonaldo.env import SoccerEnv
-    from robonaldo.evaluation import checkpoint_config, episode_table, load_policy, resolve_checkpoint, summarize
+    from robonaldo.evaluation import checkpoint_config, load_policy, resolve_checkpoint
+    from robonaldo.metrics import episode_table, summarize
 
     p = cfg.play
     if p.viewer and not has_display():

@@ -22,8 +22,9 @@ import pandas as pd
 
 from robonaldo import jsonio, tex
 from robonaldo.config import AliveRule, ExperimentCfg, ReportCfg
-from robonaldo.evaluation import METRICS, summarize
-from robonaldo.experiments import describe_chain, plain_label, row_of, table_rows
+from robonaldo.metrics import METRICS, summarize
+from robonaldo.chain import describe_chain
+from robonaldo.experiments import plain_label, row_of, table_rows
 
 SECTIONS = {"main_free_kick": "Main comparison: free-kick", "main_moving": "Main comparison: moving-ball shooting",
             "ablation_curriculum": "Ablations: curriculum", "ablation_mechanism": "Ablations: mechanism",

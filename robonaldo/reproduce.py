@@ -21,7 +21,8 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from robonaldo import jsonio, runs
-from robonaldo.experiments import chain_key, describe_chain, missing_features, table_rows
+from robonaldo.chain import chain_key, describe_chain, unbuilt_steps
+from robonaldo.experiments import table_rows
 
 TABLES = {"main": "Table 1, \"Simulation results and ablations\" (conf/experiment/)"}
 LAUNCHERS = {"basic": "basic", "joblib": "joblib", "submitit_local": "submitit_local",
@@ -97,7 +98,7 @@ def make_plan(compose: Callable, groups: set, table: str = "main", rows: Optiona
     if unknown:
         raise ReproduceError(f"rows {unknown} are not rows of {TABLES[table]}; rows: {list(registry)}")
     for r in chosen:
-        missing = missing_features(registry[r].chain)
+        missing = unbuilt_steps(registry[r].chain)
         if missing:
             raise ReproduceError(f"row {r} needs {', '.join(missing)}, which is not implemented")
     train: dict = {}

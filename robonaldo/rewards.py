@@ -16,25 +16,25 @@ from robonaldo.rotations import quat_apply, quat_error_angle
 from robonaldo.soccer_state import ball_direction_cos
 
 if TYPE_CHECKING:
-    from robonaldo.env import SoccerEnv
+    from robonaldo.context import TaskContext
 
 GRAVITY = 9.81
 
 
 # -- motion tracking (BeyondMimic; sigma = sigma_0 / alpha) -------------------------------------------------
 
-def motion_anchor_pos(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def motion_anchor_pos(env: "TaskContext", sigma: float) -> torch.Tensor:
     """exp(-|p_anchor^ref - p_anchor|^2 / sigma^2), world frame."""
     err = (env.ref.anchor_pos_w - env.robot.anchor_pos_w).square().sum(-1)
     return torch.exp(-err / sigma**2)
 
 
-def motion_anchor_ori(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def motion_anchor_ori(env: "TaskContext", sigma: float) -> torch.Tensor:
     err = quat_error_angle(env.ref.anchor_quat_w, env.robot.anchor_quat_w).square()
     return torch.exp(-err / sigma**2)
 
 
-def motion_body_pos(env: "SoccerEnv", sigma: float, bodies: list[str] | None = None) -> torch.Tensor:
+def motion_body_pos(env: "TaskContext", sigma: float, bodies: list[str] | None = None) -> torch.Tensor:
     """Mean over the 14 bodies (or the tracked ``bodies``: PAiD's Stage-II non-ankle and foot terms) of
     |p_i^relref - p_i|^2, with the anchor-relative reference."""
     err = (env.ref.body_pos_rel_w - env.robot.body_pos_w).square().sum(-1)
@@ -43,22 +43,22 @@ def motion_body_pos(env: "SoccerEnv", sigma: float, bodies: list[str] | None = N
     return torch.exp(-err.mean(-1) / sigma**2)
 
 
-def motion_body_ori(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def motion_body_ori(env: "TaskContext", sigma: float) -> torch.Tensor:
     err = quat_error_angle(env.ref.body_quat_rel_w, env.robot.body_quat_w).square().mean(-1)
     return torch.exp(-err / sigma**2)
 
 
-def motion_body_lin_vel(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def motion_body_lin_vel(env: "TaskContext", sigma: float) -> torch.Tensor:
     err = (env.ref.body_lin_vel_w - env.robot.body_lin_vel_w).square().sum(-1).mean(-1)
     return torch.exp(-err / sigma**2)
 
 
-def motion_body_ang_vel(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def motion_body_ang_vel(env: "TaskContext", sigma: float) -> torch.Tensor:
     err = (env.ref.body_ang_vel_w - env.robot.body_ang_vel_w).square().sum(-1).mean(-1)
     return torch.exp(-err / sigma**2)
 
 
-def motion_feet_lin_vel(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def motion_feet_lin_vel(env: "TaskContext", sigma: float) -> torch.Tensor:
     f = env.feet_idx
     err = (env.ref.body_lin_vel_w[:, f] - env.robot.body_lin_vel_w[:, f]).square().sum(-1).mean(-1)
     return torch.exp(-err / sigma**2)
@@ -69,14 +69,14 @@ def proximity_relaxation(d: torch.Tensor, mu: torch.Tensor, d_near: float, d_far
     return mu + (1.0 - mu) * ((d - d_near) / (d_far - d_near)).clamp(0.0, 1.0)
 
 
-def kick_ankle_ball_distance(env: "SoccerEnv") -> torch.Tensor:
+def kick_ankle_ball_distance(env: "TaskContext") -> torch.Tensor:
     """d_ball of Eq. prox_relax: the kick ankle's distance to the ball centre [N]."""
     return (env.kick_foot_pos - env.ball_pos).norm(dim=-1)
 
 
 # -- task (x w_task) ------------------------------------------------------------------------------------------
 
-def error_ball_to_target(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def error_ball_to_target(env: "TaskContext", sigma: float) -> torch.Tensor:
     """exp(-d_hat^2 / sigma^2) with d_hat the post-contact minimum ball-target distance; 1 within the
     stage's shot threshold (sparse + dense goal signal, Sec. "Soccer shooting task reward")."""
     s = env.soccer
@@ -85,7 +85,7 @@ def error_ball_to_target(env: "SoccerEnv", sigma: float) -> torch.Tensor:
     return torch.where(s.contacted, r, torch.zeros_like(r))
 
 
-def predicted_error_ball_to_target(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def predicted_error_ball_to_target(env: "TaskContext", sigma: float) -> torch.Tensor:
     """Densified Shooting Reward (Eq. densified): ballistic extrapolation of the post-contact ball to the
     goal plane. The paper's goal line is its y axis; ours is x. After the ball crosses, the actual
     crossing point is used."""
@@ -100,17 +100,17 @@ def predicted_error_ball_to_target(env: "SoccerEnv", sigma: float) -> torch.Tens
     return torch.where(env.soccer.contacted, r, torch.zeros_like(r))
 
 
-def goal_reward_burst(env: "SoccerEnv") -> torch.Tensor:
+def goal_reward_burst(env: "TaskContext") -> torch.Tensor:
     """1 for ``goal_burst_steps`` steps after a success."""
     return (env.soccer.burst_left > 0).float()
 
 
-def _kick_foot_ball_gap(env: "SoccerEnv") -> torch.Tensor:
+def _kick_foot_ball_gap(env: "TaskContext") -> torch.Tensor:
     """Kick-ankle to ball-surface distance, >= 0."""
     return ((env.kick_foot_pos - env.ball_pos).norm(dim=-1) - env.ball_radius).clamp(min=0.0)
 
 
-def robot_ball_contact(env: "SoccerEnv", sigma_f: float, sigma_g: float, v_min: float, f_thresh: float) -> torch.Tensor:
+def robot_ball_contact(env: "TaskContext", sigma_f: float, sigma_g: float, v_min: float, f_thresh: float) -> torch.Tensor:
     """Instant Interaction Reward (Eq. interact) with the factors of Eq. factors."""
     r_contact = torch.exp(-_kick_foot_ball_gap(env) / sigma_f)
     r_contact = torch.where(env.soccer.contacted, torch.ones_like(r_contact), r_contact)
@@ -121,7 +121,7 @@ def robot_ball_contact(env: "SoccerEnv", sigma_f: float, sigma_g: float, v_min: 
     return (r_contact + r_goal) * (r_vel + r_force) / 4.0
 
 
-def contact_orientation(env: "SoccerEnv", sigma_f: float) -> torch.Tensor:
+def contact_orientation(env: "TaskContext", sigma_f: float) -> torch.Tensor:
     """Cosine of the kick-ankle velocity with the ball->target direction, weighted by foot-ball proximity,
     before contact (the paper gives the quantity, not the form)."""
     u = env.target_pos - env.ball_pos
@@ -132,32 +132,32 @@ def contact_orientation(env: "SoccerEnv", sigma_f: float) -> torch.Tensor:
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 
-def ankle_ball_distance(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def ankle_ball_distance(env: "TaskContext", sigma: float) -> torch.Tensor:
     """1 / (1 + (d / sigma)^2) with d the kick-ankle to ball-surface distance, before contact (official form)."""
     r = 1.0 / (1.0 + (_kick_foot_ball_gap(env) / sigma).square())
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 
-def torso_ball_distance(env: "SoccerEnv", sigma: float, offset: float) -> torch.Tensor:
+def torso_ball_distance(env: "TaskContext", sigma: float, offset: float) -> torch.Tensor:
     """1 / (1 + (max(d_xy - offset, 0) / sigma)^2), torso-ball horizontal distance, before contact (official form)."""
     d = (env.robot.anchor_pos_w[:, :2] - env.ball_pos[:, :2]).norm(dim=-1)
     r = 1.0 / (1.0 + ((d - offset).clamp(min=0.0) / sigma).square())
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 
-def ball_velocity(env: "SoccerEnv") -> torch.Tensor:
+def ball_velocity(env: "TaskContext") -> torch.Tensor:
     """Saturating s / (1 + s) on the post-contact ball speed s (m/s), gated per world."""
     s = env.ball_vel.norm(dim=-1)
     return torch.where(env.soccer.contacted, s / (1.0 + s), torch.zeros_like(s))
 
 
-def alive(env: "SoccerEnv") -> torch.Tensor:
+def alive(env: "TaskContext") -> torch.Tensor:
     return (~env.terminated).float()
 
 
 # -- regularization (x w_reg) ---------------------------------------------------------------------------------
 
-def action_rate(env: "SoccerEnv", joints: list[str] | None = None, max_value: float | None = None) -> torch.Tensor:
+def action_rate(env: "TaskContext", joints: list[str] | None = None, max_value: float | None = None) -> torch.Tensor:
     """|a_t - a_{t-1}|^2 over all joints (or the named ``joints``: PAiD's waist term), clamped at ``max_value``
     (PAiD's, 100)."""
     d = (env.actions - env.prev_actions).square()
@@ -168,28 +168,28 @@ def action_rate(env: "SoccerEnv", joints: list[str] | None = None, max_value: fl
     return r if max_value is None else r.clamp(max=max_value)
 
 
-def action_smoothness(env: "SoccerEnv") -> torch.Tensor:
+def action_smoothness(env: "TaskContext") -> torch.Tensor:
     return (env.actions - 2 * env.prev_actions + env.prev_prev_actions).square().sum(-1)
 
 
-def feet_slip(env: "SoccerEnv") -> torch.Tensor:
+def feet_slip(env: "TaskContext") -> torch.Tensor:
     v = env.robot.body_lin_vel_w[:, env.feet_idx, :2].square().sum(-1)
     return (v * env.feet_contact).sum(-1)
 
 
-def no_fly(env: "SoccerEnv") -> torch.Tensor:
+def no_fly(env: "TaskContext") -> torch.Tensor:
     return (~env.feet_contact.any(-1)).float()
 
 
-def joint_velocity(env: "SoccerEnv") -> torch.Tensor:
+def joint_velocity(env: "TaskContext") -> torch.Tensor:
     return env.joint_vel.square().sum(-1)
 
 
-def joint_torque(env: "SoccerEnv") -> torch.Tensor:
+def joint_torque(env: "TaskContext") -> torch.Tensor:
     return env.joint_torque.square().sum(-1)
 
 
-def joint_limit(env: "SoccerEnv") -> torch.Tensor:
+def joint_limit(env: "TaskContext") -> torch.Tensor:
     """Sum over joints of the distance (rad) beyond the soft limits (BeyondMimic's and the official form)."""
     q = env.joint_pos
     below = (env.soft_limits[:, 0] - q).clamp(min=0.0)
@@ -197,24 +197,24 @@ def joint_limit(env: "SoccerEnv") -> torch.Tensor:
     return (below + above).sum(-1)
 
 
-def undesired_contacts(env: "SoccerEnv") -> torch.Tensor:
+def undesired_contacts(env: "TaskContext") -> torch.Tensor:
     return env.undesired_contact.float()
 
 
-def feet_contact_time(env: "SoccerEnv") -> torch.Tensor:
+def feet_contact_time(env: "TaskContext") -> torch.Tensor:
     """Feet that lift off after a contact shorter than ``feet_min_contact_s`` (official form)."""
     return env.short_contact_liftoff.float().sum(-1)
 
 
 # -- Stage-3 locomotion (x w_loco, locomotion mode only) --------------------------------------------------------
 
-def _command_xy(env: "SoccerEnv") -> torch.Tensor:
+def _command_xy(env: "TaskContext") -> torch.Tensor:
     """The observed command's horizontal displacement from the anchor [N, 2] (these terms are active only with
     the planner interface: ``effective_reward_terms`` drops the loco group without it)."""
     return env.modes.command.pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]
 
 
-def velocity_tracking(env: "SoccerEnv", sigma: float, gain: float, max_dist: float) -> torch.Tensor:
+def velocity_tracking(env: "TaskContext", sigma: float, gain: float, max_dist: float) -> torch.Tensor:
     """exp(-|v_root,xy - v*|^2 / sigma^2), v* = gain min(|dp|, max_dist) dp / |dp| with dp the command's
     displacement (goal-directed velocity), in locomotion mode."""
     dp = _command_xy(env)
@@ -224,7 +224,7 @@ def velocity_tracking(env: "SoccerEnv", sigma: float, gain: float, max_dist: flo
     return torch.where(env.modes.locomoting, torch.exp(-err / sigma**2), torch.zeros_like(err))
 
 
-def feet_air_time(env: "SoccerEnv", threshold: float, min_command: float) -> torch.Tensor:
+def feet_air_time(env: "TaskContext", threshold: float, min_command: float) -> torch.Tensor:
     """Sum over feet of (t_air - threshold) at each foot's first contact (gait quality), in locomotion mode while
     the command asks to move more than ``min_command`` m."""
     r = ((env.last_air_time - threshold) * env.first_contact).sum(-1)
@@ -234,12 +234,12 @@ def feet_air_time(env: "SoccerEnv", threshold: float, min_command: float) -> tor
 
 # -- PAiD's Stage-II terms (Kong et al. 2026, baselines.md section 2.2; re-implemented from the formulas) ------------
 
-def flat_orientation_l2(env: "SoccerEnv") -> torch.Tensor:
+def flat_orientation_l2(env: "TaskContext") -> torch.Tensor:
     """PAiD's pelvis tilt: the squared xy of gravity in the root (pelvis) frame."""
     return projected_gravity(env)[:, :2].square().sum(-1)
 
 
-def feet_separation(env: "SoccerEnv", min_distance: float, sigma: float) -> torch.Tensor:
+def feet_separation(env: "TaskContext", min_distance: float, sigma: float) -> torch.Tensor:
     """PAiD's foot separation: 1 when the feet are >= ``min_distance`` apart (xy), else
     exp(-(d / min_distance - 1)^2 / sigma^2)."""
     p = env.robot.body_pos_w[:, env.feet_idx, :2]
@@ -247,7 +247,7 @@ def feet_separation(env: "SoccerEnv", min_distance: float, sigma: float) -> torc
     return torch.where(d >= min_distance, torch.ones_like(d), torch.exp(-(d / min_distance - 1.0).square() / sigma**2))
 
 
-def target_point_proximity(env: "SoccerEnv", sigma: float) -> torch.Tensor:
+def target_point_proximity(env: "TaskContext", sigma: float) -> torch.Tensor:
     """PAiD's approach term exp(-|p_anchor,xy - p_ball,xy|^2 / sigma^2), frozen at its value of the first contact."""
     s = env.soccer
     anchor = torch.where(s.contacted[:, None], s.anchor_at_contact, env.robot.anchor_pos_w)
@@ -255,22 +255,22 @@ def target_point_proximity(env: "SoccerEnv", sigma: float) -> torch.Tensor:
     return torch.exp(-(anchor[:, :2] - ball[:, :2]).square().sum(-1) / sigma**2)
 
 
-def _first_contact_now(env: "SoccerEnv") -> torch.Tensor:
+def _first_contact_now(env: "TaskContext") -> torch.Tensor:
     return env.soccer.contacted & (env.soccer.contact_step == env.episode_length_buf)
 
 
-def _after_contact(env: "SoccerEnv", steps: int) -> torch.Tensor:
+def _after_contact(env: "TaskContext", steps: int) -> torch.Tensor:
     """The ``steps`` control steps from the first valid contact on."""
     since = env.episode_length_buf - env.soccer.contact_step
     return env.soccer.contacted & (since >= 0) & (since < steps)
 
 
-def target_point_contact(env: "SoccerEnv") -> torch.Tensor:
+def target_point_contact(env: "TaskContext") -> torch.Tensor:
     """PAiD's one-shot contact bonus: 1 on the step of the first valid (kick-foot) contact."""
     return _first_contact_now(env).float()
 
 
-def sideways_kick(env: "SoccerEnv", axis: list[float]) -> torch.Tensor:
+def sideways_kick(env: "TaskContext", axis: list[float]) -> torch.Tensor:
     """PAiD's kick-direction bonus at the first valid contact: the cosine of the kick foot's velocity with the
     foot frame's ``axis`` (+y for a right kick)."""
     q = env.robot.body_quat_w[:, env.kick_idx]
@@ -280,7 +280,7 @@ def sideways_kick(env: "SoccerEnv", axis: list[float]) -> torch.Tensor:
     return torch.where(_first_contact_now(env), cos, torch.zeros_like(cos))
 
 
-def ball_velocity_direction_alignment(env: "SoccerEnv", sigma: float, steps: int) -> torch.Tensor:
+def ball_velocity_direction_alignment(env: "TaskContext", sigma: float, steps: int) -> torch.Tensor:
     """PAiD's direction term exp(-theta^2 / sigma^2) for ``steps`` control steps after the first valid contact,
     theta the angle between the ball's xy velocity and the direction from the ball at contact to the target."""
     cos = ball_direction_cos(env.target_pos, env.soccer.ball_at_contact, env.ball_vel)
@@ -289,7 +289,7 @@ def ball_velocity_direction_alignment(env: "SoccerEnv", sigma: float, steps: int
     return torch.where(_after_contact(env, steps), r, torch.zeros_like(r))
 
 
-def ball_speed_reward(env: "SoccerEnv", sigma: float, steps: int) -> torch.Tensor:
+def ball_speed_reward(env: "TaskContext", sigma: float, steps: int) -> torch.Tensor:
     """PAiD's speed term 1 - exp(-v_xy^2 / sigma^2) for ``steps`` control steps after the first valid contact."""
     r = 1.0 - torch.exp(-env.ball_vel[:, :2].square().sum(-1) / sigma**2)
     return torch.where(_after_contact(env, steps), r, torch.zeros_like(r))
@@ -297,7 +297,7 @@ def ball_speed_reward(env: "SoccerEnv", sigma: float, steps: int) -> torch.Tenso
 
 # -- HDMI's interaction term (Weng et al. 2025, baselines.md section 3; the formula, not its code) --------------------
 
-def eef_contact_exp(env: "SoccerEnv", sigma_p: float, sigma_f: float, f_thresh: float, gain: float, tol: float,
+def eef_contact_exp(env: "TaskContext", sigma_p: float, sigma_f: float, f_thresh: float, gain: float, tol: float,
                     window: int, offset: list[float]) -> torch.Tensor:
     """HDMI's position-force product for the kick foot: in the reference contact window c(t) (the reference frame
     within +-``window`` of the motion's strike frame) gain exp(-e / sigma_p) exp(g / sigma_f), with

@@ -29,7 +29,7 @@ from typing import Optional
 
 from robonaldo import jsonio
 from robonaldo.config import Config
-from robonaldo.experiments import chain_key, describe_chain
+from robonaldo.chain import chain_key, describe_chain
 
 RUN_FILE = "run.json"
 

@@ -4,7 +4,7 @@
 Free-kick trials from 3 m at left, centre and right targets (the ball placed by hand at the strike spot), and
 moving-ball trials (a pass from ``pass_distance_m`` at ``pass_speed_mps``, released when the policy starts, to a
 random target); perception on or off (``deploy.perception.enabled``). A trial is scored with the evaluator's
-metrics (``robonaldo.soccer_state`` and ``evaluation.episode_table``, from the simulator's truth), written as the
+metrics (``robonaldo.soccer_state`` and ``metrics.episode_table``, from the simulator's truth), written as the
 trials CSV that ``robonaldo report --trials`` reads, summarised in the hardware table's layout
 (``report_tables.real_world_rows`` / ``real_world_latex``), and one trial is rendered (``play.video_frames``).
 """
@@ -67,7 +67,7 @@ def run_trial(policy: PolicyFile, cfg: Config, scene, motion, plan: dict, record
     import mujoco
 
     from robonaldo.deploy import DeployLoop, SimRobot
-    from robonaldo.evaluation import episode_table
+    from robonaldo.metrics import episode_table
     from robonaldo.scene import reset_qpos
     from robonaldo.soccer_state import SoccerState
 

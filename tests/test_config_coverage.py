@@ -194,12 +194,12 @@ def test_every_experiment_row_builds_its_last_stage_or_is_refused_by_name(row):
     """An implemented row's last chain step builds and every key is read; any other row is refused, naming
     the stage, method or ablation it needs (never trained as RoboNaldo under its name)."""
     from robonaldo.compose import compose_config
-    from robonaldo.experiments import missing_features
+    from robonaldo.chain import unbuilt_steps
 
     cfg = compose_config([f"experiment={row}"])
     last = cfg.experiment.chain[-1]
     seen: set = interpolated()
-    missing = missing_features(cfg.experiment.chain)
+    missing = unbuilt_steps(cfg.experiment.chain)
     if missing:
         with pytest.raises(NotImplementedFeature) as e:
             build_and_step(cfg, seen)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from robonaldo.evaluation import episode_table, summarize
+from robonaldo.metrics import episode_table, summarize
 from robonaldo.soccer_state import SoccerState
 
 

@@ -28,3 +28,38 @@ def test_library_modules_neither_compose_nor_import_the_cli():
         if bad:
             offenders[str(path.relative_to(PACKAGE))] = sorted(bad)
     assert not offenders, offenders
+
+
+def _graph():
+    import importlib.util
+    import sys
+
+    path = PACKAGE.parent / "benchmarks" / "import_graph.py"
+    spec = importlib.util.spec_from_file_location("import_graph", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["import_graph"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_no_import_circle_not_even_under_type_checking():
+    g = _graph()
+    summary = g.summary()
+    assert summary["circles"] == [] and summary["upward_arrows"] == [], summary
+    assert summary["modules"] > 40   # the counter sees the package
+
+
+def test_the_report_reads_results_without_torch_or_the_evaluator():
+    import subprocess
+    import sys
+
+    code = ("import sys, robonaldo.report; bad = [m for m in ('torch', 'robonaldo.evaluation', 'robonaldo.env') "
+            "if m in sys.modules]; print(bad); sys.exit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_the_term_modules_know_the_task_by_its_protocol_not_the_environment():
+    for name in ("observations", "rewards", "terminations", "events", "managers", "modes", "planner"):
+        mods = imported_modules(next(PACKAGE.rglob(f"{name}.py")))
+        assert not {m for m in mods if m.endswith(".env") or m.endswith(".env.SoccerEnv")}, (name, mods)

@@ -12,7 +12,7 @@ from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
 from robonaldo.motion.importer import (import_csv, import_motion, import_npz, mujoco_from, slerp,
                                        yaw_of)
 from robonaldo.motion.kinematics import motion_from_trajectory
-from robonaldo.motion.paths import resolve_motion_path
+from robonaldo.motion.paths import read_motion, resolve_motion_path
 from robonaldo.scene.g1 import body_names, joint_names
 from tests.conftest import MJ_FROM_IL, MJB_FROM_ILB, REFERENCE, require
 
@@ -132,7 +132,7 @@ def test_a_file_without_ball_nominal_gets_it_on_load(official, tmp_path):
     with np.load(path) as z:
         old = {k: z[k] for k in z.files if k not in ("ball_nominal", "ball_radius")}
     np.savez(tmp_path / "old.npz", **old)
-    m = Motion.load(tmp_path / "old.npz")
+    m = read_motion(tmp_path / "old.npz")
     assert m.ball_nominal_derived and m.ball_radius == 0.115  # the scene schema's ball
     np.testing.assert_allclose(m.ball_nominal, official.motion.ball_nominal, atol=1e-5)  # float32 poses
 

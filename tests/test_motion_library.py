@@ -17,10 +17,10 @@ def motion_cfg(name: str, **kw) -> MotionCfg:
     return dataclasses.replace(packaged_group("motion", "synth_kick", MotionCfg), name=name, **kw)
 from robonaldo.rotations import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
                             quat_from_axis_angle, quat_from_euler_xyz, quat_mul, rot6d, yaw_from_quat, yaw_quat)
-from robonaldo.motion.format import Motion, MotionFormatError
+from robonaldo.motion.format import MotionFormatError
 from robonaldo.motion.kinematics import motion_from_trajectory
 from robonaldo.motion.library import MotionLibrary
-from robonaldo.motion.paths import cache_dir, load_motion, resolve_motion_path
+from robonaldo.motion.paths import cache_dir, load_motion, read_motion, resolve_motion_path
 from robonaldo.scene.g1 import joint_names
 
 T = 500  # 11 bins
@@ -86,7 +86,7 @@ def test_ball_nominal_and_strike_frame(motion, tmp_path):
     assert lib.ball_radius == 0.115 and lib.strike_frame == 321 and lib.ball_nominal[2].item() == pytest.approx(0.115)
     assert kick_foot_ball_distance(placed, placed.ball_nominal)[321] == pytest.approx(0.115, abs=1e-9)
     # a file without the field whose kick foot has no sole to touch a ball with: loads, without a ball
-    odd = Motion.load(dataclasses.replace(motion, kick_foot="torso_link").save(tmp_path / "odd.npz"))
+    odd = read_motion(dataclasses.replace(motion, kick_foot="torso_link").save(tmp_path / "odd.npz"))
     assert odd.ball_nominal is None and not odd.ball_nominal_derived
     with pytest.raises(MotionFormatError, match="has no ball_nominal"):
         library(odd).ball_radius

@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from robonaldo.experiments import chain_key, is_implemented, table_rows
+from robonaldo.chain import chain_key
+from robonaldo.experiments import is_implemented, table_rows
 from robonaldo.report import ReportError, aggregate, find_results, make_report, place, table1
 from robonaldo.report_tables import real_world_latex, real_world_rows, related_work_latex
 
@@ -221,7 +222,7 @@ def test_related_work_table_has_grouped_header_daggers_and_bold_ours():
 
 def test_json_files_never_hold_nan(tmp_path):
     from robonaldo import jsonio
-    from robonaldo.evaluation import summarize
+    from robonaldo.metrics import summarize
 
     summary = summarize(episodes(np.random.default_rng(6), 8))  # no ball direction: direction_cos is NaN
     assert math.isnan(summary["direction_cos"])
@@ -231,7 +232,7 @@ def test_json_files_never_hold_nan(tmp_path):
 
 
 def test_table1_caption_labels_and_bold_only_for_a_best_method():
-    from robonaldo.evaluation import METRICS
+    from robonaldo.metrics import METRICS
 
     cols = pd.MultiIndex.from_tuples([(s, m) for s in ("mean", "std") for m in METRICS] + [("n", "")])
     # two free-kick methods: equal on every metric except shot error (stage 2 lower = better)

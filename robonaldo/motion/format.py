@@ -114,17 +114,7 @@ class Motion:
             raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: {e}); a torn or altered "
                                     "file: import, fetch or synthesize it again") from None
         validate_arrays(arrays, str(path))
-        motion = cls(**arrays, **meta).validate(str(path))
-        if not stored:  # a file from before the field: derive it for the scene schema's ball
-            from robonaldo.config import default_scene
-            from robonaldo.motion.checks import set_ball_nominal
-
-            try:
-                set_ball_nominal(motion, default_scene().ball_radius)
-                motion.ball_nominal_derived = True
-            except ValueError:  # a kick foot without sole capsules: no ball (MotionLibrary.ball_nominal says so)
-                motion.ball_nominal, motion.ball_radius = None, None
-        return motion
+        return cls(**arrays, **meta).validate(str(path))   # without ball_nominal: paths.read_motion derives it
 
 
 def _read_npz(path: Path) -> tuple[dict, dict, bool]:

@@ -18,6 +18,7 @@ import numpy as np
 
 from robonaldo.motion import checks
 from robonaldo.motion.format import Motion
+from robonaldo.motion.paths import read_motion
 from robonaldo.render import Renderer, RenderUnavailable
 
 FILM_FRAMES = 8
@@ -181,7 +182,7 @@ def inspect_file(path: Path, out: Optional[Path] = None, ball=None, render: bool
     the PNG). ``ball``: the ball centre in the motion's world frame (default: the motion's ``ball_nominal``,
     the ball resting on the floor that the kick foot touches at the strike frame). ``robot_cfg`` (soft joint
     limit factor, feet), ``scene_cfg``, ``sim_cfg``: the scene (the CLI passes conf's)."""
-    motion = Motion.load(path)
+    motion = read_motion(path)
     if motion.ball_nominal_derived:
         print(f"{path} has no ball_nominal (written before the field): derived on load for a "
               f"{motion.ball_radius:g} m ball; re-import or re-synthesize the motion to store it")

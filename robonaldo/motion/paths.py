@@ -46,5 +46,21 @@ def resolve_motion_path(motion_cfg: MotionCfg) -> Path:
                             f"(motion.file is unset); {how}, or set motion.file=PATH")
 
 
+def read_motion(path: str | Path) -> Motion:
+    """``Motion.load``, and for a file from before the ``ball_nominal`` field, the nominal ball derived for the scene
+    schema's ball radius (``checks.set_ball_nominal``; none for a kick foot without sole capsules)."""
+    from robonaldo.config import default_scene
+    from robonaldo.motion.checks import set_ball_nominal
+
+    motion = Motion.load(path)
+    if motion.ball_nominal is None:
+        try:
+            set_ball_nominal(motion, default_scene().ball_radius)
+            motion.ball_nominal_derived = True
+        except ValueError:  # a kick foot without sole capsules: no ball (MotionLibrary.ball_nominal says so)
+            motion.ball_nominal, motion.ball_radius = None, None
+    return motion
+
+
 def load_motion(motion_cfg: MotionCfg) -> Motion:
-    return Motion.load(resolve_motion_path(motion_cfg))
+    return read_motion(resolve_motion_path(motion_cfg))
