@@ -221,7 +221,7 @@ class AmpCfg:
     transitions (Phi(s), Phi(s')) of the reference vs the policy, gradient penalty on reference samples, style
     reward max(0, 1 - 0.25 (D - 1)^2), r = task_weight r_task + style_weight r_S."""
 
-    features: List[str] = MISSING      # Phi(s): functions of robonaldo.amp, concatenated in this order
+    features: List[str] = MISSING      # Phi(s): functions of robonaldo.phi, concatenated in this order
     key_bodies: List[str] = MISSING    # tracked bodies whose positions (heading frame) Phi carries
     task_weight: float = MISSING       # w_G
     style_weight: float = MISSING      # w_S

@@ -126,9 +126,9 @@ class SoccerEnv:
         self._read_state()
         self._reset(self.all_ids)
         self._plan()
-        self.amp = cfg.method.amp   # AMP's Phi (robonaldo.amp): the "amp" observation group and extras["amp_next"]
+        self.amp = cfg.method.amp   # AMP's Phi (robonaldo.phi): the "amp" observation group and extras["amp_next"]
         if self.amp is not None:
-            from robonaldo.amp import check_features
+            from robonaldo.phi import check_features
 
             check_features(self.amp.features)
             self.amp_key = lay.tracked_indices(self.amp.key_bodies)
@@ -368,7 +368,7 @@ class SoccerEnv:
     def amp_features(self, ids: torch.Tensor | None = None) -> torch.Tensor:
         """AMP's Phi of the robot's current state [N, D] (``method.amp.features``); of the worlds ``ids`` only when
         given."""
-        from robonaldo.amp import KinematicState, features
+        from robonaldo.phi import KinematicState, features
 
         r = self.robot
         xs = (self.joint_pos, self.joint_vel, r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w)
@@ -378,7 +378,7 @@ class SoccerEnv:
     def amp_reference(self) -> torch.Tensor:
         """AMP's Phi of every reference frame in order [F, D]: the reference kick's transitions are consecutive
         frames at the control step."""
-        from robonaldo.amp import KinematicState, features
+        from robonaldo.phi import KinematicState, features
 
         lib = self.motion
         f = torch.arange(lib.num_frames, device=self.device)

@@ -9,7 +9,7 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from robonaldo import amp
+from robonaldo import amp, phi
 from robonaldo.cli import app
 from robonaldo.compose import compose_config
 from robonaldo.features import InvalidCombination, combination_problems
@@ -84,8 +84,8 @@ def test_amp_features_of_the_reference_and_of_the_robot_agree_in_layout():
         assert extras["amp_next"].shape == (2, 80)
     finally:
         env.close()
-    with pytest.raises(amp.AmpFeatureError, match="valid"):
-        amp.check_features(["joint_pos", "joint_angles"])
+    with pytest.raises(phi.AmpFeatureError, match="valid"):
+        phi.check_features(["joint_pos", "joint_angles"])
 
 
 def test_amp_observation_after_resets_is_phi_of_the_new_state():
