@@ -33,9 +33,9 @@ def main() -> None:
     ap.add_argument("overrides", nargs="*", help="Hydra overrides of the environment's config")
     args = ap.parse_args()
 
-    from robonaldo.compose import compose_config
-    from robonaldo.env import SoccerEnv, _finite_float32
-    from robonaldo.physics.cpu import CpuRolloutBackend
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.task.env import SoccerEnv, _finite_float32
+    from robonaldo.sim.physics.cpu import CpuRolloutBackend
 
     env = SoccerEnv(compose_config(args.overrides), num_envs=args.num_envs)
     b, ctrl = env.backend, env.ctrl.clone()

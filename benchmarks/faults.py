@@ -37,10 +37,10 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from robonaldo import jsonio
+from robonaldo.core import jsonio
 
 ROOT = Path(__file__).resolve().parents[1]
-CLI = [sys.executable, "-m", "robonaldo.cli"]
+CLI = [sys.executable, "-m", "robonaldo.cli.commands"]
 DRIVE = [sys.executable, str(Path(__file__).resolve()), "drive"]
 # tiny runs: the paper's network and PPO settings on 16 worlds, 8 steps per iteration, a checkpoint each one; one
 # thread each (two threads slow every small op by milliseconds as soon as another process shares a core)
@@ -105,14 +105,14 @@ def run(cmd: list[str], cwd: Path, kill_at: float | None = None, sig: int = sign
 
 
 def good_runs(root: Path):
-    from robonaldo import runs
+    from robonaldo.lineage import runs
 
     return runs.find_runs(root)
 
 
 def saved_iterations(root: Path) -> int:
     """Iterations kept: the newest good checkpoint of any run under ``root``, plus one."""
-    from robonaldo import runs
+    from robonaldo.lineage import runs
 
     found = [c for r in runs.find_runs(root) for c in r.checkpoints]
     return max((runs.checkpoint_iteration(c) + 1 for c in found), default=0)
@@ -281,7 +281,7 @@ class Bench:
         return p.rc == 0 and same, f"resume exit {p.rc}, episodes identical to an undisturbed eval: {same}"
 
     def sigkill_eval(self) -> Trial:
-        from robonaldo import jsonio
+        from robonaldo.core import jsonio
 
         d, t0 = self.trial_dir("sigkill eval"), time.time()
         at = self.moment(self.eval_ref)
@@ -401,7 +401,7 @@ def drive(argv: list[str]) -> None:
     else:
         import torch
 
-        from robonaldo.physics.cpu import CpuRolloutBackend
+        from robonaldo.sim.physics.cpu import CpuRolloutBackend
 
         real_step, steps = CpuRolloutBackend.step, []
 
@@ -416,7 +416,7 @@ def drive(argv: list[str]) -> None:
                 self.sensordata[a.world] = float("nan")
 
         CpuRolloutBackend.step = step
-    from robonaldo.cli import app
+    from robonaldo.cli.commands import app
 
     app(command, prog_name="robonaldo")
 
@@ -453,7 +453,7 @@ def table(trials: list[Trial]) -> str:
 
 
 def write_docs(trials: list[Trial], out: Path, args: argparse.Namespace, seconds: float) -> None:
-    from robonaldo import jsonio
+    from robonaldo.core import jsonio
 
     kills = [t for t in trials if t.kind.startswith("sigkill")]
     worst = {u: max((t.lost for t in trials if t.unit == u), default=0) for u in ("iterations", "batches")}

@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from robonaldo import jsonio
+from robonaldo.core import jsonio
 
 
 def main() -> None:
@@ -34,7 +34,7 @@ def main() -> None:
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     run_dir = args.runs_root / f"learning_curve-{time.strftime('%Y-%m-%d_%H-%M-%S')}"
-    cmd = [sys.executable, "-m", "robonaldo.cli", "train", "stage=1", f"env.num_envs={args.num_envs}",
+    cmd = [sys.executable, "-m", "robonaldo.cli.commands", "train", "stage=1", f"env.num_envs={args.num_envs}",
            "train.max_iterations=1000000", "train.save_interval=50", "logger=tensorboard",
            f"train.runs_root={args.runs_root}", f"hydra.run.dir={run_dir}", *args.overrides]
     log = open(args.out / "train_stdout.log", "w")
@@ -58,7 +58,7 @@ def evaluate(run_dir: Path, out: Path, episodes: int, num_envs: int, overrides: 
     """``robonaldo eval`` of the run's newest checkpoint in the free-kick regime; its summary.json."""
     ckpt = max(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
     eval_dir = out / "eval"
-    cmd = [sys.executable, "-m", "robonaldo.cli", "eval", f"checkpoint={ckpt}", "regime=free_kick",
+    cmd = [sys.executable, "-m", "robonaldo.cli.commands", "eval", f"checkpoint={ckpt}", "regime=free_kick",
            f"eval.episodes={episodes}", f"env.num_envs={min(num_envs, episodes)}", f"hydra.run.dir={eval_dir}",
            *[o for o in overrides if o.startswith(("sim.", "method.ppo."))]]
     r = subprocess.run(cmd, capture_output=True, text=True)

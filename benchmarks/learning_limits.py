@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robonaldo import jsonio
+from robonaldo.core import jsonio
 
 WINDOW = 50   # iterations averaged at the start and at the end of a run
 
@@ -78,7 +78,7 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
     from robonaldo.motion.paths import load_motion
 
     cfg = compose_config([])

@@ -21,10 +21,10 @@ import torch
 
 def kinematic_check(speed: float = 2.0, start_y: float = -2.5, motion: str = "synth_kick", steps: int = 200,
                     frames_out: list | None = None, overrides: tuple = ()) -> dict:
-    from robonaldo.compose import compose_config
-    from robonaldo.env import SoccerEnv
-    from robonaldo.modes import KICK, MODE_NAMES, STAB
-    from robonaldo.rotations import quat_apply, quat_apply_inverse, quat_conj, quat_mul, yaw_quat
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.task.env import SoccerEnv
+    from robonaldo.task.modes import KICK, MODE_NAMES, STAB
+    from robonaldo.core.rotations import quat_apply, quat_apply_inverse, quat_conj, quat_mul, yaw_quat
 
     cfg = compose_config(["stage=3", "dr=none", "regime=free_kick", f"motion={motion}", "env.num_envs=1",
                           *overrides])
@@ -109,8 +109,8 @@ def filmstrip(frames: list, out_path, count: int = 8) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from robonaldo.config import default_robot, default_scene
-    from robonaldo.compose import compose_config
+    from robonaldo.core.config import default_robot, default_scene
+    from robonaldo.cli.compose import compose_config
     from robonaldo.motion.inspect import render_states
 
     steps = [f["step"] for f in frames]

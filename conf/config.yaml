@@ -95,7 +95,7 @@ hydra:
       OpenGL: {level: WARNING}  # PyOpenGL announces at INFO that OpenGL_accelerate is missing
   callbacks:  # an output folder that cannot be written stops the command with one line, before Hydra fails on it
     output_check:
-      _target_: robonaldo.hydra_jobs.OutputCheck
+      _target_: robonaldo.cli.hydra_jobs.OutputCheck
   run:
     dir: outputs/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}  # microseconds: two runs in one second never share a dir
   sweep:  # beside single runs, so a sweep's jobs are runs like any other (outputs/train/<date>/<time>/<job>)

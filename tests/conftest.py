@@ -20,14 +20,14 @@ MJB_FROM_ILB = [0, 1, 4, 7, 10, 14, 18, 2, 5, 8, 11, 15, 19, 3, 6, 9, 12, 16, 20
 
 @pytest.fixture(scope="session")
 def cfg():
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     return compose_config([])
 
 
 @pytest.fixture(scope="session")
 def scene(cfg):
-    from robonaldo.scene import build_scene
+    from robonaldo.sim.scene import build_scene
 
     return build_scene(cfg.robot, cfg.scene, cfg.sim)
 
@@ -46,7 +46,7 @@ def motion_cache():
     if source.is_file():
         from typer.testing import CliRunner
 
-        from robonaldo.cli import app
+        from robonaldo.cli.commands import app
 
         r = CliRunner().invoke(app, ["motion", "import", str(source), "--order", "isaaclab"])
         assert r.exit_code == 0, r.output

@@ -9,10 +9,11 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from robonaldo import amp, phi
-from robonaldo.cli import app
-from robonaldo.compose import compose_config
-from robonaldo.features import InvalidCombination, combination_problems
+from robonaldo.learn import amp
+from robonaldo.task import phi
+from robonaldo.cli.commands import app
+from robonaldo.cli.compose import compose_config
+from robonaldo.task.implemented import InvalidCombination, combination_problems
 
 runner = CliRunner()
 TINY = ["env.num_envs=2", "method.ppo.num_steps_per_env=4", "train.max_iterations=1", "logger=tensorboard",
@@ -74,7 +75,7 @@ def test_replay_buffer_keeps_the_newest_transitions():
 
 
 def test_amp_features_of_the_reference_and_of_the_robot_agree_in_layout():
-    from robonaldo.env import SoccerEnv
+    from robonaldo.task.env import SoccerEnv
 
     env = SoccerEnv(compose_config(["method=amp", "stage=2", "env.num_envs=2"]))
     try:
@@ -91,7 +92,7 @@ def test_amp_features_of_the_reference_and_of_the_robot_agree_in_layout():
 def test_amp_observation_after_resets_is_phi_of_the_new_state():
     """After a step, the "amp" observation reuses the step's Phi(s') and recomputes only the reset worlds: it equals
     Phi computed from scratch for every world, and differs from Phi(s') exactly where a world was reset."""
-    from robonaldo.env import SoccerEnv
+    from robonaldo.task.env import SoccerEnv
 
     env = SoccerEnv(compose_config(["method=amp", "stage=2", "env.num_envs=6"]))
     try:
@@ -110,9 +111,9 @@ def test_amp_observation_after_resets_is_phi_of_the_new_state():
 # -- PPO: no reference input ----------------------------------------------------------------------------------------
 
 def test_ppo_observes_no_reference_and_has_no_tracking_reward():
-    from robonaldo.env import SoccerEnv
-    from robonaldo.observations import REFERENCE_TERMS
-    from robonaldo.runs import checkpoint_signature
+    from robonaldo.task.env import SoccerEnv
+    from robonaldo.task.observations import REFERENCE_TERMS
+    from robonaldo.lineage.runs import checkpoint_signature
 
     cfg = compose_config(["method=ppo", "stage=2", "env.num_envs=2"])
     env = SoccerEnv(cfg)
@@ -137,14 +138,14 @@ def test_a_table_the_method_or_ablation_does_not_select_is_refused():
     assert any("reward=hdmi does not go with method=robonaldo and ablation=none" in p
                for p in combination_problems(compose_config(["stage=2", "reward=hdmi"])))
     assert combination_problems(compose_config(["stage=2", "ablation=hdmi_reward"])) == []
-    from robonaldo.env import SoccerEnv
+    from robonaldo.task.env import SoccerEnv
 
     with pytest.raises(InvalidCombination, match="events=default_pose does not go with method=robonaldo"):
         SoccerEnv(compose_config(["events=default_pose"]), num_envs=1)
 
 
 def test_hdmi_row_replaces_only_the_interaction_term():
-    from robonaldo.managers import effective_reward_terms
+    from robonaldo.task.managers import effective_reward_terms
 
     base = {t.name: t.weight for t in effective_reward_terms(compose_config(["stage=2"]), 0.02)}
     hdmi = {t.name: t.weight for t in effective_reward_terms(compose_config(["stage=2", "ablation=hdmi_reward"]), 0.02)}
@@ -155,7 +156,7 @@ def test_hdmi_row_replaces_only_the_interaction_term():
 
 
 def test_paid_weights_are_its_table_and_its_stage_ii_terms_start_in_stage_2():
-    from robonaldo.managers import effective_reward_terms
+    from robonaldo.task.managers import effective_reward_terms
 
     s1 = {t.name: t.weight for t in effective_reward_terms(compose_config(["method=paid", "stage=1"]), 1.0)}
     s2 = {t.name: t.weight for t in effective_reward_terms(compose_config(["method=paid", "stage=2"]), 1.0)}
@@ -179,7 +180,7 @@ def _train(tmp_path, monkeypatch, *args):
 
 
 def test_amp_checkpoint_carries_the_discriminator_and_resumes(tmp_path, monkeypatch):
-    from robonaldo.runs import load_checkpoint
+    from robonaldo.lineage.runs import load_checkpoint
 
     args = ("method=amp", "stage=2", "stage.init_from_stage=null", "method.amp.hidden_dims=[16]",
             "method.amp.replay_size=64")
@@ -198,7 +199,7 @@ def test_amp_checkpoint_carries_the_discriminator_and_resumes(tmp_path, monkeypa
 
 def test_paid_trains_its_recurrent_policy_and_evaluates(tmp_path, monkeypatch):
     rec, ckpt = _train(tmp_path, monkeypatch, "method=paid", "stage=1", "method.ppo.rnn.hidden_dim=8")
-    from robonaldo.runs import load_checkpoint
+    from robonaldo.lineage.runs import load_checkpoint
 
     actor = load_checkpoint(ckpt)["actor_state_dict"]
     assert any(k.startswith("rnn.rnn.weight_hh_l1") for k in actor)   # two LSTM layers

@@ -8,8 +8,9 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from robonaldo import jsonio, runs
-from robonaldo.cli import app
+from robonaldo.core import jsonio
+from robonaldo.lineage import runs
+from robonaldo.cli.commands import app
 
 runner = CliRunner()
 TINY = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.save_interval=1", "logger=tensorboard",

@@ -6,7 +6,7 @@ import mujoco
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
+from robonaldo.cli.commands import app
 
 runner = CliRunner()
 
@@ -127,12 +127,12 @@ def test_training_on_an_unfetched_motion_says_how_to_get_it(tmp_path, monkeypatc
 
 
 def test_ctrl_c_before_a_command_handles_it_is_one_line_and_status_130(monkeypatch, capsys):
-    import robonaldo.cli
-    from robonaldo.entry import main
+    import robonaldo.cli.commands
+    from robonaldo.cli.entry import main
 
     def interrupted():
         raise KeyboardInterrupt
-    monkeypatch.setattr(robonaldo.cli, "main", interrupted)
+    monkeypatch.setattr(robonaldo.cli.commands, "main", interrupted)
     with pytest.raises(SystemExit) as e:
         main()
     assert e.value.code == 130 and capsys.readouterr().err == "interrupted (Ctrl-C)\n"

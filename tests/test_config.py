@@ -5,8 +5,8 @@ from hydra import compose, initialize_config_module
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf.errors import ConfigKeyError, ValidationError
 
-from robonaldo.compose import config_groups, quote_numeric_group_choices
-from robonaldo.config import Config, UnknownConfigKeyError, to_object
+from robonaldo.cli.compose import config_groups, quote_numeric_group_choices
+from robonaldo.core.config import Config, UnknownConfigKeyError, to_object
 from tests.conftest import PAPER, require
 
 

@@ -12,7 +12,7 @@ from importlib import resources
 import pytest
 import torch
 
-from robonaldo.features import NotImplementedFeature
+from robonaldo.task.implemented import NotImplementedFeature
 
 # key prefixes that the environment does not read, and who does
 READ_ELSEWHERE = {
@@ -33,8 +33,8 @@ READ_ELSEWHERE = {
     "regime.name": "the evaluation summary's label (robonaldo eval)",
     "robot.name": "the checkpoint signature (robonaldo train)",
     "play.": "robonaldo play (video, viewer, camera)",
-    "deploy.": "robonaldo export / sim2sim (robonaldo.export, robonaldo.deploy, robonaldo.sim2sim)",
-    "controller.": "the Stage-3 high-level controller (robonaldo.planner), read with the planner interface on",
+    "deploy.": "robonaldo export / sim2sim (robonaldo.deploy.export, robonaldo.deploy.loop, robonaldo.deploy.sim2sim)",
+    "controller.": "the Stage-3 high-level controller (robonaldo.task.planner), read with the planner interface on",
 }
 NOT_BUILT: dict[str, list[str]] = {}   # stage options that are refused by name (none since Stage 3 landed)
 
@@ -126,8 +126,8 @@ def unread_keys(cfg, seen: set) -> list[str]:
 
 
 def build_and_step(cfg, seen: set) -> None:
-    from robonaldo.env import SoccerEnv
-    from robonaldo.train import train_cfg_dict
+    from robonaldo.task.env import SoccerEnv
+    from robonaldo.learn.train import train_cfg_dict
 
     cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, num_envs=2))
     for evaluation in (False, True):
@@ -141,7 +141,7 @@ def build_and_step(cfg, seen: set) -> None:
 
 def owner_of(group: str, option: str) -> list[str]:
     """A term table that a method or an ablation selects (``groups``) is built with it (the tables must agree)."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     for owner in ("method", "ablation"):
         for g, o in group_options():
@@ -152,14 +152,14 @@ def owner_of(group: str, option: str) -> list[str]:
 
 @pytest.mark.parametrize("group,option", group_options())
 def test_every_group_option_builds_and_every_key_is_read(group, option):
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     # a controller drives Stage 3's interface: build it there; a baseline's table with its method or ablation
     extra = (["stage=3"] if group == "controller" else []) + owner_of(group, option)
     cfg = compose_config([f"{group}={option}"] + extra)
     if cfg.stage.id not in cfg.ablation.stages:   # an ablation of another stage: refused by name, then built there
-        from robonaldo.env import SoccerEnv
-        from robonaldo.features import InvalidCombination
+        from robonaldo.task.env import SoccerEnv
+        from robonaldo.task.implemented import InvalidCombination
 
         with pytest.raises(InvalidCombination, match=f"ablation={cfg.ablation.name} applies to stage"):
             SoccerEnv(cfg, num_envs=1)
@@ -168,7 +168,7 @@ def test_every_group_option_builds_and_every_key_is_read(group, option):
         pytest.skip(f"motion={option} needs `robonaldo motion fetch` (not in this cache)")
     seen: set = interpolated()
     if group == "sim" and option == "warp" and importlib.util.find_spec("mujoco_warp") is None:
-        from robonaldo.physics import BackendUnavailable   # without the gpu extra: refused with what to install
+        from robonaldo.sim.physics import BackendUnavailable   # without the gpu extra: refused with what to install
 
         with pytest.raises(BackendUnavailable, match=r"pip install -e '.\[gpu\]'"):
             build_and_step(cfg, seen)
@@ -193,8 +193,8 @@ def experiment_rows() -> list[str]:
 def test_every_experiment_row_builds_its_last_stage_or_is_refused_by_name(row):
     """An implemented row's last chain step builds and every key is read; any other row is refused, naming
     the stage, method or ablation it needs (never trained as RoboNaldo under its name)."""
-    from robonaldo.compose import compose_config
-    from robonaldo.chain import unbuilt_steps
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.core.chain import unbuilt_steps
 
     cfg = compose_config([f"experiment={row}"])
     last = cfg.experiment.chain[-1]
@@ -213,8 +213,8 @@ def test_every_experiment_row_builds_its_last_stage_or_is_refused_by_name(row):
 
 
 def test_an_experiment_the_config_does_not_carry_is_refused(cfg):
-    from robonaldo.compose import compose_config
-    from robonaldo.env import SoccerEnv
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.task.env import SoccerEnv
 
     with pytest.raises(NotImplementedFeature, match="experiment=stage0_to_2 is S2, but this config is stage 1"):
         SoccerEnv(compose_config(["experiment=stage0_to_2", "stage=1"]), num_envs=1)
@@ -224,7 +224,7 @@ def test_an_experiment_the_config_does_not_carry_is_refused(cfg):
 
 
 def test_a_configured_but_unbuilt_feature_is_refused_by_name(cfg):
-    from robonaldo.env import SoccerEnv
+    from robonaldo.task.env import SoccerEnv
 
     off = dataclasses.replace(cfg, stage=dataclasses.replace(cfg.stage, id=4))
     with pytest.raises(NotImplementedFeature, match=r"stage=4 \(implemented: \[1, 2, 3\]\)"):
@@ -233,7 +233,7 @@ def test_a_configured_but_unbuilt_feature_is_refused_by_name(cfg):
     with pytest.raises(NotImplementedFeature, match=r"method=dagger \(implemented: \['amp', 'paid', 'ppo', 'robonaldo'\]\)"):
         SoccerEnv(off, num_envs=1)
     # a method without the reference whose table still shows it is refused, never run with the reference in view
-    from robonaldo.features import InvalidCombination
+    from robonaldo.task.implemented import InvalidCombination
 
     no_ref = dataclasses.replace(cfg, method=dataclasses.replace(cfg.method, use_reference=False))
     with pytest.raises(InvalidCombination, match="use_reference=false.*shows .*ref_joint_pos"):

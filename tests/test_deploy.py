@@ -11,8 +11,8 @@ import torch
 from typer.testing import CliRunner
 
 from conftest import MJ_FROM_IL
-from robonaldo.cli import app
-from robonaldo.export import (DeployError, joint_names_in, joint_permutation, observation_permutation,
+from robonaldo.cli.commands import app
+from robonaldo.deploy.export import (DeployError, joint_names_in, joint_permutation, observation_permutation,
                               read_policy_file)
 
 runner = CliRunner()
@@ -57,15 +57,13 @@ def test_joint_permutations_are_the_official_tables():
 
 def recorded_observations(ckpt, steps=12):
     """Observations of evaluation episodes of the checkpoint, MuJoCo packing, and the torch actions."""
-    from robonaldo.compose import compose_config
-    from robonaldo.env import SoccerEnv
-    from robonaldo.evaluation import checkpoint_config, load_runner
-    from robonaldo.export import observation_terms, record_observations
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.deploy.export import observation_terms, record_observations
+    from robonaldo.learn.policy import open_policy
 
-    cfg = checkpoint_config(ckpt, compose_config([]))
-    env = SoccerEnv(cfg, num_envs=2, device="cpu", evaluation=True)
+    trained = open_policy(compose_config([]), ckpt, num_envs=2, device="cpu")
+    cfg, env, rn = trained.cfg, trained.env, trained.runner
     try:
-        rn = load_runner(env, cfg, ckpt)
         obs = record_observations(env, rn.get_inference_policy("cpu"), steps)
         actor = rn.alg.get_policy()
         with torch.inference_mode():
@@ -97,8 +95,8 @@ def test_onnxruntime_matches_torch_in_both_orders_with_the_normaliser_baked_in(e
 
 
 def test_the_metadata_says_what_a_deploy_loop_needs(exported):
-    from robonaldo.compose import compose_config
-    from robonaldo.scene import actuator_params, default_joint_pos
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.sim.scene import actuator_params, default_joint_pos
 
     files, ckpt, _ = exported
     cfg = compose_config([])
@@ -161,10 +159,10 @@ def test_a_wrong_joint_order_fails_loudly(exported, tmp_path):
     default pose, which no longer maps onto the robot's (the breadth-first pose read as depth-first)."""
     import mujoco
 
-    from robonaldo.compose import compose_config
-    from robonaldo.deploy import DeployLoop, SimRobot
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.deploy.loop import DeployLoop, SimRobot
     from robonaldo.motion.paths import load_motion
-    from robonaldo.scene import build_scene
+    from robonaldo.sim.scene import build_scene
 
     files, _, _ = exported
     bad = tampered(files["isaaclab"], tmp_path / "a.onnx", **{"robonaldo.joint_order": "mujoco"})
@@ -182,8 +180,8 @@ def test_a_wrong_joint_order_fails_loudly(exported, tmp_path):
 
 
 def test_kalman_filter_tracks_a_rolling_ball_and_flags_stale_estimates():
-    from robonaldo.compose import compose_config
-    from robonaldo.deploy import Perception
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.deploy.loop import Perception
 
     d = compose_config([]).deploy
     dt = 1.0 / d.control_hz
@@ -222,9 +220,9 @@ def test_the_deploy_observation_is_the_training_one_and_the_warmup_blends_into_a
     paper's zero-fill leaves only the newest history slot; the first 10 targets blend q0 into a_1."""
     import mujoco
 
-    from robonaldo.compose import compose_config
-    from robonaldo.deploy import DeployLoop, SimRobot
-    from robonaldo.env import SoccerEnv
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.deploy.loop import DeployLoop, SimRobot
+    from robonaldo.task.env import SoccerEnv
     from robonaldo.motion.paths import load_motion
 
     files, _, _ = exported
@@ -270,8 +268,8 @@ def test_the_deploy_observation_is_the_training_one_and_the_warmup_blends_into_a
 
 
 def test_sim2sim_writes_the_hardware_table_trials_csv_and_a_video(exported, tmp_path, monkeypatch):
-    from robonaldo.render import RenderUnavailable, gl_context
-    from robonaldo.report import read_trials_csv
+    from robonaldo.sim.render import RenderUnavailable, gl_context
+    from robonaldo.results.report import read_trials_csv
 
     files, _, _ = exported
     try:
@@ -303,9 +301,9 @@ def test_sim2sim_writes_the_hardware_table_trials_csv_and_a_video(exported, tmp_
 def test_both_orders_drive_the_robot_identically_through_the_loop(exported):
     """The same trial with the mujoco and the isaaclab file (perception on, same seed): the loop's packing and
     remapping undo the file's permutation exactly, so the trials agree."""
-    from robonaldo.compose import compose_config
-    from robonaldo.scene import build_scene
-    from robonaldo.sim2sim import check_motion, run_trial, trial_plan
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.sim.scene import build_scene
+    from robonaldo.deploy.sim2sim import check_motion, run_trial, trial_plan
 
     files, _, _ = exported
     cfg = compose_config(["deploy.trials.per_target=1", "deploy.trials.moving=0", "deploy.trials.duration_s=0.5",

@@ -11,8 +11,8 @@ import torch
 def first_losses(cfg, seed: int, iterations: int = 2) -> list[dict]:
     from rsl_rl.runners import OnPolicyRunner
 
-    from robonaldo.env import SoccerEnv
-    from robonaldo.train import train_cfg_dict
+    from robonaldo.task.env import SoccerEnv
+    from robonaldo.learn.train import train_cfg_dict
 
     c = dataclasses.replace(cfg, seed=seed, env=dataclasses.replace(cfg.env, num_envs=4),
                             method=dataclasses.replace(cfg.method, ppo=dataclasses.replace(
@@ -43,7 +43,7 @@ def test_same_seed_same_losses_other_seed_other_losses(cfg):
 @pytest.mark.gpu
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
 def test_env_steps_on_cuda_with_only_a_config_change(cfg):
-    from robonaldo.env import SoccerEnv
+    from robonaldo.task.env import SoccerEnv
 
     env = SoccerEnv(dataclasses.replace(cfg, device="cuda"), num_envs=4)
     try:

@@ -3,7 +3,7 @@ import math
 import pytest
 import torch
 
-from robonaldo import rewards
+from robonaldo.task import rewards
 
 
 @pytest.fixture(scope="module")
@@ -15,8 +15,8 @@ def motion(cfg):
 
 
 def make_env(motion, overrides=(), n=4):
-    from robonaldo.env import SoccerEnv
-    from robonaldo.compose import compose_config
+    from robonaldo.task.env import SoccerEnv
+    from robonaldo.cli.compose import compose_config
 
     return SoccerEnv(compose_config(list(overrides)), num_envs=n, motion=motion)
 
@@ -58,8 +58,8 @@ def test_env_steps_and_observations_match_layout(motion):
 
 
 def test_effective_weights_apply_stage_weights_and_dt(motion):
-    from robonaldo.managers import effective_reward_terms
-    from robonaldo.compose import compose_config
+    from robonaldo.task.managers import effective_reward_terms
+    from robonaldo.cli.compose import compose_config
 
     for stage, w_task, w_reg, alpha in (("1", 0.0, 0.0, 1.0), ("2", 0.8, 0.2, 2.0), ("3", 1.0, 0.25, 2.0)):
         cfg = compose_config([f"stage={stage}"])
@@ -82,8 +82,8 @@ class Stub:
     """The minimum an env exposes to the task terms."""
 
     def __init__(self, n=3):
-        from robonaldo.soccer_state import SoccerState
-        from robonaldo.compose import compose_config
+        from robonaldo.task.soccer_state import SoccerState
+        from robonaldo.cli.compose import compose_config
 
         self.cfg = compose_config(["stage=2"])
         self.soccer = SoccerState.zeros(n, "cpu")
@@ -144,7 +144,7 @@ def test_interaction_reward_factors_at_contact_and_far_away():
 
 
 def test_shot_state_tracks_post_contact_minimum_and_success():
-    from robonaldo.soccer_state import SoccerState
+    from robonaldo.task.soccer_state import SoccerState
 
     s = SoccerState.zeros(2, "cpu")
     tgt = torch.tensor([[5.0, 0.0, 1.0]] * 2)
@@ -181,7 +181,7 @@ def test_instability_resets_the_world_and_is_counted(motion):
 def test_end_effector_termination_uses_stage_threshold(motion):
     env = make_env(motion, ["stage=1", "dr=none"], n=2)
     try:
-        from robonaldo import terminations
+        from robonaldo.task import terminations
 
         env.robot.body_pos_w[0, env.ee_idx[0], 2] += 0.3
         assert terminations.end_effector_height(env, 0.25).tolist()[0] is True

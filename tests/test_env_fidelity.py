@@ -6,7 +6,7 @@ import dataclasses
 import pytest
 import torch
 
-from robonaldo.config import TermCfg
+from robonaldo.core.config import TermCfg
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +17,7 @@ def motion(cfg):
 
 
 def make_env(cfg, motion, n=2, evaluation=False, **replace):
-    from robonaldo.env import SoccerEnv
+    from robonaldo.task.env import SoccerEnv
 
     return SoccerEnv(dataclasses.replace(cfg, **replace), num_envs=n, motion=motion, evaluation=evaluation)
 
@@ -27,7 +27,7 @@ def start_at(cfg, frame):
 
 
 def test_reward_scores_the_reference_frame_the_policy_observed(cfg, motion):
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     c = compose_config(["dr=none"])
     env = make_env(c, motion, events=start_at(c, 100))
@@ -48,7 +48,7 @@ def test_reward_scores_the_reference_frame_the_policy_observed(cfg, motion):
 def test_episode_lasts_the_papers_10_s_past_the_clips_end(cfg, motion):
     """Started 5 frames before the clip's end, the episode runs to its 500-step time-out; the reference holds
     the last frame."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     c = compose_config(["dr=none"])
     last = motion.num_frames - 1
@@ -66,7 +66,7 @@ def test_episode_lasts_the_papers_10_s_past_the_clips_end(cfg, motion):
 
 
 def test_contact_randomization_is_drawn_per_episode_and_reads_static_friction(cfg, motion):
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     c = compose_config([])
     reset = dict(c.dr.reset)
@@ -99,7 +99,7 @@ def test_torso_com_is_redrawn_per_episode(cfg, motion):
 def test_actor_history_keeps_the_noisy_samples_it_showed(cfg, motion):
     """A history term's sample k at step t+1 is its sample k+1 at step t, noise included (today's noise is not
     redrawn over the whole history)."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     env = make_env(compose_config(["dr=none"]), motion)
     try:
@@ -118,7 +118,7 @@ def test_actor_history_keeps_the_noisy_samples_it_showed(cfg, motion):
 def test_history_longer_than_the_ring_is_the_last_samples_oldest_first(cfg, motion):
     """Past the ring buffer's length (5), a history term still shows its last 5 samples, oldest first, and a world
     reset at this step shows its first sample 5 times (critic: the clean samples, read back from the term)."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     env = make_env(compose_config(["dr=none"]), motion, n=4)
     try:
@@ -152,7 +152,7 @@ def step_until_some_reset(env, steps: int = 60) -> torch.Tensor:
 def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
     """After a step that reset some worlds (their rows re-read from the backend), every decoded reading equals a
     full read of all worlds."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     env = make_env(compose_config([]), motion, n=6)
     try:
@@ -173,9 +173,9 @@ def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
 def test_anchor_frame_terms_see_the_reset_worlds_new_state(cfg, motion):
     """The critic's body terms share one rotation per reading (``BodyStates.derived``); a reset's re-read clears it,
     so a term read after a reset shows the reset worlds' new bodies, as the term computed from scratch does."""
-    from robonaldo import observations
-    from robonaldo.compose import compose_config
-    from robonaldo.rotations import quat_apply_inverse
+    from robonaldo.task import observations
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.core.rotations import quat_apply_inverse
 
     def fresh(env, field):
         r = env.robot
@@ -199,7 +199,7 @@ def test_anchor_frame_terms_see_the_reset_worlds_new_state(cfg, motion):
 
 
 def test_goal_round_resets_after_its_delay_in_training_only():
-    from robonaldo.soccer_state import SoccerState
+    from robonaldo.task.soccer_state import SoccerState
 
     tgt = torch.tensor([[5.0, 0.0, 1.0]])
     kw = dict(target=tgt, kick_force=torch.zeros(1), goal_plane_x=5.0, shot_threshold=0.5, burst_steps=2)
@@ -223,7 +223,7 @@ def test_goal_round_resets_after_its_delay_in_training_only():
 
 def test_stage1_ball_sits_at_the_motions_own_ball(cfg, motion):
     """The ball fits the motion: Stage 1 (no spawn range) puts it where the kick foot touches it at the strike."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     env = make_env(compose_config(["dr=none"]), motion)
     try:

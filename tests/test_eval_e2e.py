@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
+from robonaldo.cli.commands import app
 
 runner = CliRunner()
 TINY = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.max_iterations=1", "logger=tensorboard",
@@ -140,7 +140,7 @@ def test_a_killed_eval_resumes_and_gives_the_uninterrupted_summary(tmp_path, mon
     summary equals that of an uninterrupted run (CPU, same seed)."""
     import json
 
-    import robonaldo.evaluation as ev
+    import robonaldo.results.evaluation as ev
 
     monkeypatch.chdir(tmp_path)
     tiny = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.max_iterations=1", "logger=tensorboard",
@@ -213,3 +213,40 @@ def test_the_rows_alive_rule_picks_the_terminations_of_evaluation(workdir, check
     assert lengths["fall"].mean() > lengths["terminations"].mean()
     r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", "experiment.alive=sideways"])
     assert r.exit_code == 1 and "experiment.alive" in r.output and "fall" in r.output, r.output
+
+
+def test_eval_reads_and_hashes_the_checkpoint_once(workdir, checkpoint, monkeypatch):
+    """One home for loading a policy (robonaldo/learn/policy.py): the checkpoint is read once and hashed once."""
+    import hashlib
+    from pathlib import Path
+
+    import torch
+
+    from robonaldo.core import jsonio
+    from robonaldo.lineage import runs
+
+    monkeypatch.chdir(workdir)
+    runs._READS.clear()
+    loads, hashes, real_load, real_sha = [], [], torch.load, hashlib.sha256
+
+    def counted_load(f, *a, **k):
+        loads.append(f)
+        return real_load(f, *a, **k)
+
+    def counted_sha(*a, **k):
+        hashes.append(len(a[0]) if a else 0)
+        return real_sha(*a, **k)
+
+    monkeypatch.setattr(torch, "load", counted_load)
+    monkeypatch.setattr(hashlib, "sha256", counted_sha)
+    real_of = jsonio.sha256_of
+
+    def sha256_of(p):
+        assert Path(p).resolve() != checkpoint.resolve(), f"hashed {p} again"
+        return real_of(p)
+
+    monkeypatch.setattr(jsonio, "sha256_of", sha256_of)
+    r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", "eval.episodes=2", "env.num_envs=2", "sim.nthread=2"])
+    assert r.exit_code == 0, r.output
+    size = checkpoint.stat().st_size
+    assert len(loads) == 1 and hashes.count(size) == 1, (loads, hashes)

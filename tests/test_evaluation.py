@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 import torch
 
-from robonaldo.metrics import episode_table, summarize
-from robonaldo.soccer_state import SoccerState
+from robonaldo.results.metrics import episode_table, summarize
+from robonaldo.task.soccer_state import SoccerState
 
 
 def play(ball_path, contact_at, target, fell=False, cfg=None):
     """Run SoccerState over a scripted ball trajectory [T, 3] (velocity by differences at 50 Hz)."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     cfg = cfg or compose_config([])
     s = SoccerState.zeros(1, "cpu")
@@ -102,8 +102,8 @@ def test_eval_takes_the_policy_groups_from_the_checkpoint(tmp_path, cfg):
 
     import torch
 
-    from robonaldo.evaluation import checkpoint_config
-    from robonaldo.train import asdict_safe
+    from robonaldo.learn.policy import checkpoint_config
+    from robonaldo.learn.train import asdict_safe
 
     ppo = dataclasses.replace(cfg.method.ppo, actor_hidden_dims=[32], critic_hidden_dims=[16])
     trained = dataclasses.replace(cfg, method=dataclasses.replace(cfg.method, ppo=ppo),

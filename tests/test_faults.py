@@ -10,8 +10,9 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from robonaldo import jsonio, runs
-from robonaldo.cli import app
+from robonaldo.core import jsonio
+from robonaldo.lineage import runs
+from robonaldo.cli.commands import app
 
 runner = CliRunner()
 TINY = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.save_interval=1", "logger=tensorboard",
@@ -167,8 +168,8 @@ def test_a_nan_in_one_world_resets_it_alone_and_is_counted():
     """NaNs the physics leaves in world 1's qvel and sensors (as a backend without MuJoCo's own reset would): that
     world alone is terminated by nonfinite_state and reset to a finite state, the others go on, every output is
     finite, and the episode it ends is recorded without NaN (evaluation)."""
-    from robonaldo.compose import compose_config
-    from robonaldo.env import SoccerEnv
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.task.env import SoccerEnv
 
     env = SoccerEnv(compose_config(["dr=none"]), num_envs=3, evaluation=True)
     try:
@@ -202,8 +203,8 @@ def test_a_nan_in_one_world_resets_it_alone_and_is_counted():
 def test_a_reading_finite_in_float64_but_not_in_float32_counts_as_non_finite():
     """A sensor value of 1e39 is finite in the backend's float64 but inf in the environment's float32: the world
     is terminated by nonfinite_state and reset, and no inf reaches the observations or rewards."""
-    from robonaldo.compose import compose_config
-    from robonaldo.env import SoccerEnv
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.task.env import SoccerEnv
 
     env = SoccerEnv(compose_config(["dr=none"]), num_envs=3)
     try:
@@ -224,7 +225,7 @@ def test_training_with_a_nan_world_goes_on_and_counts_it(tmp_path, monkeypatch):
     """Through rsl-rl, which stops on any NaN it is given: the run finishes and progress.jsonl counts it."""
     import json
 
-    from robonaldo.physics.cpu import CpuRolloutBackend
+    from robonaldo.sim.physics.cpu import CpuRolloutBackend
 
     real_step, calls = CpuRolloutBackend.step, []
 
@@ -270,7 +271,7 @@ def test_a_damaged_motion_file_is_one_line(tmp_path, monkeypatch, damage):
 def test_resume_re_evaluates_only_a_damaged_part(tmp_path, capsys, damage):
     import pandas as pd
 
-    from robonaldo.evaluation import EVAL_STATE, part_name, resume_batches
+    from robonaldo.results.evaluation import EVAL_STATE, part_name, resume_batches
 
     spec = {"checkpoint": "c.pt", "checkpoint_sha256": "0", "regime": "free_kick", "seed": 1, "episodes": 12,
             "num_envs": 4}
@@ -292,7 +293,7 @@ def test_resume_re_evaluates_only_a_damaged_part(tmp_path, capsys, damage):
 def test_report_refuses_an_altered_episodes_file(tmp_path):
     import pandas as pd
 
-    from robonaldo.report import ReportError, Result, load_episodes
+    from robonaldo.results.report import ReportError, Result, load_episodes
 
     path = jsonio.write_hashed(tmp_path / "episodes.parquet", pd.DataFrame({"shot_error": [1.0] * 64}).to_parquet())
     flip(path, 0.3)
@@ -322,8 +323,8 @@ def test_one_worlds_reset_never_changes_another_worlds_draws():
     """Per-world random streams: an extra reset of world 0 (as after its NaN) leaves every other world's
     observations (their noise) and rewards exactly those of a run without it, step after step, while world 0's
     own draws change."""
-    from robonaldo.compose import compose_config
-    from robonaldo.env import SoccerEnv
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.task.env import SoccerEnv
 
     cfg = compose_config(["stage=2", "env.num_envs=4", "sim.nthread=1"])
     obs, rewards = {}, {}

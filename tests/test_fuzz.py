@@ -5,8 +5,8 @@ no traceback and no run dir left behind."""
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
-from robonaldo.config import RANGES, _fields, override_value_problem
+from robonaldo.cli.commands import app
+from robonaldo.core.config import RANGES, _fields, override_value_problem
 
 runner = CliRunner()
 
@@ -16,7 +16,7 @@ def numeric_settings(cfg) -> list[tuple[str, object]]:
 
 
 def test_every_numeric_setting_refuses_nan_and_the_wrong_type(cfg):
-    from robonaldo.compose import ConfigError, compose_config
+    from robonaldo.cli.compose import ConfigError, compose_config
 
     settings = numeric_settings(cfg)
     assert len(settings) > 100, len(settings)
@@ -79,7 +79,7 @@ def _damaged_checkpoints(good, folder):
     """Each damaged variant of a good checkpoint, named for its damage (with or without a recorded hash)."""
     import torch
 
-    from robonaldo import runs
+    from robonaldo.lineage import runs
 
     data = good.read_bytes()
     variants = {"truncated": data[: len(data) // 2], "empty": b"", "text": b"not a checkpoint\n",

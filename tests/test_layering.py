@@ -1,10 +1,12 @@
-"""Layering: only the CLI layer (cli.py, hydra_jobs.py) composes the config; nothing imports the CLI."""
+"""Layering: the subpackages import only downward (``LAYERS``), there is no import circle, only the CLI layer
+(robonaldo/cli/) composes the config, and nothing imports the CLI."""
 
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "robonaldo"
-CLI_LAYER = {"cli.py", "hydra_jobs.py", "compose.py", "entry.py"}   # entry.py: the console script, the CLI behind a guard
+# bottom to top: a module may import its own package and the ones before it (motion sits on the simulator's scene)
+LAYERS = ("core", "sim", "motion", "task", "lineage", "learn", "results", "deploy", "cli")
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -21,13 +23,27 @@ def imported_modules(path: Path) -> set[str]:
 def test_library_modules_neither_compose_nor_import_the_cli():
     offenders = {}
     for path in PACKAGE.rglob("*.py"):
-        if path.name in CLI_LAYER and path.parent == PACKAGE:
+        if path.parent == PACKAGE / "cli":
             continue
-        bad = {m for m in imported_modules(path)
-               if m.startswith(("robonaldo.cli", "robonaldo.compose", "robonaldo.hydra_jobs"))}
+        bad = {m for m in imported_modules(path) if m.startswith("robonaldo.cli")}
         if bad:
             offenders[str(path.relative_to(PACKAGE))] = sorted(bad)
     assert not offenders, offenders
+
+
+def test_every_module_lives_in_a_layer_and_the_layers_import_only_downward():
+    g = _graph()
+    graph = g.import_graph()
+    top = {m: m.split(".")[1] for m in graph if m.count(".") >= 1}
+    assert {t for t in top.values() if t != "conf"} == set(LAYERS), sorted(set(top.values()))
+    assert [m for m in graph if m.count(".") == 0] == ["robonaldo"]
+    rank = {name: i for i, name in enumerate(LAYERS)}
+    up = sorted((a, b) for a, targets in graph.items() if a in top for b in targets
+                if b in top and rank[top[b]] > rank[top[a]])
+    assert not up, up
+    for name in LAYERS:   # each package says what it is and what it may import
+        doc = ast.get_docstring(ast.parse((PACKAGE / name / "__init__.py").read_text()))
+        assert doc and "Import" in doc, name
 
 
 def _graph():
@@ -53,7 +69,7 @@ def test_the_report_reads_results_without_torch_or_the_evaluator():
     import subprocess
     import sys
 
-    code = ("import sys, robonaldo.report; bad = [m for m in ('torch', 'robonaldo.evaluation', 'robonaldo.env') "
+    code = ("import sys, robonaldo.results.report; bad = [m for m in ('torch', 'robonaldo.results.evaluation', 'robonaldo.task.env') "
             "if m in sys.modules]; print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr

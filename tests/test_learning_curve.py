@@ -45,7 +45,7 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
     windows, the tracking terms, and the fall frames of the eval, in its JSON and figure."""
     from typer.testing import CliRunner
 
-    from robonaldo.cli import app
+    from robonaldo.cli.commands import app
 
     cli = CliRunner()
     tiny = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "method.ppo.actor_hidden_dims=[32]",

@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo import jsonio, models, runs
-from robonaldo.cli import app
+from robonaldo.core import jsonio
+from robonaldo.lineage import models, runs
+from robonaldo.cli.commands import app
 from test_train import TINY, in_tmp  # noqa: F401 - the fixture
 
 cli = CliRunner()

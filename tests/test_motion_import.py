@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app, motion_defaults
-from robonaldo.config import MotionCfg
+from robonaldo.cli.commands import app, motion_defaults
+from robonaldo.core.config import MotionCfg
 from robonaldo.motion import checks
 from robonaldo.motion.fetch import OFFICIAL_SHA256, MotionFetchError, fetch_official_motion
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
@@ -13,7 +13,7 @@ from robonaldo.motion.importer import (import_csv, import_motion, import_npz, mu
                                        yaw_of)
 from robonaldo.motion.kinematics import motion_from_trajectory
 from robonaldo.motion.paths import read_motion, resolve_motion_path
-from robonaldo.scene.g1 import body_names, joint_names
+from robonaldo.sim.scene.g1 import body_names, joint_names
 from tests.conftest import MJ_FROM_IL, MJB_FROM_ILB, REFERENCE, require
 
 NPZ = REFERENCE / "motions" / "right_kick.npz"

@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 import torch
 
-from robonaldo.config import MotionCfg, packaged_group
+from robonaldo.core.config import MotionCfg, packaged_group
 
 
 def motion_cfg(name: str, **kw) -> MotionCfg:
     return dataclasses.replace(packaged_group("motion", "synth_kick", MotionCfg), name=name, **kw)
-from robonaldo.rotations import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
+from robonaldo.core.rotations import (matrix_from_quat, quat_apply, quat_apply_inverse, quat_conj, quat_error_angle,
                             quat_from_axis_angle, quat_from_euler_xyz, quat_mul, rot6d, yaw_from_quat, yaw_quat)
 from robonaldo.motion.format import MotionFormatError
 from robonaldo.motion.kinematics import motion_from_trajectory
 from robonaldo.motion.library import MotionLibrary
 from robonaldo.motion.paths import cache_dir, load_motion, read_motion, resolve_motion_path
-from robonaldo.scene.g1 import joint_names
+from robonaldo.sim.scene.g1 import joint_names
 
 T = 500  # 11 bins
 TRACKED = ["pelvis", "left_hip_roll_link", "left_knee_link", "left_ankle_roll_link", "right_hip_roll_link",

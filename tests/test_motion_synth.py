@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
+from robonaldo.cli.commands import app
 from robonaldo.motion import checks
 from robonaldo.motion.format import ARRAYS, Motion
 from robonaldo.motion.kinematics import g1_model, motion_from_trajectory
@@ -51,13 +51,13 @@ def test_shipped_metadata(shipped, cfg):
     assert shipped.source.startswith("robonaldo motion synth")
     assert shipped.kick_foot == cfg.robot.kick_foot == "right_ankle_roll_link"
     assert shipped.num_frames == load_params()["num_frames"] == 612
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     assert shipped.tau_kick == compose_config(["stage=3"]).stage.planner.tau_kick < shipped.strike_frame
 
 
 def test_starts_and_ends_standing_in_the_default_pose(shipped, cfg):
-    from robonaldo.scene.g1 import default_joint_pos
+    from robonaldo.sim.scene.g1 import default_joint_pos
 
     default = default_joint_pos(cfg.robot)
     assert np.abs(shipped.joint_pos[0] - default).max() < 0.01  # the soles made flat: ankle pitch +0.006 rad
@@ -81,7 +81,7 @@ def test_soft_joint_limits_respected_in_every_frame(shipped, cfg):
     bad = sorted({shipped.joint_names[j] for j in np.flatnonzero(outside.any(0))})
     assert not outside.any(), f"{int(outside.any(1).sum())} frames outside the soft limits: {bad}"
     # the joint speeds by finite differences (forward, and the stored central ones) under the motor limits
-    from robonaldo.scene.g1 import actuator_params
+    from robonaldo.sim.scene.g1 import actuator_params
 
     limit = actuator_params(cfg.robot).velocity_limit
     assert (np.abs(np.diff(shipped.joint_pos, axis=0)) * shipped.fps <= limit).all()
@@ -257,7 +257,7 @@ def test_ball_placement_touches_a_moving_foot_and_a_still_one(shipped):
 
 def test_no_body_name_literals_in_synth_and_checks():
     """Body names come from the robot config (feet, kick foot, anchor) or the model, not from literals."""
-    from robonaldo.scene.g1 import body_names
+    from robonaldo.sim.scene.g1 import body_names
 
     motion_dir = Path(checks.__file__).parent
     for name in ("synth.py", "checks.py"):
@@ -315,7 +315,7 @@ def test_inspect_writes_png_and_json(tmp_path, shipped):
 
 
 def test_inspect_without_opengl_still_writes_the_plots(tmp_path, shipped, monkeypatch, capsys, cfg):
-    from robonaldo import render
+    from robonaldo.sim import render
     from robonaldo.motion import inspect
 
     def no_gl(width, height):

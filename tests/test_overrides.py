@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
-from robonaldo.overrides import override_problem, plan_file_problem
+from robonaldo.cli.commands import app
+from robonaldo.cli.overrides import override_problem, plan_file_problem
 
 runner = CliRunner()
 

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 import torch
 
-from robonaldo.physics import make_backend
-from robonaldo.scene import reset_qpos
+from robonaldo.sim.physics import make_backend
+from robonaldo.sim.scene import reset_qpos
 
 
 @pytest.fixture

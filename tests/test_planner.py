@@ -6,7 +6,7 @@ import math
 
 import torch
 
-from robonaldo import planner
+from robonaldo.task import planner
 
 
 def t(x):

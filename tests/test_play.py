@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
-from robonaldo.play import PlayError, check_video_path, write_video
+from robonaldo.cli.commands import app
+from robonaldo.deploy.play import PlayError, check_video_path, write_video
 
 runner = CliRunner()
 TINY = ["env.num_envs=2", "method.ppo.num_steps_per_env=4", "train.max_iterations=1", "logger=tensorboard",
@@ -37,7 +37,7 @@ def test_play_refuses_a_viewer_without_a_display_and_nothing_to_show(tmp_path, m
 
 
 def test_play_renders_an_episode_of_a_checkpoint(tmp_path, monkeypatch):
-    from robonaldo.render import RenderUnavailable, gl_context
+    from robonaldo.sim.render import RenderUnavailable, gl_context
 
     try:
         gl_context(64, 64).free()

@@ -11,10 +11,10 @@ import pandas as pd
 import pytest
 import yaml
 
-from robonaldo.chain import chain_key
-from robonaldo.experiments import is_implemented, table_rows
-from robonaldo.report import ReportError, aggregate, find_results, make_report, place, table1
-from robonaldo.report_tables import real_world_latex, real_world_rows, related_work_latex
+from robonaldo.core.chain import chain_key
+from robonaldo.lineage.experiments import is_implemented, table_rows
+from robonaldo.results.report import ReportError, aggregate, find_results, make_report, place, table1
+from robonaldo.results.report_tables import real_world_latex, real_world_rows, related_work_latex
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
 
@@ -221,8 +221,8 @@ def test_related_work_table_has_grouped_header_daggers_and_bold_ours():
 
 
 def test_json_files_never_hold_nan(tmp_path):
-    from robonaldo import jsonio
-    from robonaldo.metrics import summarize
+    from robonaldo.core import jsonio
+    from robonaldo.results.metrics import summarize
 
     summary = summarize(episodes(np.random.default_rng(6), 8))  # no ball direction: direction_cos is NaN
     assert math.isnan(summary["direction_cos"])
@@ -232,7 +232,7 @@ def test_json_files_never_hold_nan(tmp_path):
 
 
 def test_table1_caption_labels_and_bold_only_for_a_best_method():
-    from robonaldo.metrics import METRICS
+    from robonaldo.results.metrics import METRICS
 
     cols = pd.MultiIndex.from_tuples([(s, m) for s in ("mean", "std") for m in METRICS] + [("n", "")])
     # two free-kick methods: equal on every metric except shot error (stage 2 lower = better)
@@ -262,7 +262,7 @@ TRIAL = {"target_y": 0.0, "contact": True, "alive": True, "shot_error": 0.4, "pe
     ("regime", "penalty", "unknown regime 'penalty'"),
 ])
 def test_a_bad_trials_csv_is_one_clear_error(tmp_path, column, value, message):
-    from robonaldo.report import read_trials_csv
+    from robonaldo.results.report import read_trials_csv
 
     path = trials_csv(tmp_path / "t.csv", [TRIAL, {**TRIAL, column: value}])
     with pytest.raises(ReportError, match=message):
@@ -272,7 +272,7 @@ def test_a_bad_trials_csv_is_one_clear_error(tmp_path, column, value, message):
 
 
 def test_tex_from_paths_is_escaped_and_compiled_without_shell_escape(tmp_path, settings):
-    from robonaldo import tex
+    from robonaldo.core import tex
 
     assert tex.escape(r"a_b\input{x}%$#&~^") == \
         r"a\_b\textbackslash{}input\{x\}\%\$\#\&\textasciitilde{}\^{}"
@@ -291,7 +291,7 @@ def test_tex_from_paths_is_escaped_and_compiled_without_shell_escape(tmp_path, s
 
 
 def test_a_failed_compile_raises_after_writing_the_tex(tmp_path, settings, monkeypatch):
-    from robonaldo import tex
+    from robonaldo.core import tex
 
     def broken(path):
         raise tex.TexError(f"pdflatex failed on {path}: ! Undefined control sequence. (log: x.log)")
@@ -337,10 +337,10 @@ def test_one_training_seed_prints_no_spread_and_rows_below_the_papers_scale_are_
 def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_path):
     import dataclasses
 
-    from robonaldo import runs
-    from robonaldo.compose import compose_config
-    from robonaldo.report_tables import AppendixError, appendix_tables, stage_configs
-    from robonaldo.train import asdict_safe
+    from robonaldo.lineage import runs
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.results.report_tables import AppendixError, appendix_tables, stage_configs
+    from robonaldo.learn.train import asdict_safe
 
     defaults = {s: compose_config([f"stage={s}"]) for s in (1, 2, 3)}
 
@@ -369,7 +369,7 @@ def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_p
 
 
 def test_figure_captions_name_the_row_in_words():
-    from robonaldo.report import figure_caption
+    from robonaldo.results.report import figure_caption
 
     assert figure_caption("heatmaps_stage2_free_kick", []) == "Target-conditioned heatmaps: RoboNaldo stage 2 (free-kick)."
     assert "Stage 2 zero-shot (moving)" in figure_caption("heatmaps_paper", ["stage2_zero_shot_moving"])

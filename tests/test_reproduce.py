@@ -8,10 +8,10 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from robonaldo import runs
-from robonaldo.cli import app
-from robonaldo.compose import compose_config, config_groups
-from robonaldo.reproduce import ReproduceError, TrainJob, job_file, make_plan as plan_of, train_status
+from robonaldo.lineage import runs
+from robonaldo.cli.commands import app
+from robonaldo.cli.compose import compose_config, config_groups
+from robonaldo.cli.reproduce import ReproduceError, TrainJob, job_file, make_plan as plan_of, train_status
 
 
 def make_plan(*args, **kwargs):
@@ -123,7 +123,7 @@ def test_done_resume_or_new_follows_the_lineage(tmp_path):
 def test_a_tiny_plan_runs_on_submitits_local_executor_and_continues_without_redoing(tmp_path, monkeypatch):
     """A pipeline check: Stage 1 trained and evaluated through submitit's local executor and reported; a second
     reproduce finds both jobs done by lineage and launches nothing."""
-    from robonaldo.reproduce import run
+    from robonaldo.cli.reproduce import run
 
     monkeypatch.chdir(tmp_path)
     tiny = ["env.num_envs=2", "method.ppo.num_steps_per_env=4", "train.max_iterations=1", "logger=tensorboard",

@@ -2,7 +2,7 @@ import numpy as np
 import torch
 from scipy.spatial.transform import Rotation
 
-from robonaldo import rotations as rm
+from robonaldo.core import rotations as rm
 
 
 def _wxyz(r: Rotation) -> torch.Tensor:

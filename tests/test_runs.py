@@ -1,4 +1,4 @@
-"""robonaldo.runs on hand-made run records: picking by recorded time (never file times), the candidates a
+"""robonaldo.lineage.runs on hand-made run records: picking by recorded time (never file times), the candidates a
 stage starts from (none, one, several), resume continuing a training, run ids and checkpoint references."""
 
 import dataclasses
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from robonaldo import runs
+from robonaldo.lineage import runs
 
 
 def make_run(root: Path, rid: str, created: str, stage=1, seed=0, parent=None, resumed_from=None, chain=None,
@@ -29,7 +29,7 @@ def make_run(root: Path, rid: str, created: str, stage=1, seed=0, parent=None, r
 @pytest.fixture
 def cfg2():
     """Stage 2 of seed 0 (the composed config, stage replaced)."""
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     return compose_config(["stage=2"])
 

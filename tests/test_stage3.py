@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 import torch
 
-from robonaldo.compose import compose_config
-from robonaldo.env import SoccerEnv
-from robonaldo.modes import KICK, LOCO
-from robonaldo.rotations import quat_apply_inverse
+from robonaldo.cli.compose import compose_config
+from robonaldo.task.env import SoccerEnv
+from robonaldo.task.modes import KICK, LOCO
+from robonaldo.core.rotations import quat_apply_inverse
 
 CHECK = Path(__file__).resolve().parents[1] / "benchmarks" / "stage3_kinematic_check.py"
 
@@ -129,7 +129,7 @@ def test_kick_entry_sampling_is_adaptive_unless_ablated():
 
 
 def test_an_ablation_of_another_stage_is_refused_by_name():
-    from robonaldo.features import InvalidCombination
+    from robonaldo.task.implemented import InvalidCombination
 
     with pytest.raises(InvalidCombination, match="ablation=no_planner applies to stage 3, not stage=1"):
         SoccerEnv(compose_config(["stage=1", "ablation=no_planner"]), num_envs=1)

@@ -1,8 +1,8 @@
-"""Per-world random streams (robonaldo/streams.py): uniform, independent of the other worlds, reproducible."""
+"""Per-world random streams (robonaldo/core/streams.py): uniform, independent of the other worlds, reproducible."""
 
 import torch
 
-from robonaldo.streams import GeneratorStream, WorldStreams, as_stream
+from robonaldo.core.streams import GeneratorStream, WorldStreams, as_stream
 
 
 def test_draws_are_uniform_in_0_1_and_reproducible():

@@ -14,9 +14,9 @@ from types import SimpleNamespace as NS
 import pytest
 import torch
 
-from robonaldo import events, observations, rewards, terminations
-from robonaldo.managers import TermTableError, bind, term_functions
-from robonaldo.scene.soccer import BodyStates
+from robonaldo.task import events, observations, rewards, terminations
+from robonaldo.task.managers import TermTableError, bind, term_functions
+from robonaldo.sim.scene.soccer import BodyStates
 
 G = 9.81
 R_BALL = 0.115
@@ -434,7 +434,7 @@ def test_nonfinite_state():
 # -- events: pure samplers ---------------------------------------------------------------------------------------------
 
 def _event_env(**kw):
-    from robonaldo.streams import GeneratorStream
+    from robonaldo.core.streams import GeneratorStream
 
     return NS(device=torch.device("cpu"), random=GeneratorStream(torch.Generator().manual_seed(0)), **kw)
 
@@ -711,7 +711,7 @@ def test_fall_rule_terms_read_the_anchors_height_and_tilt():
     import math
     from types import SimpleNamespace
 
-    from robonaldo.terminations import fall_height, fall_tilt
+    from robonaldo.task.terminations import fall_height, fall_tilt
 
     tilt = math.radians(70.0)   # about x: q = (cos t/2, sin t/2, 0, 0)
     quat = torch.tensor([[1.0, 0.0, 0.0, 0.0], [math.cos(tilt / 2), math.sin(tilt / 2), 0.0, 0.0]])

@@ -1,4 +1,4 @@
-"""The thread budget on a shared machine (robonaldo.threads): auto counts from the free cores and the launcher's
+"""The thread budget on a shared machine (robonaldo.core.threads): auto counts from the free cores and the launcher's
 parallel jobs, the passive OpenMP wait, what --cfg job says, and the bench's contended row."""
 
 import json
@@ -10,8 +10,8 @@ import time
 import pytest
 from typer.testing import CliRunner
 
-from robonaldo import threads
-from robonaldo.cli import app
+from robonaldo.core import threads
+from robonaldo.cli.commands import app
 
 runner = CliRunner()
 
@@ -91,7 +91,7 @@ def test_bench_contended_row_measures_each_policy_beside_k_processes(tmp_path, m
                             "sim.nthread=1", "method.ppo.num_steps_per_env=4", "hydra.run.dir=b"])
     assert r.exit_code == 0, r.output
     rows = json.loads((tmp_path / "b" / "bench.json").read_text())["contended"]
-    from robonaldo.bench import CONTEND_POLICIES, CONTEND_TARGET
+    from robonaldo.cli.bench import CONTEND_POLICIES, CONTEND_TARGET
 
     assert [(x["policy"], x["K"]) for x in rows] == [(p, 1) for p in CONTEND_POLICIES]
     for x in rows:

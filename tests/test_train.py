@@ -9,7 +9,7 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from robonaldo.cli import app
+from robonaldo.cli.commands import app
 
 runner = CliRunner()
 TINY = ["env.num_envs=4", "method.ppo.num_steps_per_env=4", "train.max_iterations=2", "train.save_interval=1",
@@ -160,7 +160,7 @@ def test_train_with_another_seed_does_not_resume_the_first(in_tmp):
 
 
 def test_paper_scale_is_the_default_and_quick_is_bounded():
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     paper, quick = compose_config([]).train, compose_config(["train=quick"]).train
     assert (paper.max_iterations, paper.save_interval) == (100000, 1000)
@@ -186,7 +186,7 @@ def test_sigterm_saves_a_checkpoint_and_exits_143(tmp_path):
     import subprocess
     import sys
 
-    cmd = [sys.executable, "-c", "from robonaldo.cli import main; main()", "train", *TINY, "train.max_iterations=500"]
+    cmd = [sys.executable, "-c", "from robonaldo.cli.commands import main; main()", "train", *TINY, "train.max_iterations=500"]
     env = {**os.environ, "WANDB_MODE": "disabled"}
     p = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     lines = []
@@ -208,7 +208,7 @@ def test_two_process_gloo_training_has_one_writer(tmp_path):
     import sys
 
     torchrun = Path(sys.executable).with_name("torchrun")
-    cmd = [str(torchrun), "--nproc_per_node=2", "--master_port=29531", "-m", "robonaldo.cli", "train", "train=quick",
+    cmd = [str(torchrun), "--nproc_per_node=2", "--master_port=29531", "-m", "robonaldo.cli.commands", "train", "train=quick",
            "train.max_iterations=2", "env.num_envs=4", "logger=none", f"train.runs_root={tmp_path}",
            f"hydra.run.dir={tmp_path}/ddp"]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)

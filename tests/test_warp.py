@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 import torch
 
-from robonaldo.physics import BackendUnavailable, check_device, make_backend
-from robonaldo.scene import reset_qpos
+from robonaldo.sim.physics import BackendUnavailable, check_device, make_backend
+from robonaldo.sim.scene import reset_qpos
 
 N, STEPS, RESET_AT, EARLY = 4, 50, 25, 10
 # Tolerances against the CPU backend (float64 C engine vs float32 Warp; Warp also keeps the solver's warm start
@@ -27,7 +27,7 @@ ALL_TOL = {"qpos": 5e-2, "qvel": 2.0, "kinematics": 5e-2, "velocities": 4.0, "co
 
 
 def warp_cfg(cfg, **warp):
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.compose import compose_config
 
     c = compose_config(["sim=warp"])
     return dataclasses.replace(c.sim, warp=dataclasses.replace(c.sim.warp, **warp)) if warp else c.sim
@@ -162,7 +162,7 @@ def test_warp_field_without_per_world_support_is_a_clear_error(cfg, scene, mjw):
 
 
 def test_scene_sized_buffers_cover_a_fallen_robot(scene):
-    from robonaldo.physics.backend import scene_buffer_sizes
+    from robonaldo.sim.physics.backend import scene_buffer_sizes
 
     nconmax, njmax = scene_buffer_sizes(scene.model)
     colliding = sum(1 for g in range(scene.model.ngeom) if scene.model.geom_contype[g]) - 1  # less the floor
@@ -170,7 +170,7 @@ def test_scene_sized_buffers_cover_a_fallen_robot(scene):
 
 
 def test_warp_without_the_extra_is_a_clear_error(cfg, scene, monkeypatch):
-    monkeypatch.delitem(sys.modules, "robonaldo.physics.mjwarp", raising=False)
+    monkeypatch.delitem(sys.modules, "robonaldo.sim.physics.mjwarp", raising=False)
     monkeypatch.setitem(sys.modules, "mujoco_warp", None)
     with pytest.raises(BackendUnavailable, match=r"needs MuJoCo Warp \(mujoco_warp is not installed\): pip install -e '.\[gpu\]'"):
         make_backend(scene, warp_cfg(cfg), 2, "cpu")
@@ -180,7 +180,7 @@ def test_warp_without_the_extra_is_a_clear_error(cfg, scene, monkeypatch):
 def test_cuda_without_a_gpu_is_one_clear_line(tmp_path):
     with pytest.raises(BackendUnavailable, match="device=cuda but torch sees no CUDA GPU.*use device=cpu"):
         check_device("cuda")
-    r = subprocess.run([sys.executable, "-m", "robonaldo.cli", "bench", "sim=warp", "device=cuda",
+    r = subprocess.run([sys.executable, "-m", "robonaldo.cli.commands", "bench", "sim=warp", "device=cuda",
                         f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 1
     assert "Traceback" not in r.stderr and "robonaldo bench: device=cuda but torch sees no CUDA GPU" in r.stderr
@@ -217,8 +217,8 @@ def test_gpu_check_without_a_gpu_says_so(tmp_path):
 
 @pytest.mark.slow
 def test_bench_on_warp_cpu_device_has_the_cpu_rows_and_physics_only(tmp_path, mjw):
-    from robonaldo.bench import run_bench
-    from robonaldo.compose import compose_config
+    from robonaldo.cli.bench import run_bench
+    from robonaldo.cli.compose import compose_config
 
     cfg = compose_config(["sim=warp", "device=cpu", "bench.num_envs=4", "bench.steps=2", "bench.repeats=1"])
     result = run_bench(cfg, tmp_path)

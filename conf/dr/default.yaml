@@ -1,4 +1,4 @@
-# Domain randomization (paper appendix "Domain randomization"), event terms of robonaldo/events.py.
+# Domain randomization (paper appendix "Domain randomization"), event terms of robonaldo/task/events.py.
 # reset: drawn per episode, as the paper says (the official code draws the material and CoM once at startup).
 reset:
   # MuJoCo has one sliding coefficient per contact: it takes the dynamic draw, kept <= the static one as PhysX's

@@ -1,4 +1,4 @@
-# Reset samplers of training episodes, functions of robonaldo/events.py. An evaluation regime (conf/regime)
+# Reset samplers of training episodes, functions of robonaldo/task/events.py. An evaluation regime (conf/regime)
 # replaces some of them with its own.
 name: default
 start_frame: {fn: sampled_start_frame}        # motion.sampling: adaptive | uniform | start

@@ -1,6 +1,6 @@
 # Paper appendix Table "Policy observation vector": the actor's terms in this order, 29+29+3+6 + 5x(3+29+29+29)
 # + 5x(3+3) = 547; the privileged critic adds noise-free extras, 760 in all. Each key is a function of
-# robonaldo/observations.py. noise: uniform bound of the actor's noise, drawn once per sample (a history keeps
+# robonaldo/task/observations.py. noise: uniform bound of the actor's noise, drawn once per sample (a history keeps
 # its noisy samples); the paper gives none, these are the official code's (its section 3).
 name: default
 history: 5

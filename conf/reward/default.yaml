@@ -1,5 +1,5 @@
 # Paper appendix Table "Reward terms". r = w_motion r_motion + w_task r_task + w_reg r_reg (Sec. "Reward Design"):
-# three term tables; each key is a function of robonaldo/rewards.py (or names one with `fn`), called with `params`.
+# three term tables; each key is a function of robonaldo/task/rewards.py (or names one with `fn`), called with `params`.
 # Effective weight = weight x the stage's group weight (conf/stage) x stage.reward_scales[term] (x dt).
 # sigma: base std sigma_0, divided by stage.sigma_alpha. A term whose effective weight is 0 is not evaluated.
 # scale_by_dt: every term is multiplied by the control step (0.02 s), as in Isaac Lab / mjlab.

@@ -4,7 +4,7 @@
 backend: cpu
 timestep: 0.005
 decimation: 4
-nthread: 0                # rollout threads; 0: auto, the cores free at start / the launcher's parallel jobs (robonaldo.threads)
+nthread: 0                # rollout threads; 0: auto, the cores free at start / the launcher's parallel jobs (robonaldo.core.threads)
 # torch intra-op threads of the environment step on the CPU (0: auto, as nthread). 1: the
 # per-step ops are small, and a second thread makes each one wait milliseconds for a core once another process
 # loads the machine (bench.scaling; the PPO update and inference have train.update_threads).

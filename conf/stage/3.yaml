@@ -40,7 +40,7 @@ proximity_relaxation:
     motion_body_lin_vel: 0.20
     motion_body_ang_vel: 0.30
     motion_feet_lin_vel: 0.05
-# Appendix "Heuristic planner" (robonaldo/planner.py, robonaldo/modes.py). The official code differs: it steers to
+# Appendix "Heuristic planner" (robonaldo/task/planner.py, robonaldo/task/modes.py). The official code differs: it steers to
 # the current ball (no velocity prediction), with a factor 0.25 * clip(d, 0.1, 2) instead of 1/2 min(d, 2), and its
 # kick entry is one-sided (cf 245 .. +10 frames) instead of tau_kick +- window. We keep the paper's.
 planner:

@@ -1,5 +1,5 @@
 # Terminations (BeyondMimic's, with the paper's per-stage thresholds of Table "Three-stage curriculum"); each key
-# is a function of robonaldo/terminations.py. The time-out (env.episode_length_s) and the simulation-instability
+# is a function of robonaldo/task/terminations.py. The time-out (env.episode_length_s) and the simulation-instability
 # check (env.max_qvel, with non-finite states) always apply.
 anchor_height: {params: {threshold: "${stage.anchor_dz_termination}"}}
 # The paper is silent on the anchor orientation; BeyondMimic's 0.8 is kept. The official code removes this term.

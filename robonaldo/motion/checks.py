@@ -4,7 +4,7 @@ Pure functions of a ``Motion`` and the project's G1 (``kinematics.g1_model()``: 
 foot capsules); ``robonaldo motion inspect`` prints them and ``tests/test_motion_synth.py`` asserts them:
 
 - joint positions inside the model's joint ranges and inside the soft ranges the joint-limit reward uses
-  (midpoint +- ``soft_limit_factor`` x half-range, robot.soft_joint_limit_factor, as robonaldo/env.py),
+  (midpoint +- ``soft_limit_factor`` x half-range, robot.soft_joint_limit_factor, as robonaldo/task/env.py),
   joint speeds under the motor velocity limits (``scene.g1.actuator_params``: 20-37 rad/s);
 - the foot sole (lowest point of the foot collision capsules) never under the floor;
 - no stance-foot slide during single support;
@@ -44,7 +44,7 @@ def foot_capsules(foot: str, model: mujoco.MjModel | None = None) -> tuple[np.nd
     """The sole capsules of ``foot`` (a body name) in its body frame: endpoints [n, 2, 3] and radii [n].
 
     The capsules are the geoms matching g1.yaml's ``foot_geom_pattern`` (7 per foot)."""
-    from robonaldo.scene.g1 import g1_table
+    from robonaldo.sim.scene.g1 import g1_table
 
     m = model if model is not None else g1_model()
     body = m.body(foot).id
@@ -65,7 +65,7 @@ def foot_capsules(foot: str, model: mujoco.MjModel | None = None) -> tuple[np.nd
 
 def sole_bodies(model: mujoco.MjModel | None = None) -> tuple[str, ...]:
     """The bodies that carry sole capsules (g1.yaml's ``foot_geom_pattern``), in model order: the feet."""
-    from robonaldo.scene.g1 import g1_table
+    from robonaldo.sim.scene.g1 import g1_table
 
     m = model if model is not None else g1_model()
     pattern = re.compile(g1_table()["foot_geom_pattern"])
@@ -291,7 +291,7 @@ def strike_window(motion: Motion, strike_frame: int, half_width_s: float = STRIK
 
 def soft_joint_range(joint_names: Sequence[str], factor: float, model: mujoco.MjModel | None = None) -> np.ndarray:
     """Soft ranges [n, 2] of ``joint_names``: midpoint +- ``factor`` x half-range of the model's jnt_range
-    (robot.soft_joint_limit_factor, as robonaldo/env.py computes them; 1: the model's ranges)."""
+    (robot.soft_joint_limit_factor, as robonaldo/task/env.py computes them; 1: the model's ranges)."""
     if not 0.0 < factor <= 1.0:
         raise ValueError(f"soft joint limit factor must be in (0, 1], got {factor}")
     m = model if model is not None else g1_model()
@@ -309,8 +309,8 @@ def joint_range_excess(motion: Motion, model: mujoco.MjModel | None = None, fact
 
 def joint_speed_ratio(motion: Motion) -> np.ndarray:
     """|joint velocity| / motor velocity limit [T, 29] (> 1: over the limit)."""
-    from robonaldo.config import default_robot
-    from robonaldo.scene.g1 import actuator_params, joint_names
+    from robonaldo.core.config import default_robot
+    from robonaldo.sim.scene.g1 import actuator_params, joint_names
 
     limit = dict(zip(joint_names(), actuator_params(default_robot()).velocity_limit))
     return np.abs(motion.joint_vel) / np.array([limit[n] for n in motion.joint_names])

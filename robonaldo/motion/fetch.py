@@ -10,7 +10,7 @@ import urllib.request
 from pathlib import Path
 from typing import Optional
 
-from robonaldo.jsonio import sha256_of
+from robonaldo.core.jsonio import sha256_of
 from robonaldo.motion.importer import ImportReport, import_npz, write_motion
 from robonaldo.motion.paths import cached_motion_path
 

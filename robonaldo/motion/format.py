@@ -20,8 +20,8 @@ from typing import Optional
 
 import numpy as np
 
-from robonaldo.scene.g1 import body_names as g1_body_names
-from robonaldo.scene.g1 import joint_names as g1_joint_names
+from robonaldo.sim.scene.g1 import body_names as g1_body_names
+from robonaldo.sim.scene.g1 import joint_names as g1_joint_names
 
 FPS = 50.0
 ARRAYS = ("joint_pos", "joint_vel", "body_pos_w", "body_quat_w", "body_lin_vel_w", "body_ang_vel_w")
@@ -169,6 +169,6 @@ def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
 
 def _default_kick_foot() -> str:
     """The packaged robot's kick foot (conf/robot/g1.yaml), for motions that do not name one."""
-    from robonaldo.config import default_robot
+    from robonaldo.core.config import default_robot
 
     return default_robot().kick_foot

@@ -4,7 +4,7 @@ Writes ``<stem>_inspect.png`` (leg joints, foot tracks side and top view, kick-f
 margin, joint-speed use, and ~8 frames rendered offscreen in the project's soccer scene) and a JSON summary
 beside it. The figures come from ``motion.checks``.
 
-Rendering (``robonaldo.render``) needs an OpenGL backend; without one the plots are still written, with a
+Rendering (``robonaldo.sim.render``) needs an OpenGL backend; without one the plots are still written, with a
 printed note.
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 from robonaldo.motion import checks
 from robonaldo.motion.format import Motion
 from robonaldo.motion.paths import read_motion
-from robonaldo.render import Renderer, RenderUnavailable
+from robonaldo.sim.render import Renderer, RenderUnavailable
 
 FILM_FRAMES = 8
 FILM_OFFSETS_S = (0.0, -0.12, 0.14, -0.6, -1.6, 1.0)  # from the strike: strike, backswing, follow-through,

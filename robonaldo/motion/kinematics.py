@@ -9,13 +9,13 @@ import mujoco
 import numpy as np
 
 from robonaldo.motion.format import FPS, Motion
-from robonaldo.scene.g1 import body_names, build_g1, joint_names
+from robonaldo.sim.scene.g1 import body_names, build_g1, joint_names
 
 
 @lru_cache(maxsize=1)
 def g1_model() -> mujoco.MjModel:
     """The G1 alone (no scene): the kinematic model motions are defined on."""
-    from robonaldo.config import default_robot
+    from robonaldo.core.config import default_robot
 
     spec = mujoco.MjSpec()
     spec.compiler.degree = False  # g1.yaml ranges are in rad (MjSpec defaults to degrees)
@@ -65,7 +65,7 @@ def motion_from_trajectory(root_pos: np.ndarray, root_quat: np.ndarray, joint_po
                            kick_foot: str | None = None) -> Motion:
     """Root pose [T,3]/[T,4] (wxyz) and MuJoCo-order joint angles [T,29] -> a full ``Motion`` (``kick_foot``
     None: the packaged robot's)."""
-    from robonaldo.config import default_robot
+    from robonaldo.core.config import default_robot
 
     m = g1_model()
     d = mujoco.MjData(m)

@@ -15,10 +15,10 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from robonaldo.config import MotionCfg
-from robonaldo.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, yaw_quat
+from robonaldo.core.config import MotionCfg
+from robonaldo.core.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, yaw_quat
 from robonaldo.motion.format import ARRAYS, Motion, MotionFormatError
-from robonaldo.streams import as_stream
+from robonaldo.core.streams import as_stream
 
 SAMPLING_MODES = ("adaptive", "uniform", "start")
 

@@ -6,7 +6,7 @@ import os
 from importlib import resources
 from pathlib import Path
 
-from robonaldo.config import MotionCfg
+from robonaldo.core.config import MotionCfg
 from robonaldo.motion.format import Motion, MotionFormatError
 
 CACHE_ENV = "ROBONALDO_CACHE"
@@ -49,7 +49,7 @@ def resolve_motion_path(motion_cfg: MotionCfg) -> Path:
 def read_motion(path: str | Path) -> Motion:
     """``Motion.load``, and for a file from before the ``ball_nominal`` field, the nominal ball derived for the scene
     schema's ball radius (``checks.set_ball_nominal``; none for a kick foot without sole capsules)."""
-    from robonaldo.config import default_scene
+    from robonaldo.core.config import default_scene
     from robonaldo.motion.checks import set_ball_nominal
 
     motion = Motion.load(path)

@@ -35,7 +35,7 @@ from typing import Optional
 import numpy as np
 import yaml
 
-from robonaldo.config import RobotCfg
+from robonaldo.core.config import RobotCfg
 from robonaldo.motion.format import FPS, Motion
 
 NAME = "synth_kick"  # conf/motion/synth_kick.yaml's motion name
@@ -144,7 +144,7 @@ def stand_pose(robot: RobotCfg) -> StandPose:
 
     from robonaldo.motion.checks import foot_capsules
     from robonaldo.motion.kinematics import g1_model
-    from robonaldo.scene.g1 import default_joint_pos
+    from robonaldo.sim.scene.g1 import default_joint_pos
 
     m = g1_model()
     d = mujoco.MjData(m)
@@ -348,7 +348,7 @@ def _pelvis_height(p: dict, stand: StandPose, first: Swing, last: Swing, t: np.n
 
 def _posture(arms: dict, stand: StandPose, t: np.ndarray) -> np.ndarray:
     """Posture targets [T, 29]: the default pose plus the arm offsets, blended in and out around the kick."""
-    from robonaldo.scene.g1 import joint_names
+    from robonaldo.sim.scene.g1 import joint_names
 
     names = joint_names()
     unknown = sorted(set(arms["offsets"]) - set(names))
@@ -394,7 +394,7 @@ def joint_group(name: str) -> str:
 
 def posture_costs(groups: dict) -> np.ndarray:
     """PostureTask cost per dof [6 + 29] (the free joint's entries are unused) from per-group costs."""
-    from robonaldo.scene.g1 import joint_names
+    from robonaldo.sim.scene.g1 import joint_names
 
     missing = {"legs", "waist", "arms"} - set(groups)
     if missing:
@@ -409,7 +409,7 @@ def soft_limited_model(factor: float):
 
     from robonaldo.motion.checks import soft_joint_range
     from robonaldo.motion.kinematics import g1_model
-    from robonaldo.scene.g1 import joint_names
+    from robonaldo.sim.scene.g1 import joint_names
 
     model = copy.deepcopy(g1_model())
     ids = [model.joint(n).id for n in joint_names()]
@@ -423,7 +423,7 @@ def solve_ik(targets: Targets, stand: StandPose, ik: dict, robot: RobotCfg, fps:
     limits; feet robot.feet_bodies, upright root and robot.anchor_body. Returns qpos [T, 36]."""
     import mink
 
-    from robonaldo.scene.g1 import actuator_params, joint_names
+    from robonaldo.sim.scene.g1 import actuator_params, joint_names
 
     model = soft_limited_model(robot.soft_joint_limit_factor)
     cfg = mink.Configuration(model, stand.qpos.copy())

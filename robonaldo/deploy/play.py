@@ -1,0 +1,168 @@
+"""``robonaldo play``: watch a policy. Evaluation episodes of a checkpoint (as ``robonaldo eval`` runs them: its
+regime, the deterministic policy, Stage 3's high-level controller), rendered offscreen into a video with the
+ball, its trail and the target, or shown in MuJoCo's passive viewer; the episodes' metrics are printed and written
+to ``play.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from robonaldo.core import jsonio
+from robonaldo.core.config import Config
+
+
+class PlayError(RuntimeError):
+    pass
+
+
+def record_episode(env, policy, seed: int) -> tuple[list[dict], dict]:
+    """World 0's first episode after a reseeded reset: per control step its robot qpos, ball, target and mode,
+    and its episode record."""
+    from robonaldo.task.modes import MODE_NAMES
+
+    obs = env.reset_all(seed)
+    nq = 7 + env.num_actions
+    steps: list[dict] = []
+    while True:
+        mode = MODE_NAMES[int(env.modes.mode[0])] if env.modes is not None else None
+        steps.append({"qpos": env.backend.qpos[0, :nq].double().cpu().numpy().copy(),
+                      "ball": env.ball_pos[0].double().cpu().numpy().copy(),
+                      "target": env.target_pos[0].double().cpu().numpy().copy(), "mode": mode})
+        obs, _, _, extras = env.step(policy(obs))
+        eps = extras.get("episodes")
+        if eps is not None and bool((eps["world"] == 0).any()):
+            i = int((eps["world"] == 0).nonzero()[0, 0])
+            return steps, {k: v[i:i + 1].cpu().numpy() for k, v in eps.items() if k != "world"}
+
+
+def video_frames(steps: list[dict], cfg: Config) -> list[np.ndarray]:
+    from robonaldo.sim.render import Marker, Renderer
+
+    p = cfg.play
+    frames = []
+    with Renderer(cfg.robot, cfg.scene, cfg.sim, tuple(p.size), tuple(p.camera)) as r:
+        for i, s in enumerate(steps):
+            trail = [Marker(tuple(steps[j]["ball"]), p.trail_radius, (1.0, 0.85, 0.2, 0.6))
+                     for j in range(max(0, i - p.trail_steps), i)]
+            # look from behind the robot towards its target, so the robot, the ball and the goal stay in view
+            look = 0.6 * np.asarray(s["qpos"][:3]) + 0.4 * np.asarray(s["target"])
+            frames.append(r.frame(s["qpos"], s["ball"], [look[0], look[1], 0.5], trail, target=s["target"]))
+    return frames
+
+
+def check_video_path(path: Path) -> None:
+    """Fail before any work on a video that cannot be written."""
+    suffix = path.suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise PlayError(f"--video {path}: write .mp4 or .gif")
+    if suffix == ".mp4":
+        try:
+            import imageio.v3  # noqa: F401
+            import imageio_ffmpeg  # noqa: F401 - the encoder
+        except ImportError:
+            raise PlayError("--video *.mp4 needs the video extra: pip install 'robonaldo[video]' (imageio with its "
+                            "ffmpeg); or write a GIF: --video out.gif") from None
+
+
+def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
+    """MP4 through imageio-ffmpeg (the ``video`` extra) or GIF through Pillow; written atomically."""
+    import io
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f) for f in frames]
+        buf = io.BytesIO()
+        images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=1000 / fps, loop=0)
+        return jsonio.write_bytes(path, buf.getvalue())
+    check_video_path(path)
+    import imageio.v3 as iio
+
+    tmp = path.with_name(f".{path.name}.tmp.mp4")
+    iio.imwrite(tmp, np.stack(frames), fps=fps, codec="libx264", macro_block_size=1)
+    os.replace(tmp, path)
+    return path
+
+
+def has_display() -> bool:
+    return sys.platform == "darwin" or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def show_in_viewer(steps: list[dict], cfg: Config, step_dt: float) -> None:
+    """Replay the recorded episode in MuJoCo's passive viewer, at the control rate."""
+    import mujoco
+    import mujoco.viewer
+
+    from robonaldo.sim.scene import build_scene
+
+    scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
+    model = scene.model
+    data = mujoco.MjData(model)
+    with mujoco.viewer.launch_passive(model, data) as viewer:
+        for s in steps:
+            if not viewer.is_running():
+                break
+            data.qpos[scene.robot_qpos] = s["qpos"]
+            data.qpos[scene.ball_qpos] = [*s["ball"], 1.0, 0.0, 0.0, 0.0]
+            mujoco.mj_kinematics(model, data)
+            viewer.sync()
+            time.sleep(step_dt)
+
+
+def play(cfg: Config, run_dir: Path) -> dict:
+    from robonaldo.learn.policy import open_policy
+    from robonaldo.results.evaluation import resolve_checkpoint
+    from robonaldo.results.metrics import episode_table, summarize
+
+    p = cfg.play
+    if p.viewer and not has_display():
+        raise PlayError("--viewer needs a display, and this machine has none (DISPLAY is unset); write a video "
+                        "instead: --video out.gif")
+    if not p.viewer and p.video is None:
+        raise PlayError("say what to show: --video out.gif|out.mp4 (offscreen, MUJOCO_GL=egl on a headless "
+                        "machine) or --viewer")
+    if p.video is not None:
+        check_video_path(Path(p.video))
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)
+    ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root), newest=True)
+    print(f"playing {ckpt} in regime {cfg.regime.name}", flush=True)
+    trained = open_policy(cfg, ckpt, num_envs=1, adjust=lambda c: dataclasses.replace(c, seed=c.seed + c.eval.seed_offset))
+    cfg, env = trained.cfg, trained.env
+    out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "episodes": []}
+    all_steps = []
+    try:
+        policy = trained.inference()
+        with torch.inference_mode():
+            for e in range(p.episodes):
+                steps, rec = record_episode(env, policy, cfg.seed + e)
+                metrics = summarize(episode_table(rec, cfg))
+                out["episodes"].append({"seed": cfg.seed + e, "steps": len(steps), **metrics})
+                print(f"episode {e + 1}/{p.episodes}: {len(steps)} steps | " + json.dumps(
+                    jsonio.finite_or_none({k: metrics[k] for k in ("success_05", "success_10", "shot_error",
+                                                                   "peak_speed", "contact", "alive")})), flush=True)
+                all_steps += steps
+        step_dt = env.step_dt
+    finally:
+        env.close()
+    if p.video is not None:
+        video = Path(p.video)
+        path = write_video(video_frames(all_steps, cfg), video if video.is_absolute() else Path.cwd() / video,
+                           1.0 / step_dt)
+        out["video"] = str(path)
+        print(f"video: {path} ({len(all_steps)} frames at {1.0 / step_dt:g} fps)")
+    if p.viewer:
+        show_in_viewer(all_steps, cfg, step_dt)
+    jsonio.write(run_dir / "play.json", out)
+    print(f"wrote {run_dir / 'play.json'}")
+    return out

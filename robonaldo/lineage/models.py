@@ -1,0 +1,281 @@
+"""Shipped models: trained checkpoints committed under ``models/<name>/`` so that a newcomer can watch, evaluate,
+export or continue them with ``checkpoint=models:<name>`` and no training.
+
+A shipped model's folder holds its checkpoint (``model_<iteration>.pt`` and its ``.sha256``; only the newest, so
+the repository grows by one checkpoint per piece), ``model.json`` (lineage, the training's pieces with each one's
+machine, iterations, env steps and hours, its share of the paper's scale, and the evaluations it was shipped with),
+``progress.csv`` (the curve over all pieces), and ``policy.onnx`` when exported. ``models/README.md`` is the table
+of them all, written from the ``model.json`` files.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from robonaldo.core import jsonio
+from robonaldo.lineage import runs
+
+MANIFEST = "model.json"
+CURVE = "progress.csv"
+FIGURE = "curve.png"
+ONNX = "policy.onnx"
+README = "README.md"
+EVAL_KEYS = ("episodes", "alive", "contact", "shot_error", "peak_speed", "success_05", "success_10")
+
+
+class ShipError(RuntimeError):
+    """A model that cannot be shipped as asked (no such checkpoint, a damaged eval summary)."""
+
+
+def paper_env_steps(cfg) -> int:
+    """Env steps of one stage at the paper's scale (appendix "PPO" and "Simulation"): its iterations x its
+    parallel environments x steps per rollout."""
+    return cfg.train.paper_iterations * cfg.env.paper_num_envs * cfg.train.paper_steps_per_env
+
+
+def steps_per_iteration(config: dict) -> int:
+    return config["env"]["num_envs"] * config["method"]["ppo"]["num_steps_per_env"]
+
+
+def _progress_rows(run_dir: Path, last_iteration: int, prior: dict, spi: int) -> list[dict]:
+    """The run's progress.jsonl rows up to ``last_iteration``, each with the training's totals over all pieces
+    (the trainer writes them; rows of an older trainer get them here)."""
+    path = run_dir / "progress.jsonl"
+    rows = [r for r in jsonio.read_lines(path) if r["iteration"] <= last_iteration] if path.is_file() else []
+    piece = len(prior["pieces"]) + 1
+    for k, r in enumerate(rows):
+        if "cumulative_env_steps" not in r:
+            hours = None if prior["hours"] is None else prior["hours"] + r["elapsed_s"] / 3600
+            r.update(piece=piece, cumulative_env_steps=prior["env_steps"] + (k + 1) * spi, cumulative_hours=hours)
+    return rows
+
+
+def _earlier_rows(folder: Path, last_iteration: int, spi: int) -> list[dict]:
+    """The curve of the pieces before this one: a shipped model's progress.csv, else its run's progress.jsonl."""
+    rows = _read_curve(folder / CURVE) if (folder / CURVE).is_file() else \
+        _progress_rows(folder, last_iteration, runs.NO_PROGRESS, spi)
+    return [r for r in rows if r["iteration"] <= last_iteration]
+
+
+def _read_curve(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def _number(text: str):
+    if text == "":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    return int(value) if value.is_integer() and "." not in text and "e" not in text.lower() else value
+
+
+def _write_curve(path: Path, rows: list[dict]) -> None:
+    import io
+
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    for r in rows:
+        writer.writerow({k: "" if r.get(k) is None else r[k] for k in columns})
+    jsonio.write_text(path, buf.getvalue())
+
+
+def _eval_summary(eval_dir: Path) -> dict:
+    path = Path(eval_dir) / "summary.json"
+    try:
+        summary = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ShipError(f"--eval {eval_dir}: no readable summary.json of robonaldo eval ({e})") from None
+    missing = [k for k in ("regime", *EVAL_KEYS) if k not in summary]
+    if missing:
+        raise ShipError(f"--eval {eval_dir}: summary.json lacks {', '.join(missing)}; is it robonaldo eval's?")
+    return {"regime": summary["regime"], **{k: summary[k] for k in EVAL_KEYS}, "checkpoint": summary.get("checkpoint"),
+            "dir": str(eval_dir)}
+
+
+def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tuple[Path, ...] = ()) -> Path:
+    """Copy ``checkpoint`` to ``models_root/<name>/`` with its progress over every piece of its training (written
+    into the checkpoint's ``infos["progress"]`` where an older trainer did not), its curve and manifest; drop the
+    folder's older checkpoint; rewrite ``models_root/README.md``. ``paper``: the paper's env steps for a stage
+    (``paper_env_steps``). ``evals``: robonaldo eval run dirs of this
+    checkpoint, recorded in the manifest with their summaries beside it. Returns the shipped checkpoint."""
+    if not name or "/" in name or name in (".", "..") or name.startswith("."):
+        raise ShipError(f"--name {name!r}: a plain folder name such as stage1")
+    checkpoint = Path(checkpoint)
+    loaded = runs.load_checkpoint(checkpoint)
+    infos = loaded.get("infos") or {}
+    if "config" not in infos or "lineage" not in infos:
+        raise ShipError(f"{checkpoint} carries no config or lineage: not a checkpoint of robonaldo train")
+    config, lineage = infos["config"], infos["lineage"]
+    spi = steps_per_iteration(config)
+    iteration = runs.checkpoint_iteration(checkpoint)
+    resumed = lineage.get("resumed_from")
+    prior = runs.prior_progress(resumed["checkpoint"], spi) if resumed and Path(resumed["checkpoint"]).is_file() \
+        else runs.NO_PROGRESS
+    rows = _progress_rows(checkpoint.parent, iteration, prior, spi)
+    progress = infos.get("progress")
+    if progress is None:   # an older trainer: this piece from its progress.jsonl
+        hours = rows[-1]["elapsed_s"] / 3600 if rows else None
+        progress = runs.with_piece(prior, {
+            "run": lineage["run"], "machine": runs.machine(), "started": lineage.get("created"),
+            "first_iteration": (resumed["iteration"] + 1) if resumed else 0, "iterations": len(rows),
+            "env_steps": len(rows) * spi, "hours": hours, "machine_recorded_by": "robonaldo models ship"})
+    earlier = _earlier_rows(Path(resumed["checkpoint"]).parent, resumed["iteration"], spi) if resumed else []
+    evaluated = [_eval_summary(d) for d in evals]
+    dest = Path(models_root) / name
+    mine = {checkpoint.resolve(), (dest / checkpoint.name).resolve()}
+    for e in evaluated:
+        if e["checkpoint"] is None or Path(e.pop("checkpoint")).resolve() not in mine:
+            raise ShipError(f"--eval {e['dir']} evaluated another checkpoint than {checkpoint}")
+    jsonio.make_dir(dest)
+    before = json.loads((dest / MANIFEST).read_text()) if (dest / MANIFEST).is_file() else {}
+    onnx = before.get("onnx") if before.get("checkpoint") == checkpoint.name and (dest / ONNX).is_file() else None
+    older = [p for p in runs.checkpoints(dest) if p.name != checkpoint.name]
+    shipped = dest / checkpoint.name
+    runs.save_checkpoint({**loaded, "infos": {**infos, "progress": progress}}, shipped)
+    shipped_curve = checkpoint.parent / CURVE   # re-shipping a shipped model: its curve is whole already
+    curve = [r for r in _read_curve(shipped_curve) if r["iteration"] <= iteration] if shipped_curve.is_file() \
+        else [*earlier, *rows]
+    _write_curve(dest / CURVE, curve)
+    plot_curve(curve, dest / FIGURE, name)
+    manifest = {"name": name, "checkpoint": shipped.name, "sha256": jsonio.sha256_of(shipped), "iteration": iteration,
+                "stage": lineage["stage"], "method": lineage["method"], "ablation": lineage["ablation"],
+                "motion": lineage["motion"], "seed": lineage["seed"], "num_envs": config["env"]["num_envs"],
+                "lineage": lineage, "progress": progress,
+                "paper_scale": {"env_steps": paper, "fraction": progress["env_steps"] / paper},
+                "evals": evaluated, "onnx": onnx}   # an export of this same checkpoint stays
+    jsonio.write(dest / MANIFEST, manifest)
+    for d, e in zip(evals, evaluated):   # each eval's summary beside the model
+        jsonio.write_bytes(dest / f"eval_{e['regime']}.json", (Path(d) / "summary.json").read_bytes())
+    for p in older:
+        p.unlink()
+        p.with_name(p.name + ".sha256").unlink(missing_ok=True)
+    write_readme(Path(models_root))
+    return shipped
+
+
+def plot_curve(rows: list[dict], path: Path, name: str) -> Path:
+    """The training curve over all pieces (mean episode length and tracking reward against cumulative env steps,
+    with the cumulative hours on top), each piece's start marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = [r.get("cumulative_env_steps") for r in rows]
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4))
+    for a, key, label in ((ax[0], "mean_episode_length", "mean episode length (steps)"),
+                          (ax[1], "tracking_reward", "tracking reward (sum of terms)")):
+        a.plot(steps, [r.get(key) for r in rows], lw=0.8)
+        a.set_xlabel("cumulative env steps")
+        a.set_ylabel(label)
+        starts = [r for prev, r in zip([None, *rows], rows) if prev is None or prev.get("piece") != r.get("piece")]
+        for r in starts:
+            a.axvline(r.get("cumulative_env_steps"), color="k", ls=":", lw=0.8)
+            a.text(r.get("cumulative_env_steps"), a.get_ylim()[1], f" piece {r.get('piece')}", va="top", fontsize=7)
+        hours = [r.get("cumulative_hours") for r in rows]
+        if rows and all(h is not None for h in hours):
+            top = a.secondary_xaxis("top", functions=(
+                lambda x: np.interp(x, steps, hours), lambda h: np.interp(h, hours, steps)))
+            top.set_xlabel("cumulative hours")
+    fig.suptitle(f"models:{name}: {len(rows)} iterations in {len(starts) if rows else 0} pieces")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def record_onnx(dest: Path, onnx: Path, result: dict) -> None:
+    """Note the exported ONNX (and its parity check) in the model's manifest and the table."""
+    manifest = json.loads((dest / MANIFEST).read_text())
+    manifest["onnx"] = {"file": Path(onnx).name, "parity_max_abs": result["parity_max_abs"],
+                        "joint_order": result["joint_order"]}
+    jsonio.write(dest / MANIFEST, manifest)
+    write_readme(dest.parent)
+
+
+def manifests(models_root: Path) -> list[dict]:
+    root = Path(models_root)
+    found = []
+    for path in sorted(root.glob(f"*/{MANIFEST}")) if root.is_dir() else []:
+        try:
+            found.append(json.loads(path.read_text()))
+        except (OSError, json.JSONDecodeError) as e:
+            raise ShipError(f"{path} cannot be read ({e})") from None
+    return found
+
+
+def _pct(x: Optional[float]) -> str:
+    return "--" if x is None else f"{x:.1f} %"
+
+
+def table_rows(models_root: Path) -> list[dict]:
+    """One row per shipped model and evaluation (``robonaldo models list``, ``models/README.md``)."""
+    rows = []
+    for m in manifests(models_root):
+        p = m["progress"]
+        machines = sorted({piece.get("machine") or "unknown" for piece in p["pieces"]})
+        base = {"name": f"models:{m['name']}", "stage": m["stage"], "method": m["method"], "motion": m["motion"],
+                "worlds": m["num_envs"], "iterations": p["iterations"], "env steps": f"{p['env_steps']:.3g}",
+                "of paper": f"{100 * m['paper_scale']['fraction']:.2g} %",
+                "hours": "--" if p["hours"] is None else f"{p['hours']:.2f}", "pieces": len(p["pieces"]),
+                "CPU": "; ".join(machines)}
+        for e in m["evals"] or [None]:
+            ev = {"eval": "--"} if e is None else {
+                "eval": f"{e['regime']}, {e['episodes']} ep.", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
+                "shot error": "--" if e["shot_error"] is None else f"{e['shot_error']:.2f} m",
+                "peak speed": "--" if e["peak_speed"] is None else f"{e['peak_speed']:.2f} m/s"}
+            rows.append({**base, **ev})
+    return rows
+
+
+def markdown_table(rows: list[dict]) -> str:
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(str(r.get(k, "--")) for k in columns) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+README_HEAD = """# Shipped models
+
+Trained checkpoints, each in its own folder with its hash, `model.json` (lineage, the pieces it was trained in and
+on which machine, its evaluations) and `progress.csv` (the curve over all pieces). Use one by name:
+
+```bash
+robonaldo play checkpoint=models:stage1 --video kick.gif
+robonaldo eval checkpoint=models:stage1 eval.episodes=1024
+robonaldo train stage=1 resume=true checkpoint=models:stage1 ...   # the next piece of its training
+```
+
+"of paper" is the share of the paper's env steps for one stage (`paper_scale` in model.json: conf's
+train.paper_iterations x env.paper_num_envs x train.paper_steps_per_env). This file is written by
+`robonaldo models ship`.
+
+"""
+
+
+def write_readme(models_root: Path) -> Path:
+    rows = table_rows(models_root)
+    return jsonio.write_text(Path(models_root) / README, README_HEAD + (markdown_table(rows) if rows else
+                                                                         "No model shipped yet.") + "\n")
+
+
+def onnx_of(name: str, models_root: Path) -> Path:
+    """``models:NAME``'s exported policy, for ``robonaldo sim2sim``."""
+    path = runs.models_dir(models_root) / name / ONNX
+    if not path.is_file():
+        raise ShipError(f"models:{name} has no {ONNX} (shipped: "
+                        f"{', '.join(m['name'] for m in manifests(runs.models_dir(models_root))) or 'none'})")
+    return path
+

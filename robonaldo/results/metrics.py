@@ -1,0 +1,73 @@
+"""The paper's metrics (section "Setup and metrics") of evaluation episodes, from numpy and pandas only (no torch,
+no environment), so the report reads them without the simulator.
+
+Per episode:
+- ``contact``: a valid kick-foot/ball contact happened;
+- ``shot_error``: the nearest ball-target distance after the first valid contact. An episode without
+  contact counts with the nearest distance of the (untouched) ball to the target, so a policy that never
+  kicks scores the ~4-5 m of a resting ball, as the paper's PPO row (shot error 4.721 m at 0% contact);
+- ``success_0.5`` / ``success_1.0``: contact and shot error within 0.5 / 1.0 m;
+- ``peak_speed``: the peak ball speed over the episode (the paper's PPO rows report ball speed without
+  foot contact, so it is not gated on contact; ``peak_speed_post`` is the post-contact one);
+- ``alive``: the episode ended by time-out, not by a termination (fall);
+- the target, the goal-plane crossing point, a failure label and PAiD's ball-direction cosine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from robonaldo.core.config import Config
+
+METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
+UNITS = {"success_05": "%", "success_10": "%", "contact": "%", "alive": "%", "shot_error": "m", "peak_speed": "m/s",
+         "peak_speed_post": "m/s"}
+
+
+def metrics_line(summary: dict) -> str:
+    """The metrics with their units, one line (summary.json has the numbers)."""
+    def fmt(k: str) -> str:
+        v = summary.get(k)
+        return f"{k} --" if v is None or v != v else f"{k} {v:.3g} {UNITS[k]}"
+
+    return f"{summary['episodes']} episodes: " + ", ".join(fmt(k) for k in UNITS if k in summary)
+
+
+
+def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
+    """Per-episode metrics from the environment's episode records."""
+    contacted = rec["contacted"].astype(bool)
+    shot_error = np.where(contacted, rec["min_dist_post"], rec["min_dist_all"])
+    lo, hi = cfg.eval.success_thresholds
+    fell = rec["fell"].astype(bool)
+    failure = np.select([fell, ~contacted, rec["peak_speed_post"] < cfg.eval.weak_shot_speed, shot_error > hi],
+                        ["fell", "no_contact", "weak_shot", "missed"], default="ok")
+    cross = rec["cross_point"]
+    crossed = rec["crossed"].astype(bool)
+    return pd.DataFrame({
+        "success_05": contacted & (shot_error <= lo), "success_10": contacted & (shot_error <= hi),
+        "shot_error": shot_error, "peak_speed": rec["peak_speed"], "peak_speed_post": rec["peak_speed_post"],
+        "contact": contacted, "alive": ~fell, "failure": failure,
+        "target_x": rec["target"][:, 0], "target_y": rec["target"][:, 1], "target_z": rec["target"][:, 2],
+        "crossed": crossed, "cross_y": np.where(crossed, cross[:, 1], np.nan),
+        "cross_z": np.where(crossed, cross[:, 2], np.nan), "direction_cos": rec["direction_cos"],
+        "length_steps": rec["length"], "trigger_step": rec.get("trigger_step", np.full(len(contacted), -1)),   # Stage 3's kick trigger (-1: none)
+    })
+
+
+def summarize(df: pd.DataFrame) -> dict:
+    """Table 1's metrics: rates in %, shot error (m) and peak speed (m/s) as means; ``direction_cos`` is
+    NaN (written as null) when no episode has a ball direction."""
+    out = {"episodes": int(len(df))}
+    for m in ("success_05", "success_10", "contact", "alive"):
+        out[m] = float(100.0 * df[m].mean())
+    out["shot_error"] = float(df.shot_error.mean())
+    out["peak_speed"] = float(df.peak_speed.mean())
+    if "peak_speed_post" in df:   # the peak after the first kick-foot contact (0 without contact)
+        out["peak_speed_post"] = float(df.peak_speed_post.mean())
+    out["direction_cos"] = float(np.nanmean(df.direction_cos)) if df.direction_cos.notna().any() else float("nan")
+    out["failures"] = {k: int(v) for k, v in df.failure.value_counts().items()}
+    return out
+
+
