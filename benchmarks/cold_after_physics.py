@@ -1,4 +1,4 @@
-"""Why the env step's torch work is slower than the same ops hot (issue 9): the physics evicts the code, not the data.
+"""Why the env step's torch work is slower than the same ops hot: the physics evicts the code, not the data.
 
     python benchmarks/cold_after_physics.py [--num-envs 256] [--repeats 40] [--json PATH] [overrides ...]
 

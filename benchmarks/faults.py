@@ -1,4 +1,4 @@
-"""Fault injection (issue 10, "Nothing lost, nothing executed"): bounded trials on tiny CPU runs that kill,
+"""Fault injection ("nothing lost, nothing executed"): bounded trials on tiny CPU runs that kill,
 interrupt, poison or damage ``robonaldo train``, ``eval`` and ``report``, then check what is left.
 
     python benchmarks/faults.py --trials 21 --seed 0 [--workdir DIR] [--out docs]
@@ -465,7 +465,7 @@ def write_docs(trials: list[Trial], out: Path, args: argparse.Namespace, seconds
     jsonio.write(out / "faults.json", {"summary": summary, "config": {
         "train": TRAIN, "base_iterations": BASE_ITERATIONS, "trial_iterations": TRIAL_ITERATIONS, "eval": EVAL},
         "trials": [asdict(t) for t in trials]})
-    jsonio.write_text(out / "faults.md", f"""# Fault injection (issue 10)
+    jsonio.write_text(out / "faults.md", f"""# Fault injection
 
 `python benchmarks/faults.py --trials {args.trials} --seed {args.seed}` on this project's 2-core CPU machine
 ({summary['seconds'] / 60:.0f} min). Tiny runs: `robonaldo train {' '.join(TRAIN)}` continuing a

@@ -1,4 +1,4 @@
-"""Nothing lost, nothing executed (issue 10): checkpoints are written atomically with a recorded hash, read as
+"""Nothing lost, nothing executed: checkpoints are written atomically with a recorded hash, read as
 tensors and plain data only, and resolution skips a torn newest checkpoint, saying so."""
 
 import errno

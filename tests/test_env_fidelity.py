@@ -1,4 +1,4 @@
-"""The environment audit's fixes (issue 9): what the policy sees is what it is scored on, episodes last the
+"""The environment's fidelity: what the policy sees is what it is scored on, episodes last the
 paper's 10 s, randomization is per episode, observation noise belongs to its sample, the goal round resets."""
 
 import dataclasses

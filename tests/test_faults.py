@@ -1,4 +1,4 @@
-"""Nothing lost (issue 10): a folder that cannot be written, a signal during a checkpoint write and a NaN in one
+"""Nothing lost: a folder that cannot be written, a signal during a checkpoint write and a NaN in one
 world each end as one clear line or a reset of that world, leaving what was written intact."""
 
 import errno

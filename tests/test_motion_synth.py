@@ -1,6 +1,6 @@
-"""Issue 3, items 4-5: the project's synthesized kick (the shipped npz) passes the plausibility checks,
+"""The project's synthesized kick (the shipped npz) passes the plausibility checks,
 regenerates identically, compares with the official motion; the checks catch bad motions; inspect writes
-its PNG and JSON. Issue 9, items 3-4: the kick stays inside the soft joint limits, the checks report soft-limit
+its PNG and JSON. The kick stays inside the soft joint limits, the checks report soft-limit
 violations, the motion carries the ball it was made for, no body names are hard-coded in synth and checks."""
 
 import ast

@@ -149,3 +149,39 @@ def test_kinematic_kick_meets_an_incoming_ball_inside_the_kick_window(capsys):
     assert out["stabilization_steps"] == t_stab
     no_stab = kinematic_check()(speed=2.0, overrides=("ablation=no_stabilization",))
     assert no_stab["ok"] and no_stab["stabilization_steps"] == 0
+
+
+def test_the_methods_removes_is_honoured_never_ignored():
+    """``removes`` is typed (``Removable``) and the Stage-3 modes read the method's as well as the ablation's:
+    method.removes=[stabilization] removes the stabilization mode as ablation=no_stabilization does."""
+    from robonaldo.core.config import Removable
+
+    env = env_of(n=2)
+    try:
+        full = env.modes.t_stab
+        assert full > 0 and env.modes.adaptive
+    finally:
+        env.close()
+    for override in ("method.removes=[stabilization]", "ablation=no_stabilization"):
+        env = env_of(override, n=2)
+        try:
+            assert env.modes.t_stab == 0 and env.modes.adaptive, override
+        finally:
+            env.close()
+    env = env_of("method.removes=[adaptive_sampling]", n=2)
+    try:
+        assert not env.modes.adaptive and env.modes.t_stab == full
+    finally:
+        env.close()
+    from typer.testing import CliRunner
+
+    from robonaldo.cli.commands import app
+
+    for override, valid in (("method.removes=[sideways]", "adaptive_sampling"), ("method.reward_weights=absolute",
+                                                                                  "table")):
+        r = CliRunner().invoke(app, ["train", "stage=3", override])
+        lines = [ln for ln in r.output.splitlines() if ln.strip()]
+        assert r.exit_code == 1 and len(lines) == 1 and override in lines[0] and valid in lines[0], r.output
+    with pytest.raises(Exception, match="sideways"):   # composing directly, the schema refuses it too
+        compose_config(["stage=3", "method.removes=[sideways]"])
+    assert {r.value for r in Removable} == {"planner", "stabilization", "adaptive_sampling"}

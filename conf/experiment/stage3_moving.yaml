@@ -12,5 +12,6 @@ experiment:
   regime: moving
   chain: [{stage: 1, method: robonaldo, ablation: none}, {stage: 2, method: robonaldo, ablation: none},
           {stage: 3, method: robonaldo, ablation: none}]
+  controller: heuristic   # the paper evaluates its Stage-3 policies with the heuristic planner
   alive: terminations   # experiment.alive: the stage's terminations end an episode as not alive (or: fall)
   paper: {success_05: 32.4, success_10: 63.3, shot_error: 1.131, peak_speed: 13.875, contact: 79.2, alive: 98.8, success_05_std: 0.6, success_10_std: 0.6, shot_error_std: 0.004, peak_speed_std: 0.004, contact_std: 0.1, alive_std: 0.1}

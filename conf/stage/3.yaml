@@ -12,7 +12,7 @@ w_loco: 1.0
 sigma_alpha: 2.0
 # Table "Reward terms": the Stage-3 "(1.0/x)" scale of each regulariser.
 reward_scales: {action_rate: 1.5, action_smoothness: 2.0, no_fly: 1.25, joint_limit: 1.5, feet_contact_time: 1.2}
-ball_spawn_xy: 1.0        # m, +- around the nominal ball (the issue's "1.0 m square" reads the table's +-1.0 as 1 m)
+ball_spawn_xy: 1.0        # m, +- around the nominal ball (the table's +-1.0, read as +-1.0 m)
 ball_speed_xy: 5.0        # m/s, launch speed U(0, 5)
 eef_dz_termination: 0.5
 anchor_dz_termination: 0.5

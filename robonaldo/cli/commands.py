@@ -395,7 +395,7 @@ def models_list(as_json: Annotated[bool, typer.Option("--json", help="Print JSON
 
     root = models_dir(compose_config([]).train.models_root)
     try:
-        rows = models.table_rows(root)
+        rows = models.model_rows(root)
     except models.ShipError as e:
         fail("models list", e)
     if as_json:
@@ -438,7 +438,7 @@ def models_ship(source: Annotated[str, typer.Argument(help="A checkpoint path, r
         from robonaldo.core import jsonio
 
         fail("models ship", jsonio.write_error_message(e, "train.models_root"))
-    typer.echo(models.markdown_table(models.table_rows(root)))
+    typer.echo(models.markdown_table(models.model_rows(root)))
 
 
 @app.command()

@@ -22,6 +22,22 @@ class LoggerKind(str, Enum):
     none = "none"
 
 
+class RewardWeights(str, Enum):
+    """How a method weights its reward terms: ``stage`` (RoboNaldo's curriculum scales, Table "Three-stage
+    curriculum") or ``table`` (the term table's own absolute weights, a baseline's)."""
+
+    stage = "stage"
+    table = "table"
+
+
+class Removable(str, Enum):
+    """What a method or an ablation may remove of RoboNaldo's Stage-3 interface (``removes``)."""
+
+    planner = "planner"
+    stabilization = "stabilization"
+    adaptive_sampling = "adaptive_sampling"
+
+
 class AliveRule(str, Enum):
     """What ends an evaluation episode as not alive (``experiment.alive``): the stage's terminations, which ended
     its training episodes, or ``eval.fall_terminations`` (anchor height and tilt, not in the paper)."""
@@ -160,7 +176,7 @@ class AblationCfg:
 
     name: str = MISSING
     stages: List[int] = MISSING
-    removes: List[str] = field(default_factory=list)
+    removes: List[Removable] = field(default_factory=list)
     groups: Dict[str, str] = field(default_factory=dict)   # term tables it selects (group -> option), checked
 
 
@@ -241,8 +257,8 @@ class MethodCfg:
     use_reference: bool = MISSING      # false: no reference cue observed and no motion-tracking reward
     # "stage": the curriculum's group weights, sigma_alpha, reward_scales and proximity relaxation (RoboNaldo);
     # "table": every term at its table weight and sigma (a baseline's own absolute weights)
-    reward_weights: str = "stage"
-    removes: List[str] = field(default_factory=list)       # what of RoboNaldo's Stage-3 interface it lacks
+    reward_weights: RewardWeights = RewardWeights.stage
+    removes: List[Removable] = field(default_factory=list)       # what of RoboNaldo's Stage-3 interface it lacks
     groups: Dict[str, str] = field(default_factory=dict)   # term tables it selects (group -> option), checked
     ppo: PpoCfg = field(default_factory=PpoCfg)
     amp: Optional[AmpCfg] = None
@@ -410,6 +426,9 @@ class ExperimentCfg:
     paper: Dict[str, float] = MISSING     # the paper's figures (metric and metric_std)
     nominal: bool = False                 # the paper's nominal policy of its regime (bold in Table 1)
     alive: AliveRule = MISSING            # the rule that ends an eval episode as not alive (AliveRule)
+    # the high-level controller (conf/controller) a planner-driven result must be evaluated with to enter the row;
+    # null: the row's policy has no planner
+    controller: Optional[str] = None
 
 
 @dataclass
@@ -712,8 +731,8 @@ def default_scene() -> "SceneCfg":
 
 
 def override_value_problem(key: str, value: str, schema: type = None) -> Optional[str]:
-    """Why ``value`` cannot be the value of the int, float or bool setting ``key``, in one line; None if it can
-    (or the key is not such a setting, or the value is a sweep, a list, an interpolation or null)."""
+    """Why ``value`` cannot be the value of the int, float, bool or enum (or list of enum) setting ``key``, in one
+    line; None if it can (or the key is not such a setting, or the value is a sweep, an interpolation or null)."""
     t = schema or Config
     import typing
 
@@ -728,6 +747,15 @@ def override_value_problem(key: str, value: str, schema: type = None) -> Optiona
             return None
         t = _unwrap_optional(hints[part])
     v = value.strip()
+    enum = t if isinstance(t, type) and issubclass(t, Enum) else None
+    if typing.get_origin(t) in (list, List) and isinstance(typing.get_args(t)[0], type) and \
+            issubclass(typing.get_args(t)[0], Enum):
+        enum = typing.get_args(t)[0]
+    if enum is not None and v and v[0] not in "${" and v.lower() not in ("null", "none"):
+        given = [x.strip().strip("'\"") for x in v.strip("[]").split(",") if x.strip()]
+        valid = [m.value for m in enum]
+        bad = [x for x in given if x not in valid]
+        return f"{key}={value}: {', '.join(bad)} is not one of {valid}" if bad else None
     if t not in (int, float, bool) or not v or "," in v or v[0] in "[{$'\"" or v.lower() in ("null", "none"):
         return None
     try:

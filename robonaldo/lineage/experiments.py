@@ -9,6 +9,7 @@ registry of ``robonaldo.core.chain``, the one place that says which stages, meth
 
 from __future__ import annotations
 
+import functools
 import re
 from importlib import resources
 
@@ -22,7 +23,13 @@ def plain_label(label: str) -> str:
 
 
 def table_rows() -> list[ExperimentCfg]:
-    """The rows of Table 1 in the paper's order, validated against ``ExperimentCfg``."""
+    """The rows of Table 1 in the paper's order, validated against ``ExperimentCfg``; the row files are read once
+    per process (``_read_rows``)."""
+    return list(_read_rows())
+
+
+@functools.lru_cache(maxsize=1)
+def _read_rows() -> tuple[ExperimentCfg, ...]:
     import yaml
     from omegaconf import OmegaConf
 
@@ -32,7 +39,7 @@ def table_rows() -> list[ExperimentCfg]:
         if f.name.endswith(".yaml") and f.name != "none.yaml":
             data = yaml.safe_load(f.read_text())["experiment"]
             rows.append(OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(ExperimentCfg), data)))
-    return sorted(rows, key=lambda r: r.order)
+    return tuple(sorted(rows, key=lambda r: r.order))
 
 
 def row_of(chain: list, regime: str, rows: list[ExperimentCfg]) -> ExperimentCfg | None:

@@ -220,7 +220,7 @@ def _pct(x: Optional[float]) -> str:
     return "--" if x is None else f"{x:.1f} %"
 
 
-def table_rows(models_root: Path) -> list[dict]:
+def model_rows(models_root: Path) -> list[dict]:
     """One row per shipped model and evaluation (``robonaldo models list``, ``models/README.md``)."""
     rows = []
     for m in manifests(models_root):
@@ -266,7 +266,7 @@ train.paper_iterations x env.paper_num_envs x train.paper_steps_per_env). This f
 
 
 def write_readme(models_root: Path) -> Path:
-    rows = table_rows(models_root)
+    rows = model_rows(models_root)
     return jsonio.write_text(Path(models_root) / README, README_HEAD + (markdown_table(rows) if rows else
                                                                          "No model shipped yet.") + "\n")
 

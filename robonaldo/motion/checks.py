@@ -1,4 +1,4 @@
-"""Plausibility checks of a reference motion (issue 3, item 4).
+"""Plausibility checks of a reference motion (joint limits, foot contacts, the strike).
 
 Pure functions of a ``Motion`` and the project's G1 (``kinematics.g1_model()``: joint ranges, body masses,
 foot capsules); ``robonaldo motion inspect`` prints them and ``tests/test_motion_synth.py`` asserts them:

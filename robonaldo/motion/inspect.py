@@ -1,4 +1,4 @@
-"""``robonaldo motion inspect``: the checks of a motion file, plots and a rendered filmstrip (issue 3, item 4).
+"""``robonaldo motion inspect``: the checks of a motion file (``checks``), plots and a rendered filmstrip.
 
 Writes ``<stem>_inspect.png`` (leg joints, foot tracks side and top view, kick-foot speed, CoM support
 margin, joint-speed use, and ~8 frames rendered offscreen in the project's soccer scene) and a JSON summary

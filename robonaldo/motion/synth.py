@@ -1,4 +1,4 @@
-"""The project's own right-foot kick, synthesized offline by inverse kinematics (issue 3, item 5).
+"""The project's own right-foot kick, synthesized offline by inverse kinematics (mink).
 
 Stage 1 of the paper tracks one reference kick, a side-foot kick retargeted from human video (RoboNaldo,
 Sec. "Curriculum Design"); this module gives the project a kick of its own with the official clip's structure

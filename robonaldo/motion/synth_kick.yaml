@@ -1,5 +1,5 @@
-# The project's own right-foot kick, synthesized by IK on the project's G1 (robonaldo motion synth;
-# issue 3, item 5). Read by robonaldo/motion/synth.py. The timing follows the official RoboNaldo kick
+# The project's own right-foot kick, synthesized by IK on the project's G1 (robonaldo motion synth).
+# Read by robonaldo/motion/synth.py. The timing follows the official RoboNaldo kick
 # (official-robonaldo-code.md section 8: 612 frames at 50 Hz, stand, run-up, left plant, strike at
 # 5.30 s with a 6.72 m/s right-ankle peak, follow-through, recovery steps, stand).
 #

@@ -117,9 +117,6 @@ def find_results(patterns: list[str]) -> list[Result]:
     return results
 
 
-TABLE_CONTROLLER = "heuristic"   # the paper evaluates its Stage-3 policies with the heuristic planner
-
-
 def place(results: list[Result], rows: list[ExperimentCfg] | None = None) -> Placement:
     """A result enters a row only when its checkpoint's chain (stages, methods, ablations) and its regime are
     exactly the row's; the others are grouped by chain and regime as results that fit no row."""
@@ -133,10 +130,10 @@ def place(results: list[Result], rows: list[ExperimentCfg] | None = None) -> Pla
             continue
         row = row_of(r.chain, r.regime, rows)
         controller = r.summary.get("controller")
-        if row is not None and controller not in (None, TABLE_CONTROLLER):
+        if row is not None and row.controller is not None and controller not in (None, row.controller):
             name = f"{describe_chain(r.chain)} / {r.regime} / controller {controller}"
-            out.why[name] = (f"evaluated with controller={controller}; Table 1's Stage-3 rows are driven by the "
-                             f"{TABLE_CONTROLLER} planner")
+            out.why[name] = (f"evaluated with controller={controller}; row {row.row} is driven by the "
+                             f"{row.controller} planner (its experiment.controller)")
             out.unmatched.setdefault(name, []).append(r)
         elif row is not None:
             out.rows.setdefault(row.row, []).append(r)

@@ -89,6 +89,8 @@ class TaskContext(Protocol):
     motion: "MotionLibrary"
     frame: torch.Tensor
     modes: Any                        # robonaldo.task.modes.KickModes or None
+    clock: Any                        # the reference clock: modes.FrameClock, or the KickModes of Stage 3
+    events: Any                       # robonaldo.task.managers.EventManager (its reset samplers)
     anchor_cue: Any
     amp_reference: Any
 

@@ -19,7 +19,7 @@ from robonaldo.core.threads import resolve as thread_count
 from robonaldo.task.events import max_delay_steps
 from robonaldo.task.implemented import require_implemented
 from robonaldo.task.managers import EventManager, ObservationManager, RewardManager, TerminationManager
-from robonaldo.task.modes import KickModes, planner_active
+from robonaldo.task.modes import FrameClock, KickModes, planner_active
 from robonaldo.sim.physics import check_device, make_backend, may_be_set
 from robonaldo.sim.scene import actuator_params, build_scene, default_joint_pos, joint_names
 from robonaldo.sim.scene.soccer import BodyStates
@@ -83,7 +83,7 @@ class SoccerEnv:
         f32 = dict(dtype=torch.float32, device=self.device)
         sc = cfg.scene
         self.ball_radius, self.goal_plane_x, self.target_area = sc.ball_radius, sc.goal_plane_x, tuple(sc.target_area)
-        self.ball_nominal = self.motion.ball_nominal  # each motion's own ball (issue 9): spawn ranges are offsets
+        self.ball_nominal = self.motion.ball_nominal  # each motion's own ball: spawn ranges are offsets
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32)
         act = actuator_params(cfg.robot)
         self.action_scale = torch.tensor(act.action_scale, **f32)
@@ -123,6 +123,7 @@ class SoccerEnv:
         self.terminations = TerminationManager(cfg.termination, n, self.device)
         self.events = EventManager(self, cfg, evaluation)
         self.modes = KickModes(self, evaluation) if planner_active(cfg) else None   # Stage 3's interface
+        self.clock = self.modes if self.modes is not None else FrameClock(self.motion.num_frames)  # reference clock
         self._read_state()
         self._reset(self.all_ids)
         self._plan()
@@ -184,8 +185,7 @@ class SoccerEnv:
         needed. In Stage 3 it is first placed on the robot (``KickModes.place``)."""
         self._ref_frame = frame = self.motion.lookup(self.frame)
         pos, quat, lin, ang = (frame[k] for k in ("body_pos_w", "body_quat_w", "body_lin_vel_w", "body_ang_vel_w"))
-        if self.modes is not None:
-            (pos, quat), lin, ang = self.modes.place(pos, quat), self.modes.rotate(lin), self.modes.rotate(ang)
+        (pos, quat), lin, ang = self.clock.place(pos, quat), self.clock.rotate(lin), self.clock.rotate(ang)
         self.ref = Reference(pos, quat, lin, ang, self.anchor_idx, joint_pos=frame["joint_pos"],
                              joint_vel=frame["joint_vel"])
         self._reanchor_reference()
@@ -200,17 +200,14 @@ class SoccerEnv:
     def _plan(self) -> None:
         """The reference for the next observation; in Stage 3 after the high-level controller's command and
         triggers (which may snap the clock)."""
-        if self.modes is not None:
-            self.modes.plan(self)
+        self.clock.plan(self)
         self._update_reference()
 
     @property
     def anchor_cue(self) -> tuple[torch.Tensor, torch.Tensor]:
         """What the policy's anchor cue shows (world pose): the reference anchor, or in Stage 3 the high-level
         command (paper Table "Policy observation vector", dagger)."""
-        if self.modes is not None:
-            return self.modes.command.pos_w, self.modes.command.quat_w
-        return self.ref.anchor_pos_w, self.ref.anchor_quat_w
+        return self.clock.anchor_cue(self)
 
     @property
     def joint_torque(self) -> torch.Tensor:
@@ -253,11 +250,8 @@ class SoccerEnv:
         self.motion.update()
 
         # the policy observes the next frame; after the clip's last frame the reference holds it
-        if self.modes is not None:
-            self.modes.record_failures(self.terminated & ~unstable)
-            self.frame = self.modes.advance(self)
-        else:
-            self.frame = (self.frame + 1).clamp(max=self.motion.num_frames - 1)
+        self.clock.record_failures(self.terminated & ~unstable)
+        self.frame = self.clock.advance(self)
         self.events.interval(self)
         dones = self.terminated | time_out
         ended = {f"Terminations/{k}": fired.sum() for k, fired in self.terminations.fired.items()}
@@ -282,7 +276,7 @@ class SoccerEnv:
 
     def _reset_worlds(self, ids: torch.Tensor) -> None:
         n, ev = ids.numel(), self.events.sampler
-        frames = ev["start_frame"](self, n) if self.modes is None else self.modes.start_frames(n, self.device)
+        frames = self.clock.start_frames(self, n)
         qpos, qvel = ev["robot_state"](self, frames)
         ball, ball_vel = ev["ball"](self, n, frames)
         full_q = torch.zeros(n, self.backend.nq, dtype=torch.float32, device=self.device)
@@ -302,8 +296,7 @@ class SoccerEnv:
         self.target_hist[:, ids] = qpos[None, :, 7:]
         self.contact_time[ids] = 0.0
         self.air_time[ids] = 0.0
-        if self.modes is not None:
-            self.modes.reset(self, ids)
+        self.clock.reset(self, ids)
         self.rewards.reset(ids)
         self._read_state(ids)  # pure reads: the other worlds' contact timers are not advanced again
         self.feet_contact[ids] = False
@@ -328,8 +321,7 @@ class SoccerEnv:
                 "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),
                 "target": self.target_pos[ids].clone(), "direction_cos": s.direction_cos[ids].clone(),
                 "length": self.episode_length_buf[ids].clone(),
-                "trigger_step": (self.modes.trigger_step[ids].clone() if self.modes is not None
-                                 else torch.full_like(ids, -1))}
+                "trigger_step": self.clock.trigger_steps(ids)}
 
     def _log_episodes(self, ids: torch.Tensor) -> None:
         log = self.extras["log"]
@@ -342,8 +334,7 @@ class SoccerEnv:
         log["Metrics/contact_rate"] = self.soccer.contacted[ids].float().mean()
         log["Metrics/success_rate"] = self.soccer.success[ids].float().mean()
         log["Metrics/termination_rate"] = self.terminated[ids].float().mean()
-        if self.modes is not None:
-            log["Metrics/kick_trigger_rate"] = (self.modes.trigger_step[ids] >= 0).float().mean()
+        log.update(self.clock.episode_metrics(ids))
         for k, v in self.motion.metrics().items():
             log[f"Motion/{k}"] = v
 

@@ -1,6 +1,5 @@
 """What is built. A feature that a config enables but that has no implementation yet is refused by name when
-the environment or a run is built, never run as a look-alike (the paper's Stage 3 and baselines arrive with
-their issues)."""
+the environment or a run is built, never run as a look-alike (``core.chain``'s registry says which stages, methods and ablations are built)."""
 
 from __future__ import annotations
 
@@ -14,7 +13,6 @@ if TYPE_CHECKING:
 
 # term tables with an option name: a run's (stage, method, ablation) must say which one it trained with
 NAMED_TABLES = ("observation", "reward", "events")
-REWARD_WEIGHTS = ("stage", "table")
 IMPLEMENTED = {
     "stage": set(IMPLEMENTED_STAGES),
     "method": set(IMPLEMENTED_METHODS),
@@ -59,18 +57,11 @@ def combination_problems(cfg: "Config") -> list[str]:
     removes what the method does not have, a term table that the run's method and ablation do not select (the
     run would enter another Table-1 row than the one it trained as), or a method without a reference cue whose
     observation table shows the reference."""
-    from robonaldo.task.modes import REMOVABLE
     from robonaldo.task.observations import REFERENCE_TERMS
 
     ab, m, out = cfg.ablation, cfg.method, []
     if cfg.stage.id not in ab.stages:
         out.append(f"ablation={ab.name} applies to stage {' or '.join(map(str, ab.stages))}, not stage={cfg.stage.id}")
-    for what, name, removes in (("ablation", ab.name, ab.removes), ("method", m.name, m.removes)):
-        unknown = sorted(set(removes) - set(REMOVABLE))
-        if unknown:
-            out.append(f"{what}={name} removes {unknown}; what may be removed: {list(REMOVABLE)}")
-    if m.reward_weights not in REWARD_WEIGHTS:
-        out.append(f"method.reward_weights={m.reward_weights!r}; valid: {list(REWARD_WEIGHTS)}")
     if m.name == "amp" and m.amp is None:
         out.append("method=amp needs method.amp (the discriminator and style reward settings)")
     expected = {g: "default" for g in NAMED_TABLES} | dict(m.groups) | dict(ab.groups)

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import torch
 
+from robonaldo.core.config import RewardWeights
 from robonaldo.task import events, observations, rewards, terminations
 from robonaldo.task.modes import planner_active
 from robonaldo.sim.physics import may_be_set
@@ -73,7 +74,7 @@ class RewardTerm:
     params: dict = field(default_factory=dict)
 
 
-def table_rows(table: dict) -> dict:
+def present_terms(table: dict) -> dict:
     """The rows of a term table, without those a variant table removed (``<term>: null``)."""
     return {k: t for k, t in table.items() if t is not None}
 
@@ -84,7 +85,7 @@ def group_weights(cfg: "Config") -> tuple[dict[str, float], float]:
     (``method.use_reference=false``) has no motion-tracking reward; the locomotion group tracks the Stage-3
     command, so it is off without the planner interface."""
     stage = cfg.stage
-    if cfg.method.reward_weights == "table":
+    if cfg.method.reward_weights == RewardWeights.table:
         weights, alpha = {"motion": 1.0, "task": 1.0, "reg": 1.0, "loco": 1.0}, 1.0
     else:
         weights = {"motion": stage.w_motion, "task": stage.w_task, "reg": stage.w_reg, "loco": stage.w_loco}
@@ -104,14 +105,14 @@ def effective_reward_terms(cfg: "Config", dt: float) -> list[RewardTerm]:
     stage, rcfg = cfg.stage, cfg.reward
     scale = dt if rcfg.scale_by_dt else 1.0
     group_w, alpha = group_weights(cfg)
-    scales = stage.reward_scales if cfg.method.reward_weights == "stage" else {}
-    known = {n for g in group_w for n in table_rows(getattr(rcfg, g))}
+    scales = stage.reward_scales if cfg.method.reward_weights == RewardWeights.stage else {}
+    known = {n for g in group_w for n in present_terms(getattr(rcfg, g))}
     unknown = sorted(set(scales) - known)
     if unknown:
         raise TermTableError(f"stage.reward_scales names {unknown}, which are not reward terms; valid: {sorted(known)}")
     terms = []
     for group, gw in group_w.items():
-        for name, t in table_rows(getattr(rcfg, group)).items():
+        for name, t in present_terms(getattr(rcfg, group)).items():
             w = t.weight * (1.0 if t.always_active else gw) * scales.get(name, 1.0)
             if t.stages is not None and stage.id not in t.stages:
                 w = 0.0
@@ -138,11 +139,11 @@ class RewardManager:
         st = cfg.stage
         motion = [t.group == "motion" for t in self.terms]
         self.motion_rows = torch.tensor(motion, dtype=torch.bool, device=device)[:, None]
-        curriculum = cfg.method.reward_weights == "stage"   # RoboNaldo's shaping; a baseline's weights are its own
+        curriculum = cfg.method.reward_weights == RewardWeights.stage   # RoboNaldo's shaping; a baseline's weights are its own
         self.relax = st.proximity_relaxation if curriculum and st.proximity_relaxation is not None and \
             st.proximity_relaxation.enabled else None
         if self.relax is not None:
-            motion_terms = table_rows(cfg.reward.motion)
+            motion_terms = present_terms(cfg.reward.motion)
             unknown = sorted(set(self.relax.mu) - set(motion_terms))
             if unknown:
                 raise TermTableError(f"stage.proximity_relaxation.mu names {unknown}; valid: {sorted(motion_terms)}")
@@ -208,7 +209,7 @@ class ObservationManager:
         self.env, self.h = env, cfg.history
         def make(table: str, rows: dict) -> list[ObservationTerm]:
             return [ObservationTerm(k, bind(observations, table, k, t.fn, t.params, leading=1), t.history, t.noise)
-                    for k, t in table_rows(rows).items()]
+                    for k, t in present_terms(rows).items()]
 
         self.actor = make("observation.actor", cfg.actor)
         self.critic_extra = make("observation.critic_extra", cfg.critic_extra)

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import torch
 from torch import Tensor
 
+from robonaldo.core.config import Removable
 from robonaldo.task.planner import Command, make_controller
 from robonaldo.core.rotations import quat_apply_z, quat_conj, quat_mul, quat_mul_z, yaw_quat
 from robonaldo.core.streams import as_stream
@@ -28,20 +29,65 @@ if TYPE_CHECKING:
 
 LOCO, KICK, STAB = 0, 1, 2
 MODE_NAMES = ("locomotion", "kick", "stabilization")
-REMOVABLE = ("planner", "stabilization", "adaptive_sampling")   # what conf/ablation may remove
+
+
+def removed(cfg) -> set[Removable]:
+    """What the method and the ablation remove of the Stage-3 interface (``Removable``), together."""
+    return {Removable(r) for r in (*cfg.method.removes, *cfg.ablation.removes)}
 
 
 def planner_active(cfg) -> bool:
     """Whether the config trains or evaluates through the Stage-3 interface (command, trigger, modes)."""
     p = cfg.stage.planner
-    return (p is not None and p.enabled and "planner" not in cfg.ablation.removes
-            and "planner" not in cfg.method.removes)
+    return p is not None and p.enabled and Removable.planner not in removed(cfg)
+
+
+class FrameClock:
+    """The reference clock of Stages 1 and 2 (the command term of a plain motion-tracking task): each world's
+    frame starts where the events' ``start_frame`` sampler puts it, advances one per step and holds the clip's last
+    frame; the reference stays where the motion is. ``KickModes`` is the same interface for Stage 3."""
+
+    def __init__(self, num_frames: int):
+        self.num_frames = num_frames
+
+    def start_frames(self, env: "TaskContext", n: int) -> Tensor:
+        return env.events.sampler["start_frame"](env, n)
+
+    def reset(self, env: "TaskContext", ids: Tensor) -> None:
+        pass
+
+    def plan(self, env: "TaskContext") -> None:
+        pass
+
+    def place(self, pos: Tensor, quat: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
+        return pos, quat
+
+    def rotate(self, vec: Tensor) -> Tensor:
+        return vec
+
+    def record_failures(self, failed: Tensor) -> None:
+        pass
+
+    def advance(self, env: "TaskContext") -> Tensor:
+        return (env.frame + 1).clamp(max=self.num_frames - 1)
+
+    def anchor_cue(self, env: "TaskContext") -> tuple[Tensor, Tensor]:
+        """What the policy's anchor cue shows (world pose): the reference anchor."""
+        return env.ref.anchor_pos_w, env.ref.anchor_quat_w
+
+    def trigger_steps(self, ids: Tensor) -> Tensor:
+        return torch.full_like(ids, -1)
+
+    def episode_metrics(self, ids: Tensor) -> dict[str, Tensor]:
+        return {}
 
 
 class KickModes:
+    """The reference clock of Stage 3 (``FrameClock``'s interface): locomotion, kick and stabilization modes."""
+
     def __init__(self, env: "TaskContext", evaluation: bool):
         cfg, p = env.cfg, env.cfg.stage.planner
-        removes = set(cfg.ablation.removes)
+        removes = removed(cfg)   # the method's too: method.removes=[stabilization] is honoured, never ignored
         n, dev, lib = env.num_envs, env.device, env.motion
         strike = lib.strike_frame
         if not (0 <= p.loco_frame < p.tau_kick - p.window and p.tau_kick + p.window < lib.num_frames):
@@ -51,8 +97,8 @@ class KickModes:
             raise ValueError(f"stage.planner.tau_kick={p.tau_kick} is not before motion {cfg.motion.name!r}'s strike "
                              f"frame {strike}: the kick would start after the ball is struck")
         self.cfg, self.num_frames = p, lib.num_frames
-        self.t_stab = 0 if "stabilization" in removes else p.t_stab
-        self.adaptive = "adaptive_sampling" not in removes
+        self.t_stab = 0 if Removable.stabilization in removes else p.t_stab
+        self.adaptive = Removable.adaptive_sampling not in removes
         self.jitter = not evaluation        # evaluation enters the kick at tau_kick exactly
         self.miss_frame = (strike if strike >= 0 else p.tau_kick) + p.window
         self.alpha, self.uniform_ratio = cfg.motion.adaptive_alpha, cfg.motion.adaptive_uniform_ratio
@@ -83,8 +129,18 @@ class KickModes:
         return self.mode == LOCO
 
     # -- resets ----------------------------------------------------------------------------------------------------
-    def start_frames(self, n: int, device) -> Tensor:
-        return torch.full((n,), self.cfg.loco_frame, dtype=torch.long, device=device)
+    def start_frames(self, env: "TaskContext", n: int) -> Tensor:
+        return torch.full((n,), self.cfg.loco_frame, dtype=torch.long, device=env.device)
+
+    def anchor_cue(self, env: "TaskContext") -> tuple[Tensor, Tensor]:
+        """The high-level command (paper Table "Policy observation vector", dagger)."""
+        return self.command.pos_w, self.command.quat_w
+
+    def trigger_steps(self, ids: Tensor) -> Tensor:
+        return self.trigger_step[ids].clone()
+
+    def episode_metrics(self, ids: Tensor) -> dict[str, Tensor]:
+        return {"Metrics/kick_trigger_rate": (self.trigger_step[ids] >= 0).float().mean()}
 
     def reset(self, env: "TaskContext", ids: Tensor) -> None:
         self.mode[ids] = LOCO

@@ -1,4 +1,4 @@
-"""Scene: the project's G1, the soccer ball, the goal plane and the sensors (issue 2, item 4)."""
+"""Scene: the project's G1, the soccer ball, the goal plane and the sensors (paper appendix "Simulation")."""
 
 from robonaldo.sim.scene.g1 import actuator_params, body_names, default_joint_pos, joint_names
 from robonaldo.sim.scene.soccer import SensorBlock, SoccerScene, build_scene, reset_qpos
