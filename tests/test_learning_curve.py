@@ -65,3 +65,25 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
     assert run["end"]["learning_rate"] > 0 and 0 <= run["end"]["lr_at_floor"] <= 1
     assert result["eval"]["episodes"] == 4 and result["eval"]["fell"] >= result["eval"]["fell_before_strike"]
     assert (out / "learning_limits.png").stat().st_size > 10000
+
+
+def test_kl_vs_lr_script_separates_the_updates_from_the_inputs(tmp_path, monkeypatch):
+    """benchmarks/kl_vs_lr.py on a tiny checkpoint: no KL before a step or at lr 0, a KL after steps at lr > 0."""
+    import importlib.util
+
+    from typer.testing import CliRunner
+
+    from robonaldo.cli.commands import app
+
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(app, ["train", "stage=1", "train.max_iterations=1", "env.num_envs=4", "logger=none",
+                                 "method.ppo.num_steps_per_env=4", "method.ppo.actor_hidden_dims=[32]",
+                                 "method.ppo.critic_hidden_dims=[32]", "sim.nthread=2"])
+    assert r.exit_code == 0, r.output
+    ckpt = next((tmp_path / "outputs" / "train").rglob("model_0.pt"))
+    spec = importlib.util.spec_from_file_location("kl_vs_lr", Path(__file__).parents[1] / "benchmarks" / "kl_vs_lr.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rows = {row["lr"]: row for row in mod.kl_vs_lr(str(ckpt), [1e-3, 0.0], worlds=4, overrides=[])}
+    assert rows[0.0]["kl_before"] == 0.0 and set(rows[0.0]["kl_after_steps"].values()) == {0.0}
+    assert rows[1e-3]["kl_before"] == 0.0 and max(rows[1e-3]["kl_after_steps"].values()) > 0.0
