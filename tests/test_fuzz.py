@@ -148,3 +148,40 @@ def test_a_motion_npz_with_an_object_array_or_a_flipped_bit_is_one_line(tmp_path
         assert r.exit_code == 1 and "Traceback" not in r.output and str(path) in r.output, r.output
         assert len([ln for ln in r.output.splitlines() if ln.strip()]) == 1, r.output
         assert not (tmp_path / "out.npz").exists()
+
+
+def enum_settings(schema=None, path=""):
+    """(dotted key, Enum) of every enum or list-of-enum field of the schema (term tables' entries are untyped)."""
+    import dataclasses
+    import typing
+    from enum import Enum
+
+    from robonaldo.core.config import Config, _resolved_hints, _unwrap_optional
+
+    schema = schema or Config
+    for name, hint in _resolved_hints(schema).items():
+        t, key = _unwrap_optional(hint), f"{path}{name}"
+        if typing.get_origin(t) in (list, typing.List) and typing.get_args(t):
+            t = typing.get_args(t)[0]
+        if isinstance(t, type) and issubclass(t, Enum):
+            yield key, t
+        elif dataclasses.is_dataclass(t):
+            yield from enum_settings(t, key + ".")
+
+
+def test_every_enum_setting_refuses_a_value_outside_it_in_one_line(tmp_path, monkeypatch):
+    settings = list(enum_settings())
+    assert {"logger", "method.reward_weights", "method.removes", "ablation.removes", "experiment.alive"} <= \
+        {k for k, _ in settings}, settings
+    for key, enum in settings:
+        problem = override_value_problem(key, "bogus")
+        assert problem is not None and problem.startswith(f"{key}=bogus") and all(
+            m.value in problem for m in enum), (key, problem)
+        assert override_value_problem(key, next(iter(enum)).value) is None, key
+    monkeypatch.chdir(tmp_path)
+    for key, _ in settings:   # through the real CLI: one line, no traceback, nothing written
+        r = runner.invoke(app, ["train", f"{key}=bogus"])
+        lines = [ln for ln in r.output.splitlines() if ln.strip()]
+        assert r.exit_code == 1 and len(lines) == 1 and key in lines[0] and "Traceback" not in r.output, r.output
+    assert not (tmp_path / "outputs").exists()
+    print(f"{len(settings)} enum settings refused a value outside them")
