@@ -302,3 +302,21 @@ def test_tensorboard_tags_are_group_slash_name_without_a_leading_slash(in_tmp):
     assert tags and not [t for t in tags if t.startswith("/")], tags
     groups = {t.split("/")[0] for t in tags}
     assert {"Metrics", "Terminations", "Loss", "Perf"} <= groups, groups   # ours beside rsl-rl's
+
+
+def test_a_signal_inside_a_librarys_except_exception_still_stops_the_run(in_tmp, monkeypatch):
+    """SIGINT while rsl-rl stores the git state (inside its ``except Exception``): the run still saves and exits
+    130 (``Interrupted`` is a BaseException), instead of the signal being swallowed and every later one ignored."""
+    import os
+    import signal
+
+    import git
+
+    def interrupted_repo(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)
+        raise AssertionError("not reached: the handler raises first")
+
+    monkeypatch.setattr(git, "Repo", interrupted_repo)
+    r = train("stage=1", "train.max_iterations=50")
+    assert r.exit_code == 130, r.output
+    assert "SIGINT: saved" in r.output and "it 50/50" not in r.output

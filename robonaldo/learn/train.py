@@ -276,8 +276,10 @@ class RoboNaldoRunner(OnPolicyRunner):
         actor.get_kl_divergence = recorded
 
 
-class Interrupted(Exception):
-    """SIGINT or SIGTERM during training: the run saves a checkpoint and exits 130."""
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM during training: the run saves a checkpoint and exits 130. A BaseException, as
+    KeyboardInterrupt is: a library's ``except Exception`` (rsl-rl storing the git state, a logger) cannot swallow
+    it, which would leave a run that ignores every later signal."""
 
 
 def train(cfg: Config, run_dir: Path) -> Optional[Path]:
