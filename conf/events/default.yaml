@@ -10,3 +10,5 @@ robot_state:
 # The stage's ball (Table "Three-stage curriculum"), sampled as conf/stage says.
 ball: ${stage.ball}
 target: {fn: goal_area_target}               # uniform on the goal plane's target area (scene.target_area)
+# Training episodes: the kick entry jittered, a scored round reset, no per-episode records.
+episodes: {kick_entry_jitter: true, goal_round_reset: true, episode_records: false}

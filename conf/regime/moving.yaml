@@ -9,3 +9,5 @@ name: moving
 events:
   start_frame: {fn: frames_before_strike, params: {lead_s: 1.1}}
   ball: {fn: regime_ball, params: {half_width: 1.0, speed: [0.0, 5.0], incoming_half_angle_deg: 60.0, arrival_s: 1.1, arrival_jitter_s: 0.25}}
+# Evaluation episodes: the kick entered at tau_kick exactly, one round per episode, each episode recorded.
+episodes: {kick_entry_jitter: false, goal_round_reset: false, episode_records: true}

@@ -151,6 +151,16 @@ class ObservationCfg:
 
 
 @dataclass
+class EpisodeCfg:
+    """What kind of episodes these are: training's (``events.episodes``) or an evaluation regime's
+    (``regime.episodes``); the environment reads the one it was built for."""
+
+    kick_entry_jitter: bool = True     # Stage 3 enters the kick at tau_kick +- window (false: exactly at tau_kick)
+    goal_round_reset: bool = True      # a scored round resets the ball after reward.goal_reset_delay_steps
+    episode_records: bool = False      # each finished episode's record in extras["episodes"] (the evaluator's)
+
+
+@dataclass
 class EventsCfg:
     """Reset samplers of training episodes (functions of events.py): start frame, robot state, ball, target."""
 
@@ -159,6 +169,7 @@ class EventsCfg:
     robot_state: TermCfg = MISSING
     ball: TermCfg = MISSING
     target: TermCfg = MISSING
+    episodes: EpisodeCfg = field(default_factory=EpisodeCfg)   # (a checkpoint from before the field: training's)
 
 
 @dataclass
@@ -270,6 +281,7 @@ class RegimeCfg:
 
     name: str = MISSING
     events: Dict[str, TermCfg] = field(default_factory=dict)
+    episodes: EpisodeCfg = MISSING
 
 
 @dataclass

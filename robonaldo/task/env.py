@@ -43,8 +43,9 @@ def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,
 class SoccerEnv:
     """rsl-rl VecEnv (duck-typed: num_envs, num_actions, max_episode_length, episode_length_buf, device, cfg).
 
-    ``evaluation``: the regime's samplers replace the training ones, the goal round is never reset, and
-    finished episodes are returned in ``extras["episodes"]``."""
+    ``evaluation``: the episodes are the regime's (``regime``: its samplers replace the training ones, and its
+    ``episodes`` fields say whether the kick entry is jittered, a scored round resets, and finished episodes are
+    returned in ``extras["episodes"]``), not training's (``events``)."""
 
     def __init__(self, cfg: Config, num_envs: int | None = None, device: str | None = None, motion=None,
                  evaluation: bool = False):
@@ -53,7 +54,6 @@ class SoccerEnv:
 
         require_implemented(cfg)
         self.cfg = cfg
-        self.evaluation = evaluation
         self.num_envs = n = num_envs or cfg.env.num_envs
         self.device = torch.device(device or cfg.device)
         check_device(str(self.device))
@@ -117,12 +117,15 @@ class SoccerEnv:
         self.first_contact = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
         self.short_contact_liftoff = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
         self.instabilities = torch.zeros((), dtype=torch.long, device=self.device)
-        self.round_reset_delay = 0 if evaluation else cfg.reward.goal_reset_delay_steps
+        # what kind of episodes: training's (events.episodes) or the evaluation regime's (regime.episodes)
+        self.episode_kind = cfg.regime.episodes if evaluation else cfg.events.episodes
+        self.round_reset_delay = cfg.reward.goal_reset_delay_steps if self.episode_kind.goal_round_reset else 0
 
         self.rewards = RewardManager(cfg, self.step_dt, n, self.device)
         self.terminations = TerminationManager(cfg.termination, n, self.device)
         self.events = EventManager(self, cfg, evaluation)
-        self.modes = KickModes(self, evaluation) if planner_active(cfg) else None   # Stage 3's interface
+        jitter = self.episode_kind.kick_entry_jitter
+        self.modes = KickModes(self, jitter) if planner_active(cfg) else None   # Stage 3's interface
         self.clock = self.modes if self.modes is not None else FrameClock(self.motion.num_frames)  # reference clock
         self._read_state()
         self._reset(self.all_ids)
@@ -261,7 +264,7 @@ class SoccerEnv:
             self.extras["amp_next"] = amp_next
         done_ids = dones.nonzero().flatten()  # the step's one host sync: which worlds to reset
         if done_ids.numel():
-            if self.evaluation:
+            if self.episode_kind.episode_records:
                 self.extras["episodes"] = self.episode_records(done_ids)
             self._log_episodes(done_ids)
             self._reset(done_ids)

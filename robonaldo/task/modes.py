@@ -85,7 +85,7 @@ class FrameClock:
 class KickModes:
     """The reference clock of Stage 3 (``FrameClock``'s interface): locomotion, kick and stabilization modes."""
 
-    def __init__(self, env: "TaskContext", evaluation: bool):
+    def __init__(self, env: "TaskContext", jitter: bool):
         cfg, p = env.cfg, env.cfg.stage.planner
         removes = removed(cfg)   # the method's too: method.removes=[stabilization] is honoured, never ignored
         n, dev, lib = env.num_envs, env.device, env.motion
@@ -99,7 +99,7 @@ class KickModes:
         self.cfg, self.num_frames = p, lib.num_frames
         self.t_stab = 0 if Removable.stabilization in removes else p.t_stab
         self.adaptive = Removable.adaptive_sampling not in removes
-        self.jitter = not evaluation        # evaluation enters the kick at tau_kick exactly
+        self.jitter = jitter   # the episodes' kick_entry_jitter: evaluation enters the kick at tau_kick exactly
         self.miss_frame = (strike if strike >= 0 else p.tau_kick) + p.window
         self.alpha, self.uniform_ratio = cfg.motion.adaptive_alpha, cfg.motion.adaptive_uniform_ratio
         self.controller = make_controller(cfg.controller, p, dev)
