@@ -11,19 +11,16 @@
 # eval.fall_terminations instead): not ended by a termination before the time-out.
 defaults:
   - /method/robonaldo@method
-  - override /observation: no_reference
+  - override /observation: amp
   - override /events: default_pose
   - _self_
 method:
   name: amp
   use_reference: false
   removes: [planner]
-  groups: {observation: no_reference, events: default_pose}
+  groups: {observation: amp, events: default_pose}
   amp:
-    # Phi(s) for the G1 (baselines.md 4.1): joints (29 + 29), root velocities in the root frame (3 + 3), root tilt
-    # (3), root height (1), ankle and wrist positions in the heading frame (12): 80 dims per state
-    features: [joint_pos, joint_vel, base_lin_vel_b, base_ang_vel_b, projected_gravity, root_height, key_body_pos_h]
-    key_bodies: [left_ankle_roll_link, right_ankle_roll_link, left_wrist_yaw_link, right_wrist_yaw_link]
+    # Phi(s): the observation table's amp group (conf/observation/amp.yaml)
     task_weight: 0.5          # w_G (Peng et al.: w_G = w_S = 0.5)
     style_weight: 0.5         # w_S
     grad_penalty: 10.0        # w_gp, on reference samples

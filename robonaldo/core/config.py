@@ -138,6 +138,15 @@ class RewardCfg:
 
 
 @dataclass
+class AmpPhiCfg:
+    """AMP's state features Phi(s) as an observation group: functions of robonaldo.task.phi, concatenated in
+    order, of the robot's state (the "amp" group, ``extras["amp_next"]``) and of every reference frame."""
+
+    features: List[str] = MISSING
+    key_bodies: List[str] = MISSING    # tracked bodies whose positions (heading frame) Phi carries
+
+
+@dataclass
 class ObservationCfg:
     """Paper appendix Table "Policy observation vector": the actor's terms in order, the critic's extras. A
     variant table inherits another (``defaults``) and removes a term with ``<term>: null``."""
@@ -148,6 +157,7 @@ class ObservationCfg:
     critic_dim: int = MISSING
     actor: Dict[str, Optional[ObservationTermCfg]] = field(default_factory=dict)
     critic_extra: Dict[str, Optional[ObservationTermCfg]] = field(default_factory=dict)
+    amp: Optional[AmpPhiCfg] = None    # AMP's Phi(s), the "amp" group (observation=amp; null: no such group)
 
 
 @dataclass
@@ -246,10 +256,9 @@ class PpoCfg:
 class AmpCfg:
     """Adversarial motion priors (Peng et al. 2021, baselines.md section 4): an LSGAN discriminator on state
     transitions (Phi(s), Phi(s')) of the reference vs the policy, gradient penalty on reference samples, style
-    reward max(0, 1 - 0.25 (D - 1)^2), r = task_weight r_task + style_weight r_S."""
+    reward max(0, 1 - 0.25 (D - 1)^2), r = task_weight r_task + style_weight r_S. Phi is the ``amp`` observation
+    group (``observation.amp``)."""
 
-    features: List[str] = MISSING      # Phi(s): functions of robonaldo.task.phi, concatenated in this order
-    key_bodies: List[str] = MISSING    # tracked bodies whose positions (heading frame) Phi carries
     task_weight: float = MISSING       # w_G
     style_weight: float = MISSING      # w_S
     grad_penalty: float = MISSING      # w_gp

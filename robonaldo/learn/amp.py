@@ -6,7 +6,7 @@ policy's (label -1) with the least-squares GAN loss and a gradient penalty on th
     L_D = E_M[(D - 1)^2] + E_pi[(D + 1)^2] + (w_gp / 2) E_M[|grad_phi D(phi)|^2]
 
 and the policy is rewarded with r = w_G r_task + w_S r_S, r_S = max(0, 1 - 0.25 (D - 1)^2) (x dt when the task
-reward is, ``reward.scale_by_dt``). Phi is a list of feature functions of ``robonaldo.task.phi`` (``method.amp.features``);
+reward is, ``reward.scale_by_dt``). Phi is a list of feature functions of ``robonaldo.task.phi`` (``observation.amp``);
 the environment computes it for the robot (the ``amp`` observation group, and ``extras["amp_next"]`` before a
 reset) and for every reference frame (``SoccerEnv.amp_reference``). Written from the paper's formulas; no code of
 amp-rsl-rl or any AMP implementation.

@@ -130,7 +130,7 @@ class SoccerEnv:
         self._read_state()
         self._reset(self.all_ids)
         self._plan()
-        self.amp = cfg.method.amp   # AMP's Phi (robonaldo.task.phi): the "amp" observation group and extras["amp_next"]
+        self.amp = cfg.observation.amp   # AMP's Phi (robonaldo.task.phi): the "amp" observation group, extras["amp_next"]
         if self.amp is not None:
             from robonaldo.task.phi import check_features
 
@@ -360,7 +360,7 @@ class SoccerEnv:
         return phi
 
     def amp_features(self, ids: torch.Tensor | None = None) -> torch.Tensor:
-        """AMP's Phi of the robot's current state [N, D] (``method.amp.features``); of the worlds ``ids`` only when
+        """AMP's Phi of the robot's current state [N, D] (``observation.amp.features``); of the worlds ``ids`` only when
         given."""
         from robonaldo.task.phi import KinematicState, features
 

@@ -64,6 +64,10 @@ def combination_problems(cfg: "Config") -> list[str]:
         out.append(f"ablation={ab.name} applies to stage {' or '.join(map(str, ab.stages))}, not stage={cfg.stage.id}")
     if m.name == "amp" and m.amp is None:
         out.append("method=amp needs method.amp (the discriminator and style reward settings)")
+    if (m.amp is None) != (cfg.observation.amp is None):
+        out.append(f"method={m.name} {'has no' if m.amp is None else 'has a'} discriminator (method.amp) but "
+                   f"observation={cfg.observation.name} {'has' if cfg.observation.amp else 'has no'} AMP Phi group "
+                   "(observation.amp): they come together (observation=amp with method=amp)")
     expected = {g: "default" for g in NAMED_TABLES} | dict(m.groups) | dict(ab.groups)
     unknown = sorted((set(m.groups) | set(ab.groups)) - set(NAMED_TABLES))
     if unknown:

@@ -1,5 +1,5 @@
 """AMP's state features Phi(s) (Peng et al. 2021; baselines.md section 4.1): pure functions of a kinematic state,
-concatenated in the order ``method.amp.features`` names them. The environment computes Phi for the robot (the
+concatenated in the order ``observation.amp.features`` names them. The environment computes Phi for the robot (the
 ``amp`` observation group, ``extras["amp_next"]``) and for every reference frame; the discriminator that scores
 them is ``robonaldo.learn.amp``.
 """
@@ -76,7 +76,7 @@ class AmpFeatureError(ValueError):
 def check_features(names: list[str]) -> None:
     unknown = [n for n in names if n not in FEATURES]
     if unknown or not names:
-        raise AmpFeatureError(f"method.amp.features {list(names)}: unknown {unknown}; valid: {sorted(FEATURES)}")
+        raise AmpFeatureError(f"observation.amp.features {list(names)}: unknown {unknown}; valid: {sorted(FEATURES)}")
 
 
 def features(s: KinematicState, names: list[str], root: int, key: list[int]) -> Tensor:
