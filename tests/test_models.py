@@ -134,3 +134,18 @@ def test_the_shipped_models_resolve_by_name_and_are_intact():
         assert progress == manifest["progress"] and progress["iterations"] == ref["iteration"] + 1
         assert all(p["machine"] for p in progress["pieces"])
         assert f"| models:{name} |" in (root / "README.md").read_text()
+
+
+def test_ship_walks_back_through_every_unshipped_piece_to_the_shipped_model(in_tmp, tmp_path, cfg):  # noqa: F811
+    """models:stage1 (piece 1) -> piece 2 -> piece 3 resumed from piece 2's run: the curve holds all three."""
+    root = tmp_path / "models"
+    train("stage=1", "hydra.run.dir=outputs/train/piece1")
+    models.ship(in_tmp / "piece1" / "model_1.pt", "stage1", root, models.paper_env_steps(cfg))
+    train("stage=1", "resume=true", "checkpoint=models:stage1", f"train.models_root={root}",
+          "train.max_iterations=3", "hydra.run.dir=outputs/train/piece2")
+    train("stage=1", "resume=true", f"checkpoint={in_tmp / 'piece2' / 'model_2.pt'}", "train.max_iterations=5",
+          "hydra.run.dir=outputs/train/piece3")
+    shipped = models.ship(in_tmp / "piece3" / "model_4.pt", "stage1", root, models.paper_env_steps(cfg))
+    curve = models._read_curve(shipped.parent / "progress.csv")
+    assert [r["iteration"] for r in curve] == [0, 1, 2, 3, 4] and [r["piece"] for r in curve] == [1, 1, 2, 3, 3]
+    assert len(runs.load_infos(shipped)["progress"]["pieces"]) == 3

@@ -55,11 +55,17 @@ def _progress_rows(run_dir: Path, last_iteration: int, prior: dict, spi: int) ->
     return rows
 
 
-def _earlier_rows(folder: Path, last_iteration: int, spi: int) -> list[dict]:
-    """The curve of the pieces before this one: a shipped model's progress.csv, else its run's progress.jsonl."""
-    rows = _read_curve(folder / CURVE) if (folder / CURVE).is_file() else \
-        _progress_rows(folder, last_iteration, runs.NO_PROGRESS, spi)
-    return [r for r in rows if r["iteration"] <= last_iteration]
+def _earlier_rows(checkpoint: Path, last_iteration: int, spi: int) -> list[dict]:
+    """The curve of the pieces up to ``checkpoint`` (the one this piece resumed): a shipped model's progress.csv
+    (whole already), else its run's progress.jsonl after the curve of the pieces that run resumed, and so on back."""
+    folder = Path(checkpoint).parent
+    if (folder / CURVE).is_file():
+        return [r for r in _read_curve(folder / CURVE) if r["iteration"] <= last_iteration]
+    rows = _progress_rows(folder, last_iteration, runs.NO_PROGRESS, spi)
+    resumed = (runs.checkpoint_lineage(Path(checkpoint)) or {}).get("resumed_from") if Path(checkpoint).is_file() \
+        else None
+    before = _earlier_rows(Path(resumed["checkpoint"]), resumed["iteration"], spi) if resumed else []
+    return [*before, *[r for r in rows if r["iteration"] <= last_iteration]]
 
 
 def _read_curve(path: Path) -> list[dict]:
@@ -131,7 +137,7 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
             "run": lineage["run"], "machine": runs.machine(), "started": lineage.get("created"),
             "first_iteration": (resumed["iteration"] + 1) if resumed else 0, "iterations": len(rows),
             "env_steps": len(rows) * spi, "hours": hours, "machine_recorded_by": "robonaldo models ship"})
-    earlier = _earlier_rows(Path(resumed["checkpoint"]).parent, resumed["iteration"], spi) if resumed else []
+    earlier = _earlier_rows(Path(resumed["checkpoint"]), resumed["iteration"], spi) if resumed else []
     evaluated = [_eval_summary(d) for d in evals]
     dest = Path(models_root) / name
     mine = {checkpoint.resolve(), (dest / checkpoint.name).resolve()}
