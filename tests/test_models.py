@@ -75,12 +75,17 @@ def test_ship_keeps_one_checkpoint_the_whole_curve_and_resolves_by_name(two_piec
         models.ship(shipped, "../x", root, 1)
 
 
-def test_the_next_piece_resumes_a_shipped_model_and_ship_extends_its_curve(in_tmp, tmp_path, cfg):  # noqa: F811
-    root = tmp_path / "models"
+def shipped_then_resumed(in_tmp, root: Path, cfg) -> None:  # noqa: F811
+    """Piece 1 shipped as models:stage1 under ``root``, then piece 2 resumed from it (to 3 iterations)."""
     train("stage=1", "hydra.run.dir=outputs/train/piece1")
     models.ship(in_tmp / "piece1" / "model_1.pt", "stage1", root, models.paper_env_steps(cfg))
     train("stage=1", "resume=true", "checkpoint=models:stage1", f"train.models_root={root}",
           "train.max_iterations=3", "hydra.run.dir=outputs/train/piece2")
+
+
+def test_the_next_piece_resumes_a_shipped_model_and_ship_extends_its_curve(in_tmp, tmp_path, cfg):  # noqa: F811
+    root = tmp_path / "models"
+    shipped_then_resumed(in_tmp, root, cfg)
     shipped = models.ship(in_tmp / "piece2" / "model_2.pt", "stage1", root, models.paper_env_steps(cfg))
     curve = models._read_curve(shipped.parent / "progress.csv")
     assert [r["iteration"] for r in curve] == [0, 1, 2] and [r["piece"] for r in curve] == [1, 1, 2]
@@ -139,10 +144,7 @@ def test_the_shipped_models_resolve_by_name_and_are_intact():
 def test_ship_walks_back_through_every_unshipped_piece_to_the_shipped_model(in_tmp, tmp_path, cfg):  # noqa: F811
     """models:stage1 (piece 1) -> piece 2 -> piece 3 resumed from piece 2's run: the curve holds all three."""
     root = tmp_path / "models"
-    train("stage=1", "hydra.run.dir=outputs/train/piece1")
-    models.ship(in_tmp / "piece1" / "model_1.pt", "stage1", root, models.paper_env_steps(cfg))
-    train("stage=1", "resume=true", "checkpoint=models:stage1", f"train.models_root={root}",
-          "train.max_iterations=3", "hydra.run.dir=outputs/train/piece2")
+    shipped_then_resumed(in_tmp, root, cfg)
     train("stage=1", "resume=true", f"checkpoint={in_tmp / 'piece2' / 'model_2.pt'}", "train.max_iterations=5",
           "hydra.run.dir=outputs/train/piece3")
     shipped = models.ship(in_tmp / "piece3" / "model_4.pt", "stage1", root, models.paper_env_steps(cfg))
