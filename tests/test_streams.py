@@ -1,5 +1,6 @@
 """Per-world random streams (robonaldo/core/streams.py): uniform, independent of the other worlds, reproducible."""
 
+import pytest
 import torch
 
 from robonaldo.core.streams import GeneratorStream, WorldStreams, as_stream
@@ -37,12 +38,8 @@ def test_integer_and_weighted_draws():
     p = torch.tensor([0.0, 1.0, 3.0])
     c = s.choice(p, 20_000)
     assert (c != 0).all() and abs((c == 2).float().mean().item() - 0.75) < 0.01
-    try:
+    with pytest.raises(ValueError, match="first axis must be the worlds"):
         s.rand((5, 2))
-    except ValueError as e:
-        assert "first axis must be the worlds" in str(e)
-    else:
-        raise AssertionError("a draw of the wrong world count passed")
 
 
 def test_a_generator_is_wrapped():

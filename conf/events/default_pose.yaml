@@ -8,3 +8,5 @@ robot_state:
   params: {pos_xy: 0.05, yaw: 0.2, joint_pos: 0.1}
 ball: ${stage.ball}
 target: {fn: goal_area_target}
+# Training episodes, as events/default.yaml's.
+episodes: {kick_entry_jitter: true, goal_round_reset: true, episode_records: false}

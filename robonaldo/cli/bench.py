@@ -8,8 +8,8 @@ iteration split into environment steps, policy inference (the actor), value esti
 PPO's ``act``, storage and the update; with ``sim.backend=warp`` also ``physics_only`` (bare ``mjw.step`` calls,
 a CUDA graph on cuda) and the GPU memory. On cuda every timing ends with a device synchronize. Optionally the
 same with another process busy on a core (``bench.busy``), a scaling table over worlds, rollout threads and
-torch threads (``bench.scaling``), and resident memory per world (``bench.memory``). Issue 9's targets
-(``TARGETS``) are printed as met or not.
+torch threads (``bench.scaling``), and resident memory per world (``bench.memory``). The throughput
+targets (``TARGETS``) are printed as met or not.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from robonaldo.sim.physics import make_backend
 from robonaldo.sim.scene import build_scene, reset_qpos
 
 
-# Issue 9's targets, as ratios measured side by side in one run (medians of the repeats)
+# The throughput targets, as ratios measured side by side in one run (medians of the repeats)
 TARGETS = {"backend_step / raw_rollout": (">=", 0.90),
            "env_step / backend_step (its own backend calls)": (">=", 0.85),
            "env_step / backend_step (its own backend calls, busy core)": (">=", 0.85),

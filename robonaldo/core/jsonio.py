@@ -183,10 +183,16 @@ def hash_problem(path: Path, required: bool = True) -> str | None:
     """Why ``path`` does not match its recorded sha256 (a mismatch, or none recorded where ``required``), or None
     when it does."""
     path = Path(path)
-    record = path.with_name(path.name + HASH_SUFFIX)
-    if not record.is_file():
+    if not path.with_name(path.name + HASH_SUFFIX).is_file():
         return "no recorded sha256 (a write that did not finish, or a file from elsewhere)" if required else None
-    if sha256_of(path) != record.read_text().strip():
+    return digest_problem(path, sha256_of(path))
+
+
+def digest_problem(path: Path, digest: str) -> str | None:
+    """Why ``digest`` (of ``path``'s bytes, already read) is not its recorded sha256; None when it is, or when none
+    is recorded."""
+    record = Path(path).with_name(Path(path).name + HASH_SUFFIX)
+    if record.is_file() and record.read_text().strip() != digest:
         return "its sha256 does not match the recorded one (torn or altered)"
     return None
 

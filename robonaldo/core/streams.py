@@ -49,6 +49,7 @@ class WorldStreams:
         self.all_ids = torch.arange(num_envs, device=self.device)
         self.counter = torch.zeros(num_envs, dtype=torch.long, device=self.device)
         self._active: list[Tensor] = []
+        self._offsets: dict[int, Tensor] = {}
         self.reseed(seed)
 
     def reseed(self, seed: int) -> None:
@@ -69,15 +70,25 @@ class WorldStreams:
     def rand(self, shape, where: Optional[Tensor] = None) -> Tensor:
         """U[0, 1) float32 of ``shape`` (shape[0]: the drawing worlds)."""
         shape = tuple(shape)
-        ids = self._active[-1] if self._active else self.all_ids
-        if shape[0] != ids.numel():
-            raise ValueError(f"a draw of shape {shape} for {ids.numel()} worlds: its first axis must be the worlds")
-        k = math.prod(shape[1:])
-        state = _mix(self._base[ids] + (self.counter[ids] + 1) * _MIX1)
-        elems = torch.arange(1, k + 1, dtype=torch.long, device=self.device) * _GOLDEN
-        u = _shr(_mix(state[:, None] + elems[None]), 40).to(torch.float32) * 2.0**-24
-        self.counter[ids] += 1 if where is None else where.long()
+        ids = self._active[-1] if self._active else None   # None: every world (the per-step draws), no gather
+        n = self.num_envs if ids is None else ids.numel()
+        if shape[0] != n:
+            raise ValueError(f"a draw of shape {shape} for {n} worlds: its first axis must be the worlds")
+        base, counter = (self._base, self.counter) if ids is None else (self._base[ids], self.counter[ids])
+        state = _mix(base + (counter + 1) * _MIX1)
+        u = _shr(_mix(state[:, None] + self._elements(math.prod(shape[1:]))[None]), 40).to(torch.float32) * 2.0**-24
+        step = 1 if where is None else where.long()
+        if ids is None:
+            self.counter += step
+        else:
+            self.counter[ids] += step
         return u.view(shape)
+
+    def _elements(self, k: int) -> Tensor:
+        """The per-element offsets of a draw of ``k`` values per world (made once per k)."""
+        if k not in self._offsets:
+            self._offsets[k] = torch.arange(1, k + 1, dtype=torch.long, device=self.device) * _GOLDEN
+        return self._offsets[k]
 
     def randint(self, low: int, high: int, shape, where: Optional[Tensor] = None) -> Tensor:
         """Integers uniform in [low, high)."""

@@ -110,10 +110,8 @@ def read_checkpoint(path: Path) -> CheckpointRead:
     if key not in _READS:
         raw = path.read_bytes()
         digest = hashlib.sha256(raw).hexdigest()
-        record = path.with_name(path.name + jsonio.HASH_SUFFIX)
-        if record.is_file() and record.read_text().strip() != digest:
-            raise UnsafeCheckpoint(f"{path}: its sha256 does not match the recorded one (torn or altered); refusing "
-                                   "to load it (a torn or damaged file)")
+        if problem := jsonio.digest_problem(path, digest):
+            raise UnsafeCheckpoint(f"{path}: {problem}; refusing to load it (a torn or damaged file)")
         try:
             loaded = torch.load(io.BytesIO(raw), weights_only=True, map_location="cpu")
         except pickle.UnpicklingError as e:

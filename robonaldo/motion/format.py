@@ -14,9 +14,10 @@ and ``ball_nominal_derived`` says so.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 import numpy as np
 
@@ -106,15 +107,23 @@ class Motion:
         path = Path(path)
         if not path.exists():
             raise MotionFormatError(f"motion file {path} does not exist")
-        try:
+        with readable_npz(path, "; a torn or altered file: import, fetch or synthesize it again"):
             arrays, meta, stored = _read_npz(path)
-        except MotionFormatError:
-            raise
-        except Exception as e:  # noqa: BLE001 - zip/CRC/pickle errors of a torn or altered file: say which file
-            raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: {e}); a torn or altered "
-                                    "file: import, fetch or synthesize it again") from None
         validate_arrays(arrays, str(path))
         return cls(**arrays, **meta).validate(str(path))   # without ball_nominal: paths.read_motion derives it
+
+
+@contextlib.contextmanager
+def readable_npz(path: Path, advice: str = "") -> Iterator[None]:
+    """Reading an npz in the block: its zip, CRC or pickle errors (an object array) become one
+    ``MotionFormatError`` naming the file (np.load is lazy, so read the arrays inside the block)."""
+    try:
+        yield
+    except MotionFormatError:
+        raise
+    except Exception as e:  # noqa: BLE001 - whatever numpy's zip reader raises: say which file
+        raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: "
+                                f"{(str(e).splitlines() or [''])[0]}){advice}") from None
 
 
 def _read_npz(path: Path) -> tuple[dict, dict, bool]:

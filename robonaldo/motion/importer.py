@@ -22,7 +22,7 @@ import numpy as np
 
 from robonaldo.core.config import default_robot, default_scene
 from robonaldo.motion.checks import joint_range_excess, peak_kick_foot_speed, set_ball_nominal
-from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, validate_arrays
+from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, readable_npz, validate_arrays
 from robonaldo.motion.kinematics import motion_from_trajectory, quat_conj, quat_mul
 from robonaldo.sim.scene.g1 import body_names, g1_table, joint_names
 
@@ -143,13 +143,8 @@ def _read_official_arrays(path: Path) -> tuple[dict[str, np.ndarray], float]:
 def read_official_npz(path: Path) -> dict[str, np.ndarray]:
     """The arrays of an official (BeyondMimic/RoboNaldo) npz, validated: shapes, finiteness, 50 Hz."""
     _require_file(path)
-    try:
+    with readable_npz(path):
         arrays, fps = _read_official_arrays(path)
-    except MotionFormatError:
-        raise
-    except Exception as e:  # noqa: BLE001 - zip/CRC errors, object arrays (pickles): say which file
-        raise MotionFormatError(f"{path}: not a readable npz file ({type(e).__name__}: "
-                                f"{(str(e).splitlines() or [''])[0]})") from None
     validate_arrays(arrays, str(path))
     if abs(fps - FPS) > 1e-6:
         raise MotionFormatError(f"{path}: fps is {fps:g}; an official npz is consumed at {FPS:g} Hz "

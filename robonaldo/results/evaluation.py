@@ -107,8 +107,8 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     from robonaldo.task.modes import planner_active
 
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
-               "experiment": cfg.experiment.row,
-               "alive_rule": AliveRule(cfg.experiment.alive).value, "seed": cfg.seed, "lineage": lineage, "training": training_scale(ckpt, cfg),
+               "experiment": cfg.experiment.row, "alive_rule": AliveRule(cfg.experiment.alive).value, "seed": cfg.seed,
+               "lineage": lineage, "training": training_scale(trained.infos, ckpt, cfg),
                "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
     print(metrics_line(summary))
@@ -119,13 +119,12 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
 EVAL_STATE = "eval_state.json"
 
 
-def training_scale(ckpt: Path, cfg: Config) -> dict:
-    """What the checkpoint's stage was trained with against the paper's scale (appendix "PPO" and "Simulation":
-    ``train.paper_iterations`` x ``env.paper_num_envs`` x steps per rollout): iterations, env steps, hours (None
-    where not recorded) and the fraction."""
+def training_scale(infos: dict, ckpt: Path, cfg: Config) -> dict:
+    """What the checkpoint's stage was trained with (its ``infos``, as read once) against the paper's scale
+    (appendix "PPO" and "Simulation": ``train.paper_iterations`` x ``env.paper_num_envs`` x steps per rollout):
+    iterations, env steps, hours (None where not recorded) and the fraction."""
     from robonaldo.lineage.models import paper_env_steps, steps_per_iteration
 
-    infos = runs.load_infos(ckpt)
     saved = infos["config"]   # checkpoint_config has refused a checkpoint without one
     progress = runs.progress_of(infos, runs.checkpoint_iteration(ckpt), steps_per_iteration(saved))
     paper = paper_env_steps(cfg)

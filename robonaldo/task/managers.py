@@ -139,7 +139,7 @@ class RewardManager:
         st = cfg.stage
         motion = [t.group == "motion" for t in self.terms]
         self.motion_rows = torch.tensor(motion, dtype=torch.bool, device=device)[:, None]
-        curriculum = cfg.method.reward_weights == RewardWeights.stage   # RoboNaldo's shaping; a baseline's weights are its own
+        curriculum = cfg.method.reward_weights == RewardWeights.stage   # RoboNaldo's shaping; a baseline's: its own
         self.relax = st.proximity_relaxation if curriculum and st.proximity_relaxation is not None and \
             st.proximity_relaxation.enabled else None
         if self.relax is not None:
