@@ -57,30 +57,30 @@ def kinematic_check(speed: float = 2.0, start_y: float = -2.5, motion: str = "sy
     a_pos, a_quat = lib.anchor_pos_w(torch.tensor([p.tau_kick])), lib.anchor_quat_w(torch.tensor([p.tau_kick]))
     dq = yaw_quat(quat_mul(env.robot.anchor_quat_w, quat_conj(a_quat)))
     strike_point = env.robot.anchor_pos_w + quat_apply(dq, lib.ball_nominal[None] - a_pos)
-    strike_point[:, 2] = env.ball_radius
+    strike_point[:, 2] = env.ball.radius
     ball0 = strike_point.clone()
     ball0[:, 1] = start_y + strike_point[:, 1]
     pose_robot(ball0, torch.tensor([[0.0, speed, 0.0]]))
     env._plan()
 
-    kick_foot = env.kick_idx
+    kick_foot = env.robot.kick_idx
     trigger_step = contact_step = contact_frame = contact_mode = None
     min_gap, min_gap_step, stab_steps = float("inf"), None, 0
     for step in range(steps):
         mode, frame = int(modes.mode[0]), int(env.frame[0])
         if frames_out is not None:
             frames_out.append({"step": step, "mode": MODE_NAMES[mode], "frame": frame,
-                               "ball_speed": float(env.ball_vel[0].norm())})
+                               "ball_speed": float(env.ball.vel[0].norm())})
         q_target = (env.ref.joint_pos - env.default_joint_pos) / env.action_scale
         env.step(q_target)
         if trigger_step is None and int(modes.trigger_step[0]) >= 0:
             trigger_step = int(modes.trigger_step[0])
-        gap = float((env.robot.body_pos_w[0, kick_foot] - env.ball_pos[0]).norm()) - env.ball_radius
+        gap = float((env.robot.body_pos_w[0, kick_foot] - env.ball.pos[0]).norm()) - env.ball.radius
         if gap < min_gap:
             min_gap, min_gap_step = gap, step
         if frames_out is not None:
             frames_out[-1].update(qpos=env.backend.qpos[0, :7 + env.num_actions].double().numpy().copy(),
-                                  ball=env.ball_pos[0].double().numpy().copy())
+                                  ball=env.ball.pos[0].double().numpy().copy())
         if contact_step is None and bool(env.soccer.contacted[0]):
             contact_step, contact_frame, contact_mode = step, frame, MODE_NAMES[mode]
         if contact_step is not None:
@@ -95,7 +95,7 @@ def kinematic_check(speed: float = 2.0, start_y: float = -2.5, motion: str = "sy
     out = {"motion": motion, "ball_speed": speed, "trigger_step": trigger_step, "contact_step": contact_step,
            "contact_frame": contact_frame, "kick_window_frames": list(window), "stabilization_steps": stab_steps,
            "min_foot_ball_gap_m": min_gap, "min_gap_step": min_gap_step,
-           "ball_speed_after": float(env.ball_vel[0].norm()), "ok": bool(ok)}
+           "ball_speed_after": float(env.ball.vel[0].norm()), "ok": bool(ok)}
     env.close()
     return out
 

@@ -124,7 +124,7 @@ def test_ppo_observes_no_reference_and_has_no_tracking_reward():
         assert not [t for t in env.rewards.terms if t.group == "motion"]
         assert {"robot_ball_contact", "action_rate"} <= {t.name for t in env.rewards.terms}
         # the default pose, not the reference's state: joints at the default within the noise, at rest
-        assert (env.joint_pos - env.default_joint_pos).abs().max() <= 0.1 + 1e-5
+        assert (env.robot.joint_pos - env.default_joint_pos).abs().max() <= 0.1 + 1e-5
         assert env.events.sampler["robot_state"].__name__ == "default_pose_init"
     finally:
         env.close()

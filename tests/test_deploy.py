@@ -160,7 +160,7 @@ def test_a_wrong_joint_order_fails_loudly(exported, tmp_path):
     import mujoco
 
     from robonaldo.cli.compose import compose_config
-    from robonaldo.deploy.loop import DeployLoop, SimRobot
+    from robonaldo.deploy.loop import DeployLoop, ObservationBuilder, SimRobot
     from robonaldo.motion.paths import load_motion
     from robonaldo.sim.scene import build_scene
 
@@ -237,7 +237,7 @@ def test_the_deploy_observation_is_the_training_one_and_the_warmup_blends_into_a
         robot.data.qpos[:] = env.backend.qpos[0].numpy()
         robot.data.qvel[:] = env.backend.qvel[0].numpy()
         mujoco.mj_forward(robot.model, robot.data)
-        ball, target = env.ball_pos[0].double().numpy(), env.target_pos[0].double().numpy()
+        ball, target = env.ball.pos[0].double().numpy(), env.target_pos[0].double().numpy()
     finally:
         env.close()
     policy = read_policy_file(files["mujoco"])
@@ -265,6 +265,31 @@ def test_the_deploy_observation_is_the_training_one_and_the_warmup_blends_into_a
             block = o[t["start"]:t["stop"]].reshape(5, t["dim"])
             assert not block[:4].any(), t["name"]
             assert block[4].any() or t["name"] == "last_action", t["name"]   # no action before the first
+
+
+def test_a_term_of_what_the_robot_does_not_measure_is_refused_by_name(exported):
+    """The loop measures no linear velocity: a file whose actor reads it (``base_lin_vel``) fails in one line naming
+    the term, at the first step, not with a traceback or zeros."""
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.deploy.loop import DeployLoop, ObservationBuilder, SimRobot
+    from robonaldo.motion.paths import load_motion
+    from robonaldo.sim.scene import build_scene
+
+    files, _, _ = exported
+    policy = read_policy_file(files["mujoco"])
+    obs = dict(policy.observation)
+    obs["terms"] = [*obs["terms"], {"name": "base_lin_vel", "fn": None, "params": {}, "dim": 3, "history": False,
+                                    "start": obs["dim"], "stop": obs["dim"] + 3}]
+    obs["dim"] += 3
+    cfg = compose_config(["deploy.perception.enabled=false"])
+    robot = SimRobot(build_scene(cfg.robot, cfg.scene, cfg.sim), 4)
+    loop = DeployLoop(policy, cfg, robot, load_motion(cfg.motion), np.random.default_rng(0))
+    loop.builder = ObservationBuilder(replace(policy, observation=obs))
+    loop._enter("policy")
+    robot.step = lambda q: (False, 0.0)
+    with pytest.raises(DeployError, match="'base_lin_vel' reads a reading left None, which the deploy loop does not "
+                                          "measure"):
+        loop.step(np.array([1.0, 0.0, 0.11]), np.array([5.0, 0.0, 0.5]))
 
 
 def test_sim2sim_writes_the_hardware_table_trials_csv_and_a_video(exported, tmp_path, monkeypatch):

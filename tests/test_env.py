@@ -1,4 +1,5 @@
 import math
+from types import SimpleNamespace
 
 import pytest
 import torch
@@ -31,6 +32,23 @@ def test_actor_observation_layout_is_the_papers_547(motion):
                         "ball_pos_b": 15, "target_pos_b": 15}
         assert max(s.stop for s in lay.values()) == 547
         assert max(s.stop for s in env.critic_layout.values()) == 547 + 42 + 84 + 42 + 42 + 3
+    finally:
+        env.close()
+
+
+def test_the_env_implements_the_task_context_grouped(motion):
+    """``SoccerEnv`` has every attribute ``TaskContext`` declares (stage 3: the modes too), the robot, ball and
+    contacts as their groups."""
+    from robonaldo.task.context import BallState, Contacts, Reference, RobotState, TaskContext
+    from test_layering import protocol_members
+
+    env = make_env(motion, ["stage=3", "stage.init_from_stage=null"], n=2)
+    try:
+        missing = sorted(k for k in protocol_members(TaskContext) if not hasattr(env, k))
+        assert not missing, missing
+        assert isinstance(env.robot, RobotState) and isinstance(env.ball, BallState)
+        assert isinstance(env.contacts, Contacts) and isinstance(env.ref, Reference)
+        assert env.robot.joint_pos.shape == (2, env.num_actions) and env.ball.pos.shape == (2, 3)
     finally:
         env.close()
 
@@ -87,12 +105,9 @@ class Stub:
 
         self.cfg = compose_config(["stage=2"])
         self.soccer = SoccerState.zeros(n, "cpu")
-        self.ball_pos = torch.zeros(n, 3)
-        self.ball_vel = torch.zeros(n, 3)
+        self.ball = SimpleNamespace(pos=torch.zeros(n, 3), vel=torch.zeros(n, 3), radius=self.cfg.scene.ball_radius)
         self.target_pos = torch.tensor([[5.0, 1.0, 1.0]]).repeat(n, 1)
-        self.kick_foot_pos = torch.zeros(n, 3)
-        self.kick_foot_vel = torch.zeros(n, 3)
-        self.ball_radius = self.cfg.scene.ball_radius
+        self.robot = SimpleNamespace(kick_foot_pos=torch.zeros(n, 3), kick_foot_vel=torch.zeros(n, 3))
 
 
 def test_densified_reward_matches_analytic_ballistic_crossing():
@@ -106,11 +121,11 @@ def test_densified_reward_matches_analytic_ballistic_crossing():
     vy = (tgt[1] - p0[1]) / t_fly
     vz = (tgt[2] - p0[2] + 0.5 * g * t_fly**2) / t_fly
     env.soccer.contacted[:] = True
-    env.ball_pos[:] = p0
-    env.ball_vel[:] = torch.tensor([vx, vy, vz])
+    env.ball.pos[:] = p0
+    env.ball.vel[:] = torch.tensor([vx, vy, vz])
     env.target_pos[:, 0] = p0[0] + vx * t_fly
     env.target_pos[1, 1] += 0.5  # world 1: target 0.5 m to the side
-    env.ball_vel[2, 0] = -vx     # world 2: ball moving away from the goal -> t* < 0 -> 0
+    env.ball.vel[2, 0] = -vx     # world 2: ball moving away from the goal -> t* < 0 -> 0
     r = rewards.predicted_error_ball_to_target(env, sigma=0.5)
     assert r[0] == pytest.approx(1.0, abs=1e-5)
     assert r[1] == pytest.approx(math.exp(-0.25 / 0.25), rel=1e-4)
@@ -124,19 +139,19 @@ def test_interaction_reward_factors_at_contact_and_far_away():
     c = type("Params", (), env.cfg.reward.task["robot_ball_contact"].params)
     r_b = env.cfg.scene.ball_radius
     # world 0: far away, ball at rest, never near the target: R_contact small, R_vel = R_force = 0
-    env.kick_foot_pos[0] = torch.tensor([-2.0, 0.0, 0.0])
+    env.robot.kick_foot_pos[0] = torch.tensor([-2.0, 0.0, 0.0])
     env.soccer.min_dist_all[:] = 4.0
     # world 1: at contact, fast ball, strong force, d_hat within sigma_g / 2
     env.soccer.contacted[1] = True
-    env.kick_foot_pos[1] = torch.tensor([-r_b, 0.0, 0.0])
-    env.ball_vel[1] = torch.tensor([12.0, 0.0, 0.0])
+    env.robot.kick_foot_pos[1] = torch.tensor([-r_b, 0.0, 0.0])
+    env.ball.vel[1] = torch.tensor([12.0, 0.0, 0.0])
     env.soccer.kick_force[1] = 50.0
     env.soccer.min_dist_all[1] = 0.5
     r = rewards.robot_ball_contact(env, **env.cfg.reward.task["robot_ball_contact"].params)
     assert r[0] == 0.0  # (R_c + R_g) * (0 + 0) / 4
     r_vel = 1 - math.exp(-((12.0 - c.v_min) ** 2) / 10)
     assert r[1] == pytest.approx((1 + 1) * (r_vel + 1) / 4, rel=1e-5)
-    env.ball_vel[0] = torch.tensor([c.v_min + 1.0, 0, 0])
+    env.ball.vel[0] = torch.tensor([c.v_min + 1.0, 0, 0])
     d = 2.0 - r_b
     r_c = math.exp(-d / c.sigma_f)
     r_g = math.exp(-((4.0 - c.sigma_g / 2) ** 2) / (2 * c.sigma_g) ** 2)
@@ -196,11 +211,12 @@ def test_resetting_one_world_leaves_the_others_contact_timers(motion):
     try:
         for _ in range(3):
             env.step(torch.zeros(2, 29))
-        before = env.contact_time.clone()
-        contact = env.feet_contact.clone()
+        c = env.contacts
+        before = c.contact_time.clone()
+        contact = c.feet.clone()
         env._reset(torch.tensor([1]))
-        assert torch.equal(env.contact_time[0], before[0])
-        assert torch.equal(env.feet_contact[0], contact[0])
-        assert not env.feet_contact[1].any() and (env.contact_time[1] == 0).all()
+        assert torch.equal(c.contact_time[0], before[0])
+        assert torch.equal(c.feet[0], contact[0])
+        assert not c.feet[1].any() and (c.contact_time[1] == 0).all()
     finally:
         env.close()

@@ -2,6 +2,7 @@
 paper's 10 s, randomization is per episode, observation noise belongs to its sample, the goal round resets."""
 
 import dataclasses
+from operator import attrgetter
 
 import pytest
 import torch
@@ -123,10 +124,10 @@ def test_history_longer_than_the_ring_is_the_last_samples_oldest_first(cfg, moti
     env = make_env(compose_config(["dr=none"]), motion, n=4)
     try:
         sl, h = env.critic_layout["joint_vel"], 5
-        seen, reset_at = [env.joint_vel.clone()], [torch.ones(4, dtype=torch.bool)]
+        seen, reset_at = [env.robot.joint_vel.clone()], [torch.ones(4, dtype=torch.bool)]
         for _ in range(8):
             obs, _, done, _ = env.step(torch.zeros(4, 29))
-            seen.append(env.joint_vel.clone())
+            seen.append(env.robot.joint_vel.clone())
             reset_at.append(done.clone())
         got = obs["critic"][:, sl].reshape(4, h, -1)
         recent = torch.stack(reset_at[-h:]).any(0)
@@ -157,13 +158,14 @@ def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
     env = make_env(compose_config([]), motion, n=6)
     try:
         done = step_until_some_reset(env)
-        names = ("qpos_full", "qvel_full", "ball_pos", "ball_vel", "imu_ang_vel", "imu_lin_vel", "feet_contact_now",
-                 "undesired_contact", "kick_contact_found", "kick_contact_force", "state_finite")
-        partial = {k: getattr(env, k).clone() for k in names}
+        names = ("qpos_full", "qvel_full", "ball.pos", "ball.vel", "robot.imu_ang_vel", "robot.imu_lin_vel",
+                 "robot.joint_pos", "robot.joint_vel", "contacts.feet_now", "contacts.undesired", "contacts.kick_found",
+                 "contacts.kick_force", "state_finite")
+        partial = {k: attrgetter(k)(env).clone() for k in names}
         robot = [x.clone() for x in (env.robot.body_pos_w, env.robot.body_quat_w, env.robot.body_lin_vel_w)]
         env._read_state()
         for k in names:
-            torch.testing.assert_close(partial[k], getattr(env, k), msg=k)
+            torch.testing.assert_close(partial[k], attrgetter(k)(env), msg=k)
         for a, b in zip(robot, (env.robot.body_pos_w, env.robot.body_quat_w, env.robot.body_lin_vel_w)):
             torch.testing.assert_close(a, b)
     finally:
@@ -227,8 +229,8 @@ def test_stage1_ball_sits_at_the_motions_own_ball(cfg, motion):
 
     env = make_env(compose_config(["dr=none"]), motion)
     try:
-        torch.testing.assert_close(env.ball_pos, torch.as_tensor(motion.ball_nominal, dtype=torch.float32).repeat(2, 1),
+        torch.testing.assert_close(env.ball.pos, torch.as_tensor(motion.ball_nominal, dtype=torch.float32).repeat(2, 1),
                                    atol=1e-4, rtol=0)
-        assert (env.ball_pos[:, :2] - torch.tensor(cfg.scene.ball_nominal[:2])).norm(dim=-1).min() > 0.05
+        assert (env.ball.pos[:, :2] - torch.tensor(cfg.scene.ball_nominal[:2])).norm(dim=-1).min() > 0.05
     finally:
         env.close()

@@ -79,3 +79,55 @@ def test_the_term_modules_know_the_task_by_its_protocol_not_the_environment():
     for name in ("observations", "rewards", "terminations", "events", "managers", "modes", "planner"):
         mods = imported_modules(next(PACKAGE.rglob(f"{name}.py")))
         assert not {m for m in mods if m.endswith(".env") or m.endswith(".env.SoccerEnv")}, (name, mods)
+
+
+def protocol_members(cls) -> set[str]:
+    """The attributes a structural protocol declares (its own and its bases')."""
+    return {k for c in cls.__mro__ if c.__module__ == cls.__module__ for k in vars(c).get("__annotations__", {})}
+
+
+def attributes_read(path: Path) -> dict[str, set[str]]:
+    """For each function of ``path`` with a parameter annotated with a context protocol: the protocol's name, and
+    the attributes the function reads of that parameter (``env.x``, first level)."""
+    reads: dict[str, set[str]] = {}
+    for fn in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(fn, ast.FunctionDef):
+            continue
+        for arg in fn.args.args:
+            ann = arg.annotation
+            name = ann.value if isinstance(ann, ast.Constant) else getattr(ann, "id", None)
+            if name not in ("TaskContext", "ObservationContext"):
+                continue
+            got = reads.setdefault(name, set())
+            for node in ast.walk(fn):
+                if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == arg.arg:
+                    got.add(node.attr)
+    return reads
+
+
+def test_the_terms_read_only_what_their_protocol_declares():
+    """Each term, manager, mode and planner function reads of the task only what ``TaskContext`` declares, and each
+    observation term only what ``ObservationContext`` declares (which the deploy loop's view implements)."""
+    from robonaldo.task.context import ObservationContext, TaskContext
+
+    declared = {"TaskContext": protocol_members(TaskContext), "ObservationContext": protocol_members(ObservationContext)}
+    assert declared["ObservationContext"] < declared["TaskContext"]
+    seen = set()
+    for name in ("observations", "rewards", "terminations", "events", "managers", "modes", "planner"):
+        for protocol, attrs in attributes_read(next(PACKAGE.rglob(f"task/{name}.py"))).items():
+            assert attrs <= declared[protocol], (name, protocol, sorted(attrs - declared[protocol]))
+            if name == "observations":
+                assert protocol == "ObservationContext", "observation terms read the observation context"
+            seen |= attrs
+    assert {"robot", "ball", "contacts", "ref"} <= seen
+
+
+def test_the_deploy_view_is_an_observation_context():
+    """The deploy loop's view has exactly the observation context's attributes: a term that reads the task in
+    training reads the same names on the robot."""
+    import dataclasses
+
+    from robonaldo.deploy.loop import DeployView
+    from robonaldo.task.context import ObservationContext
+
+    assert {f.name for f in dataclasses.fields(DeployView)} == protocol_members(ObservationContext)

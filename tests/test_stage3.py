@@ -78,7 +78,7 @@ def test_motion_terms_are_discounted_in_locomotion_and_relaxed_near_the_ball():
     try:
         rm, st = env.rewards, env.cfg.stage
         relax = st.proximity_relaxation
-        d = (env.kick_foot_pos - env.ball_pos).norm(dim=-1)
+        d = (env.robot.kick_foot_pos - env.ball.pos).norm(dim=-1)
         env.modes.mode[:4] = KICK   # half the worlds kicking
         total = rm.compute(env)
         expected = torch.zeros_like(total)
@@ -100,7 +100,7 @@ def test_no_planner_is_stage2_clock_under_stage3_balls():
     try:
         assert env.modes is None
         assert not [t for t in env.rewards.terms if t.group == "loco"]
-        speed = env.ball_vel[:, :2].norm(dim=-1)
+        speed = env.ball.vel[:, :2].norm(dim=-1)
         assert speed.max() > 2.0 and speed.max() <= 5.0 + 1e-4     # Stage 3's 0-5 m/s
         assert env.frame.unique().numel() > 1                       # the Stage-2 start-frame sampling
     finally:

@@ -16,7 +16,7 @@ import torch
 
 from robonaldo.task import events, observations, rewards, terminations
 from robonaldo.task.managers import TermTableError, bind, term_functions
-from robonaldo.sim.scene.soccer import BodyStates
+from robonaldo.task.context import RobotState
 
 G = 9.81
 R_BALL = 0.115
@@ -42,14 +42,15 @@ def close(actual: torch.Tensor, expected, atol=1e-6, rtol=1e-5) -> None:
     torch.testing.assert_close(actual, torch.as_tensor(expected, dtype=actual.dtype), atol=atol, rtol=rtol)
 
 
-def bodies(pos, quat=None, lin=None, ang=None, anchor=0) -> BodyStates:
-    """Body states [N, B, .] with the anchor-body shortcuts the terms read (the environment's own type)."""
+def bodies(pos, quat=None, lin=None, ang=None, anchor=0) -> RobotState:
+    """Body states [N, B, .] with the anchor-body and kick-foot (body 0) shortcuts the terms read (the environment's
+    own type)."""
     pos = t(pos)
     n, b = pos.shape[:2]
     quat = t(quat) if quat is not None else t(IDENT).expand(n, b, 4).clone()
     lin = t(lin) if lin is not None else torch.zeros(n, b, 3)
     ang = t(ang) if ang is not None else torch.zeros(n, b, 3)
-    return BodyStates(pos, quat, lin, ang, anchor)
+    return RobotState(pos, quat, lin, ang, anchor)
 
 
 # -- motion tracking rewards: exp(-err / sigma^2) ---------------------------------------------------------------------
@@ -133,7 +134,7 @@ def _ballistic_env():
     soccer = NS(contacted=t([True, True, True, True, False], torch.bool),
                 crossed=t([False, False, False, True, False], torch.bool),
                 cross_point=t([[inf] * 3, [inf] * 3, [inf] * 3, [3.0, 0.8, 0.4], [0.0] * 3]))
-    return NS(ball_pos=p, ball_vel=v, target_pos=tgt, ball_radius=R_BALL, soccer=soccer)
+    return NS(ball=NS(pos=p, vel=v, radius=R_BALL), target_pos=tgt, soccer=soccer)
 
 
 def test_predicted_error_ball_to_target():
@@ -148,7 +149,7 @@ def test_predicted_error_ball_to_target():
     # world 4: no contact -> 0
     expected = [math.exp(-d2 / s**2), 1.0, 0.0, math.exp(-0.09 / s**2), 0.0]
     close(rewards.predicted_error_ball_to_target(env, sigma=s), expected, atol=1e-5, rtol=1e-4)
-    assert env.ball_pos[1, 2] == pytest.approx(R_BALL)  # the term changes nothing it reads
+    assert env.ball.pos[1, 2] == pytest.approx(R_BALL)  # the term changes nothing it reads
 
 
 def test_goal_reward_burst():
@@ -164,8 +165,8 @@ def test_robot_ball_contact():
     #          |v| = |(0, 3, 4)| = 5; force 10 N saturates
     # world 2: ball slower than v_min and no force: R_vel = R_force = 0 -> 0
     foot = t([[1.0 - (R_BALL + 0.5), 0.0, R_BALL], [-1.0, 0.0, R_BALL], [1.0 - R_BALL, 0.0, R_BALL]])
-    env = NS(kick_foot_pos=foot, ball_pos=ball, ball_radius=R_BALL,
-             ball_vel=t([[5.0, 0.0, 0.0], [0.0, 3.0, 4.0], [1.0, 0.0, 0.0]]),
+    env = NS(robot=NS(kick_foot_pos=foot),
+             ball=NS(pos=ball, vel=t([[5.0, 0.0, 0.0], [0.0, 3.0, 4.0], [1.0, 0.0, 0.0]]), radius=R_BALL),
              soccer=NS(contacted=t([False, True, False], torch.bool), min_dist_all=t([3.0, 0.5, 1.0]),
                        kick_force=t([1.0, 10.0, 0.0])))
     r_c0 = math.exp(-0.5 / sf)                               # exp(-1)
@@ -184,7 +185,7 @@ def test_contact_orientation():
     # world 0: foot moving along +x -> cos 0.6; world 1: along -x -> cos < 0 -> 0; world 2: contacted -> 0;
     # world 3: foot touching the ball (gap 0) moving straight at the target (any speed) -> 1
     vel = t([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [6.0, 8.0, 0.0]])
-    env = NS(ball_pos=ball, target_pos=target, kick_foot_pos=foot, kick_foot_vel=vel, ball_radius=R_BALL,
+    env = NS(ball=NS(pos=ball, radius=R_BALL), target_pos=target, robot=NS(kick_foot_pos=foot, kick_foot_vel=vel),
              soccer=NS(contacted=t([False, False, True, False], torch.bool)))
     close(rewards.contact_orientation(env, sigma_f=0.4), [0.6 * math.exp(-0.5), 0.0, 0.0, 1.0])
 
@@ -193,7 +194,7 @@ def test_ankle_ball_distance():
     # gap 0.25 m, sigma 0.5 -> 1 / (1 + 0.25) = 0.8; contacted -> 0; foot inside the ball (gap clamped) -> 1
     ball = t([[1.0, 0.0, R_BALL]] * 3)
     foot = t([[1.0, R_BALL + 0.25, R_BALL], [1.0, R_BALL + 0.25, R_BALL], [1.0, 0.05, R_BALL]])
-    env = NS(ball_pos=ball, kick_foot_pos=foot, ball_radius=R_BALL,
+    env = NS(ball=NS(pos=ball, radius=R_BALL), robot=NS(kick_foot_pos=foot),
              soccer=NS(contacted=t([False, True, False], torch.bool)))
     close(rewards.ankle_ball_distance(env, sigma=0.5), [0.8, 0.0, 1.0])
 
@@ -203,13 +204,13 @@ def test_torso_ball_distance_is_horizontal():
     # xy distance 0.2 < offset -> 1; contacted -> 0
     anchor = t([[0.0, 0.0, 0.9]] * 3)
     ball = t([[0.8, 0.6, R_BALL], [0.2, 0.0, R_BALL], [0.8, 0.6, R_BALL]])
-    env = NS(robot=NS(anchor_pos_w=anchor), ball_pos=ball, soccer=NS(contacted=t([False, False, True], torch.bool)))
+    env = NS(robot=NS(anchor_pos_w=anchor), ball=NS(pos=ball), soccer=NS(contacted=t([False, False, True], torch.bool)))
     close(rewards.torso_ball_distance(env, sigma=0.5, offset=0.3), [1.0 / 2.96, 1.0, 0.0])
 
 
 def test_ball_velocity():
     # post-contact speed 5 -> 5 / 6; no contact -> 0; ball at rest -> 0
-    env = NS(ball_vel=t([[3.0, 4.0, 0.0], [3.0, 4.0, 0.0], [0.0, 0.0, 0.0]]),
+    env = NS(ball=NS(vel=t([[3.0, 4.0, 0.0], [3.0, 4.0, 0.0], [0.0, 0.0, 0.0]])),
              soccer=NS(contacted=t([True, False, True], torch.bool)))
     close(rewards.ball_velocity(env), [5.0 / 6.0, 0.0, 0.0])
 
@@ -239,17 +240,17 @@ def test_feet_slip():
     # feet are bodies 0 and 2; only feet in contact count, horizontal speed only
     vel = t([[[1.0, 2.0, 5.0], [9.0, 9.0, 9.0], [3.0, 0.0, 0.0]],
              [[0.5, 0.0, 0.0], [9.0, 9.0, 9.0], [0.0, 0.5, 9.0]]])
-    env = NS(robot=NS(body_lin_vel_w=vel), feet_idx=[0, 2], feet_contact=t([[True, False], [True, True]], torch.bool))
+    env = NS(robot=NS(body_lin_vel_w=vel), feet_idx=[0, 2], contacts=NS(feet=t([[True, False], [True, True]], torch.bool)))
     close(rewards.feet_slip(env), [5.0, 0.5])
 
 
 def test_no_fly():
-    env = NS(feet_contact=t([[False, False], [True, False], [True, True]], torch.bool))
+    env = NS(contacts=NS(feet=t([[False, False], [True, False], [True, True]], torch.bool)))
     close(rewards.no_fly(env), [1.0, 0.0, 0.0])
 
 
 def test_joint_velocity():
-    close(rewards.joint_velocity(NS(joint_vel=t([[1.0, -2.0, 0.5]]))), [5.25])
+    close(rewards.joint_velocity(NS(robot=NS(joint_vel=t([[1.0, -2.0, 0.5]])))), [5.25])
 
 
 def test_joint_torque():
@@ -261,15 +262,15 @@ def test_joint_limit_is_the_distance_beyond_the_soft_limits():
     # world 0: hi + 0.1 on joint 0, lo - 0.05 on joint 1 -> 0.15; world 1: inside -> 0;
     # world 2: lo - 0.2, hi + 0.2, exactly at hi -> 0.4
     q = t([[1.1, -0.55, 1.0], [0.0, 0.0, 1.0], [-1.2, 0.7, 2.0]])
-    close(rewards.joint_limit(NS(joint_pos=q, soft_limits=soft)), [0.15, 0.0, 0.4], atol=1e-5)
+    close(rewards.joint_limit(NS(robot=NS(joint_pos=q), soft_limits=soft)), [0.15, 0.0, 0.4], atol=1e-5)
 
 
 def test_undesired_contacts():
-    close(rewards.undesired_contacts(NS(undesired_contact=t([True, False], torch.bool))), [1.0, 0.0])
+    close(rewards.undesired_contacts(NS(contacts=NS(undesired=t([True, False], torch.bool)))), [1.0, 0.0])
 
 
 def test_feet_contact_time():
-    env = NS(short_contact_liftoff=t([[True, True], [True, False], [False, False]], torch.bool))
+    env = NS(contacts=NS(short_liftoff=t([[True, True], [True, False], [False, False]], torch.bool)))
     close(rewards.feet_contact_time(env), [2.0, 1.0, 0.0])
 
 
@@ -277,8 +278,8 @@ def test_feet_contact_time():
 
 def test_reference_and_proprioceptive_pass_throughs():
     ref = NS(joint_pos=t([[0.1, -0.2]]), joint_vel=t([[1.0, 2.0]]))
-    env = NS(ref=ref, imu_ang_vel=t([[0.1, 0.2, 0.3]]), imu_lin_vel=t([[1.0, 0.0, -1.0]]),
-             joint_vel=t([[3.0, -4.0]]), actions=t([[0.5, 0.25]]))
+    env = NS(ref=ref, robot=NS(imu_ang_vel=t([[0.1, 0.2, 0.3]]), imu_lin_vel=t([[1.0, 0.0, -1.0]]),
+                               joint_vel=t([[3.0, -4.0]])), actions=t([[0.5, 0.25]]))
     close(observations.ref_joint_pos(env), [[0.1, -0.2]])
     close(observations.ref_joint_vel(env), [[1.0, 2.0]])
     close(observations.base_ang_vel(env), [[0.1, 0.2, 0.3]])
@@ -288,7 +289,7 @@ def test_reference_and_proprioceptive_pass_throughs():
 
 
 def test_joint_pos_rel_adds_the_encoder_bias_and_removes_the_default():
-    env = NS(joint_pos=t([[0.5, -0.2]]), encoder_bias=t([[0.01, 0.02]]), default_joint_pos=t([0.3, 0.1]))
+    env = NS(robot=NS(joint_pos=t([[0.5, -0.2]])), encoder_bias=t([[0.01, 0.02]]), default_joint_pos=t([0.3, 0.1]))
     close(observations.joint_pos_rel(env), [[0.21, -0.28]])
 
 
@@ -333,7 +334,7 @@ def _framed_env():
     """Torso (tracked body 0) at the origin, unrotated; pelvis (body 1) at (1, 0, 0.7) yawed 90 deg."""
     robot = bodies([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.7]]], quat=[[IDENT, q_axis("z", 90.0)]])
     layout = NS(tracked_index=lambda name: {"torso_link": 0, "pelvis": 1}[name])
-    return NS(robot=robot, layout=layout, ball_pos=t([[2.0, 0.0, 0.7]]), target_pos=t([[1.0, 3.0, 0.7]]))
+    return NS(robot=robot, layout=layout, ball=NS(pos=t([[2.0, 0.0, 0.7]])), target_pos=t([[1.0, 3.0, 0.7]]))
 
 
 def test_ball_pos_b_in_the_named_body_frame():
@@ -451,7 +452,7 @@ def test_goal_area_target_bounds():
 
 
 def _regime_env(strike=50):
-    return _event_env(ball_nominal=t([1.0, -0.2, R_BALL]), ball_radius=R_BALL, motion=NS(strike_frame=strike),
+    return _event_env(ball=NS(nominal=t([1.0, -0.2, R_BALL]), radius=R_BALL), motion=NS(strike_frame=strike),
                       step_dt=0.02)
 
 
@@ -548,7 +549,7 @@ def test_bind_rejects_wrong_parameters_naming_what_the_term_takes():
         bind(terminations, "termination", "anchor_height", None, {"threshold": 0.25, "axis": 2}, leading=1)
     # a fitting row binds and evaluates as the plain function
     fn = bind(rewards, "reward.task", "ankle_ball_distance", None, {"sigma": 0.5}, leading=1)
-    env = NS(ball_pos=t([[0.0, 0.0, 0.0]]), kick_foot_pos=t([[R_BALL + 0.25, 0.0, 0.0]]), ball_radius=R_BALL,
+    env = NS(ball=NS(pos=t([[0.0, 0.0, 0.0]]), radius=R_BALL), robot=NS(kick_foot_pos=t([[R_BALL + 0.25, 0.0, 0.0]])),
              soccer=NS(contacted=t([False], torch.bool)))
     close(fn(env), [0.8])
 
@@ -581,7 +582,7 @@ def test_target_point_proximity_is_frozen_at_the_first_contact():
     # world 0, no contact: anchor-ball 2 m (xy) -> exp(-4 / 16); world 1: contacted when 1 m apart -> exp(-1 / 16)
     # although the anchor is now 3 m away
     robot = NS(anchor_pos_w=t([[0.0, 0.0, 0.8], [3.0, 0.0, 0.8]]))
-    env = NS(robot=robot, ball_pos=t([[2.0, 0.0, 0.1], [0.0, 0.0, 0.1]]),
+    env = NS(robot=robot, ball=NS(pos=t([[2.0, 0.0, 0.1], [0.0, 0.0, 0.1]])),
              soccer=_soccer([False, True], [-1, 3], ball_at_contact=[[0, 0, 0], [1.0, 0.0, 0.1]],
                             anchor_at_contact=[[0, 0, 0], [0.0, 0.0, 0.8]]))
     close(rewards.target_point_proximity(env, sigma=4.0), [math.exp(-4 / 16), math.exp(-1 / 16)])
@@ -592,7 +593,8 @@ def test_target_point_contact_and_sideways_kick_pay_once_at_the_first_contact():
     # world 0's foot moves along (-1, 1)/sqrt2 -> cos 45 deg
     q = q_axis("z", 90)
     robot = bodies([[[0.0, 0.0, 0.0]]] * 3, quat=[[q]] * 3)
-    env = NS(robot=robot, kick_idx=0, kick_foot_vel=t([[-1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]),
+    robot.body_lin_vel_w = t([[[-1.0, 1.0, 0.0]], [[-1.0, 0.0, 0.0]], [[-1.0, 0.0, 0.0]]])   # the kick foot's
+    env = NS(robot=robot,
              episode_length_buf=t([7, 7, 7], torch.long), soccer=_soccer([True, True, False], [7, 5, -1]))
     close(rewards.target_point_contact(env), [1.0, 0.0, 0.0])
     close(rewards.sideways_kick(env, axis=[0.0, 1.0, 0.0]), [math.cos(math.radians(45)), 0.0, 0.0], atol=1e-6)
@@ -603,7 +605,7 @@ def test_ball_direction_and_speed_terms_last_steps_control_steps_after_contact()
     # world 0: ball moves at 60 deg off the aim, 2 m/s -> exp(-(pi/3)^2 / 0.8^2), 1 - exp(-4 / 1.44)
     # world 1: contacted at step 9 -> out of the window at step 14 -> 0
     c60, s60 = math.cos(math.radians(60)), math.sin(math.radians(60))
-    env = NS(target_pos=t([[5.0, 0.0, 0.5]] * 2), ball_vel=t([[2 * c60, 2 * s60, 3.0]] * 2),
+    env = NS(target_pos=t([[5.0, 0.0, 0.5]] * 2), ball=NS(vel=t([[2 * c60, 2 * s60, 3.0]] * 2)),
              episode_length_buf=t([14, 14], torch.long), soccer=_soccer([True, True], [10, 9]))
     close(rewards.ball_velocity_direction_alignment(env, sigma=0.8, steps=5),
           [math.exp(-(math.pi / 3) ** 2 / 0.64), 0.0], atol=1e-5)
@@ -616,9 +618,9 @@ def test_eef_contact_exp_against_a_hand_computed_contact_window():
     # (0.05, 0, 0) -> 0.2 m from p_tgt; tol 0.05 -> e = 0.15. Force 4 N < F_th 10 -> g = -6.
     # inside: 5 exp(-0.15 / 0.3) exp(-6 / 40); world 3 (inside, 25 N, foot on p_tgt - offset): 5 exp(0) exp(0) = 5
     n = 5
-    robot = bodies([[[0.0, 0.0, 0.0]]] * n)
     foot = [[-0.365, 0.0, 0.0]] * 3 + [[-0.165, 0.0, 0.0], [-0.365, 0.0, 0.0]]
-    env = NS(robot=robot, kick_idx=0, kick_foot_pos=t(foot), ball_pos=t([[0.0, 0.0, 0.0]] * n), ball_radius=R_BALL,
+    robot = bodies([[p] for p in foot])   # the kick foot is body 0
+    env = NS(robot=robot, ball=NS(pos=t([[0.0, 0.0, 0.0]] * n), radius=R_BALL),
              target_pos=t([[5.0, 0.0, 0.0]] * n), frame=t([97, 103, 96, 100, 104], torch.long),
              motion=NS(strike_frame=100), soccer=_soccer([False] * n, [-1] * n, kick_force=[4.0, 4.0, 4.0, 25.0, 4.0]))
     inside = 5 * math.exp(-0.15 / 0.3) * math.exp(-6 / 40)
@@ -634,7 +636,7 @@ def test_projected_gravity_and_reference_anchor_angular_velocity_in_their_frames
     # root yawed 90 deg: gravity stays (0, 0, -1); reference anchor yawed 90 deg spinning about world x -> its -y
     robot = bodies([[[0.0, 0.0, 0.8]]], quat=[[q_axis("z", 90)]])
     ref = bodies([[[0.0, 0.0, 0.8]]], quat=[[q_axis("z", 90)]], ang=[[[2.0, 0.0, 0.0]]])
-    env = NS(robot=robot, ref=ref, root_idx=0, anchor_idx=0, gravity_dir=t([0.0, 0.0, -1.0]))
+    env = NS(robot=robot, ref=ref, root_idx=0, gravity_dir=t([0.0, 0.0, -1.0]))
     close(observations.projected_gravity(env), [[0.0, 0.0, -1.0]], atol=1e-6)
     close(observations.ref_anchor_ang_vel_b(env), [[0.0, -2.0, 0.0]], atol=1e-6)
 
@@ -677,7 +679,7 @@ def test_proximity_relaxation_at_the_window_edges():
 
 
 def test_kick_ankle_ball_distance_is_centre_to_centre():
-    env = NS(kick_foot_pos=t([[0.3, 0.4, 0.115]]), ball_pos=t([[0.0, 0.0, 0.115]]))
+    env = NS(robot=NS(kick_foot_pos=t([[0.3, 0.4, 0.115]])), ball=NS(pos=t([[0.0, 0.0, 0.115]])))
     close(rewards.kick_ankle_ball_distance(env), [0.5])
 
 
@@ -702,8 +704,8 @@ def test_feet_air_time_rewards_landings_after_long_swings_while_asked_to_move():
     # world 0: left foot lands after 0.4 s in the air -> 0.4 - 0.15; world 1: lands after 0.1 s -> -0.05;
     # world 2: lands after 0.4 s but the command is to stand (2 mm) -> 0; world 3: kicking -> 0
     env = _loco_env([0, 0, 0, 2], [(0.5, 0.0), (0.5, 0.0), (0.002, 0.0), (0.5, 0.0)], [(0.0, 0.0)] * 4)
-    env.last_air_time = t([[0.4, 0.0], [0.1, 0.0], [0.4, 0.0], [0.4, 0.0]])
-    env.first_contact = t([[True, False], [True, False], [True, False], [True, False]], torch.bool)
+    env.contacts = NS(last_air_time=t([[0.4, 0.0], [0.1, 0.0], [0.4, 0.0], [0.4, 0.0]]),
+                      first=t([[True, False], [True, False], [True, False], [True, False]], torch.bool))
     close(rewards.feet_air_time(env, threshold=0.15, min_command=0.01), [0.25, -0.05, 0.0, 0.0])
 
 

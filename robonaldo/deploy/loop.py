@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -31,7 +30,7 @@ import torch
 from robonaldo.core.config import Config, KalmanCfg, PerceptionCfg
 from robonaldo.deploy.export import DeployError, PolicyFile
 from robonaldo.core.rotations import quat_apply, quat_conj, quat_mul, yaw_quat
-from robonaldo.sim.scene.soccer import BodyStates
+from robonaldo.task.context import BallState, Reference, RobotState
 
 STATES = ("stand", "policy", "damping")
 
@@ -230,10 +229,15 @@ class ObservationBuilder:
         parts = []
         for t, fn in zip(self.terms, self.fns):
             try:
-                x = fn(view)[0].detach().numpy().astype(np.float32)
+                y = fn(view)
             except AttributeError as e:
-                raise DeployError(f"observation term {t['name']!r} reads {e.name!r}, which the deploy loop does not "
-                                  "measure") from None
+                y, what = None, repr(e.name)
+            else:
+                what = "a reading left None"
+            if y is None:   # the loop does not measure it (no such attribute, or one it leaves None)
+                raise DeployError(f"observation term {t['name']!r} reads {what}, which the deploy loop does not "
+                                  "measure")
+            x = y[0].detach().numpy().astype(np.float32)
             if x.shape != (t["dim"],):
                 raise DeployError(f"observation term {t['name']!r} gives {x.shape[0]} values, the file's layout says "
                                   f"{t['dim']}")
@@ -314,13 +318,22 @@ class DeployLoop:
         pos = r.base_pos if self.d.odometry else self.entry_base
         return pos, r.imu_quat
 
-    def bodies(self, r: Readings, pos: np.ndarray, quat: np.ndarray):
-        """Tracked-body poses by forward kinematics of the estimated base and the encoders."""
+    def bodies(self, r: Readings, pos: np.ndarray, quat: np.ndarray) -> RobotState:
+        """The robot as the loop knows it: tracked-body poses by forward kinematics of the estimated base and the
+        encoders (no body velocities), the encoders, the gyro (no linear velocity: it is not measured)."""
         self.fk.qpos[0:3], self.fk.qpos[3:7], self.fk.qpos[7:7 + len(r.joint_pos)] = pos, quat, r.joint_pos
         mujoco.mj_kinematics(self.robot.model, self.fk)
         p, q = self.fk.xpos[self.body_ids], self.fk.xquat[self.body_ids]
         z = torch.zeros(1, len(self.body_ids), 3)
-        return BodyStates(_t(p)[None], _t(q)[None], z, z, self.anchor)
+        return RobotState(_t(p)[None], _t(q)[None], z, z, self.anchor, joint_pos=_t(r.joint_pos)[None],
+                          joint_vel=_t(r.joint_vel)[None], imu_ang_vel=_t(r.gyro)[None])
+
+    def reference(self, frame: int) -> Reference:
+        """The reference at ``frame``, as the motion file has it (bodies in the file's order)."""
+        m = self.motion
+        return Reference(*(_t(getattr(m, k)[frame])[None] for k in ("body_pos_w", "body_quat_w", "body_lin_vel_w",
+                                                                   "body_ang_vel_w")), self.anchor_m,
+                         joint_pos=_t(m.joint_pos[frame])[None], joint_vel=_t(m.joint_vel[frame])[None])
 
     def ref_anchor(self, frame: int) -> tuple[torch.Tensor, torch.Tensor]:
         m = self.motion
@@ -405,12 +418,12 @@ class DeployLoop:
             self.align(body)   # the reference placed on the robot at the jump (as Stage 3's modes do)
         cue = aligned(*self.ref_anchor(self.frame), *self.align_ref, *self.align_robot)
         m = self.motion
-        view = DeployView(ref=SimpleNamespace(joint_pos=_t(m.joint_pos[self.frame])[None],
-                                              joint_vel=_t(m.joint_vel[self.frame])[None]),
-                          robot=body, anchor_cue=cue, imu_ang_vel=_t(r.gyro)[None], joint_pos=_t(r.joint_pos)[None],
-                          joint_vel=_t(r.joint_vel)[None], encoder_bias=torch.zeros(1, len(r.joint_pos)),
-                          default_joint_pos=_t(self.default), actions=_t(self.actions)[None],
-                          ball_pos=_t(ball_w if np.isfinite(ball_w).all() else pos)[None], target_pos=_t(target_w)[None], layout=self.layout)
+        ball = BallState(_t(ball_w if np.isfinite(ball_w).all() else pos)[None], _t(ball_v)[None], m.ball_radius,
+                         _t(m.ball_nominal)[None])
+        view = DeployView(robot=body, ref=self.reference(self.frame), anchor_cue=cue, root_idx=self.root,
+                          gravity_dir=torch.tensor([0.0, 0.0, -1.0]), encoder_bias=torch.zeros(1, len(r.joint_pos)),
+                          default_joint_pos=_t(self.default), actions=_t(self.actions)[None], ball=ball,
+                          target_pos=_t(target_w)[None], layout=self.layout)
         self.last_obs = self.builder(view)
         a_file = self.session.run(["actions"], {"obs": self.last_obs})[0][0]
         a = self.policy.to_mujoco(a_file).astype(np.float64)
@@ -428,19 +441,18 @@ class DeployLoop:
 
 @dataclass
 class DeployView:
-    """What the deploy loop knows at a control step, shaped as the observation term functions read an environment
-    (batch of one): the reference at the clock, the robot's bodies by forward kinematics, the anchor cue, the IMU,
-    the encoders, the last action, and the perceived ball and target (world, the loop's frame)."""
+    """What the deploy loop knows at a control step, as an ``ObservationContext`` (batch of one, the loop's world
+    frame): the robot by forward kinematics with its encoders and gyro, the reference at the clock and the anchor
+    cue, the last action, and the perceived ball and target."""
 
-    ref: SimpleNamespace
-    robot: object
-    anchor_cue: tuple
-    imu_ang_vel: torch.Tensor
-    joint_pos: torch.Tensor
-    joint_vel: torch.Tensor
+    robot: RobotState
+    ref: Reference
+    anchor_cue: tuple[torch.Tensor, torch.Tensor]
+    root_idx: int
+    gravity_dir: torch.Tensor
     encoder_bias: torch.Tensor
     default_joint_pos: torch.Tensor
     actions: torch.Tensor
-    ball_pos: torch.Tensor
+    ball: BallState
     target_pos: torch.Tensor
     layout: object

@@ -36,7 +36,7 @@ def record_episode(env, policy, seed: int) -> tuple[list[dict], dict]:
     while True:
         mode = MODE_NAMES[int(env.modes.mode[0])] if env.modes is not None else None
         steps.append({"qpos": env.backend.qpos[0, :nq].double().cpu().numpy().copy(),
-                      "ball": env.ball_pos[0].double().cpu().numpy().copy(),
+                      "ball": env.ball.pos[0].double().cpu().numpy().copy(),
                       "target": env.target_pos[0].double().cpu().numpy().copy(), "mode": mode})
         obs, _, _, extras = env.step(policy(obs))
         eps = extras.get("episodes")

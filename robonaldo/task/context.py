@@ -1,12 +1,15 @@
 """What the term functions (observations, rewards, terminations, events), the managers, the Stage-3 modes and the
-planner may read of the task: ``TaskContext``, a structural protocol. ``SoccerEnv`` implements it, and so does any
-other view with these attributes; the term modules import this protocol, never the environment. Also the
-reference's state (``Reference``). Imports only the layer below (scene, soccer state, streams).
+planner may read of the task, as structural protocols: ``ObservationContext`` (what a policy observes; the deploy
+loop's ``DeployView`` implements it too) and ``TaskContext`` (all the terms read; ``SoccerEnv`` implements it). The
+state is grouped: the robot (``RobotState``), the ball (``BallState``), the feet's and the kick's contacts
+(``Contacts``) and the reference (``Reference``), beside the worlds' constants and the policy's actions. The term
+modules import these protocols, never the environment. Imports only the layer below (scene, soccer state,
+streams).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 import torch
@@ -21,6 +24,89 @@ if TYPE_CHECKING:
 
 
 @dataclass
+class RobotState(BodyStates):
+    """The robot as read after a physics step: its tracked bodies (``BodyStates``), its joints [N, J] (MuJoCo
+    order) and its IMU [N, 3] (pelvis frame); the kick foot is the tracked body ``kick_idx``."""
+
+    joint_pos: torch.Tensor = None
+    joint_vel: torch.Tensor = None
+    imu_ang_vel: torch.Tensor = None
+    imu_lin_vel: torch.Tensor = None
+    kick_idx: int = 0
+
+    @property
+    def kick_foot_pos(self) -> torch.Tensor:
+        return self.body_pos_w[:, self.kick_idx]
+
+    @property
+    def kick_foot_vel(self) -> torch.Tensor:
+        return self.body_lin_vel_w[:, self.kick_idx]
+
+
+@dataclass
+class BallState:
+    """The ball: position and linear velocity [N, 3] (world), its radius, and each world's nominal spawn position
+    (the motion's ball, that spawn ranges offset)."""
+
+    pos: torch.Tensor
+    vel: torch.Tensor
+    radius: float
+    nominal: torch.Tensor
+
+
+@dataclass
+class Contacts:
+    """The feet's floor contacts [N, 2] and their timers, the kick foot's ball contact [N], undesired contacts [N].
+
+    ``feet`` is the contact as of the last ``update`` (once per step); ``feet_now`` the latest reading (a reset
+    re-reads it without advancing the timers)."""
+
+    feet: torch.Tensor
+    feet_now: torch.Tensor
+    first: torch.Tensor            # touched down this step
+    last_air_time: torch.Tensor    # the flight that ended at a touch-down (s), 0 elsewhere
+    short_liftoff: torch.Tensor    # lifted off after a contact shorter than ``min_contact_s``
+    contact_time: torch.Tensor
+    air_time: torch.Tensor
+    undesired: torch.Tensor
+    kick_found: torch.Tensor
+    kick_force: torch.Tensor
+
+    @classmethod
+    def zeros(cls, n: int, device: torch.device) -> "Contacts":
+        b = dict(dtype=torch.bool, device=device)
+        f = dict(dtype=torch.float32, device=device)
+        return cls(feet=torch.zeros(n, 2, **b), feet_now=torch.zeros(n, 2, **b), first=torch.zeros(n, 2, **b),
+                   last_air_time=torch.zeros(n, 2, **f), short_liftoff=torch.zeros(n, 2, **b),
+                   contact_time=torch.zeros(n, 2, **f), air_time=torch.zeros(n, 2, **f),
+                   undesired=torch.zeros(n, **b), kick_found=torch.zeros(n, **b), kick_force=torch.zeros(n, **f))
+
+    def read(self, feet_now: torch.Tensor, undesired: torch.Tensor, kick_found: torch.Tensor,
+             kick_force: torch.Tensor) -> None:
+        self.feet_now, self.undesired, self.kick_found, self.kick_force = feet_now, undesired, kick_found, kick_force
+
+    def update(self, dt: float, min_contact_s: float) -> None:
+        """Once per step: foot contact, its duration, and lift-offs after a too-short contact."""
+        contact = self.feet_now
+        liftoff = self.feet & ~contact
+        self.short_liftoff = liftoff & (self.contact_time < min_contact_s)
+        self.contact_time = torch.where(contact, self.contact_time + dt, torch.zeros_like(self.contact_time))
+        self.first = contact & ~self.feet
+        self.last_air_time = torch.where(self.first, self.air_time, torch.zeros_like(self.air_time))
+        self.air_time = torch.where(contact, torch.zeros_like(self.air_time), self.air_time + dt)
+        self.feet = contact
+
+    def reset(self, ids: torch.Tensor) -> None:
+        self.contact_time[ids] = 0.0
+        self.air_time[ids] = 0.0
+
+    def clear(self, ids: torch.Tensor) -> None:
+        """After a reset's re-read: no contact carried over, no lift-off to punish."""
+        self.feet[ids] = False
+        self.short_liftoff[ids] = False
+
+
+@dataclass
 class Reference(BodyStates):
     """The reference at each world's frame, with BeyondMimic's anchor-relative body poses (computed on first
     use: rewards and terminations need them, observations do not)."""
@@ -28,7 +114,7 @@ class Reference(BodyStates):
     joint_pos: torch.Tensor = None
     joint_vel: torch.Tensor = None
     relative: Callable[[], tuple[torch.Tensor, torch.Tensor]] = None
-    _rel: tuple[torch.Tensor, torch.Tensor] | None = None
+    _rel: tuple[torch.Tensor, torch.Tensor] | None = field(default=None, repr=False)
 
     @property
     def body_pos_rel_w(self) -> torch.Tensor:
@@ -43,8 +129,25 @@ class Reference(BodyStates):
         return self._rel[1]
 
 
-class TaskContext(Protocol):
-    """The task's state as the terms read it, [num_envs, ...] tensors on ``device`` (grouped as in the paper)."""
+class ObservationContext(Protocol):
+    """What the policy's observation terms read (paper appendix Table "Policy observation vector"), [N, ...]: the
+    robot's sensors, the reference and the anchor cue, the last action, the ball and the target."""
+
+    robot: RobotState
+    ref: Reference
+    anchor_cue: tuple[torch.Tensor, torch.Tensor]   # world pose the cue shows: the reference anchor, or the command
+    root_idx: int
+    gravity_dir: torch.Tensor
+    encoder_bias: torch.Tensor
+    default_joint_pos: torch.Tensor
+    actions: torch.Tensor
+    ball: BallState
+    target_pos: torch.Tensor
+    layout: Any                       # robonaldo.sim.scene.soccer.SceneLayout: body names to indices
+
+
+class TaskContext(ObservationContext, Protocol):
+    """The task's state as all the terms read it, [num_envs, ...] tensors on ``device``."""
 
     # the worlds
     cfg: "Config"
@@ -55,7 +158,6 @@ class TaskContext(Protocol):
     all_ids: torch.Tensor
     random: "WorldStreams"
     scene: Any                        # robonaldo.sim.scene.Scene: the compiled model and its layout
-    layout: Any
     backend: Any                      # robonaldo.sim.physics.PhysicsBackend
     state_finite: torch.Tensor        # [N] bool: the step's physics state and sensors are finite
     stalled: torch.Tensor             # [N] bool: the rollout did not advance time
@@ -63,50 +165,26 @@ class TaskContext(Protocol):
     terminated: torch.Tensor
     episode_length_buf: torch.Tensor
 
-    # the robot: bodies, joints, sensors, actions
-    robot: BodyStates
-    root_idx: int
+    # the robot's indices, joints' constants and randomization, actuators, past actions
     anchor_idx: int
     ee_idx: Any
     feet_idx: Any
-    kick_idx: int
-    joint_pos: torch.Tensor
-    joint_vel: torch.Tensor
-    joint_torque: torch.Tensor
-    default_joint_pos: torch.Tensor
     soft_limits: torch.Tensor
-    encoder_bias: torch.Tensor
     delay: torch.Tensor
-    imu_ang_vel: torch.Tensor
-    imu_lin_vel: torch.Tensor
-    gravity_dir: torch.Tensor
-    actions: torch.Tensor
+    joint_torque: torch.Tensor
     prev_actions: torch.Tensor
     prev_prev_actions: torch.Tensor
 
-    # the reference and its clock (Stage 3: the modes)
-    ref: Reference
+    # the reference's clock (Stage 3: the modes) and reset samplers
     motion: "MotionLibrary"
     frame: torch.Tensor
     modes: Any                        # robonaldo.task.modes.KickModes or None
     clock: Any                        # the reference clock: modes.FrameClock, or the KickModes of Stage 3
     events: Any                       # robonaldo.task.managers.EventManager (its reset samplers)
-    anchor_cue: Any
     amp_reference: Any
 
-    # the ball, the target and the contacts
-    ball_pos: torch.Tensor
-    ball_vel: torch.Tensor
-    ball_radius: float
-    ball_nominal: torch.Tensor
-    target_pos: torch.Tensor
+    # the target, the field and the shot, the contacts
     goal_plane_x: float
     target_area: Any
     soccer: "SoccerState"
-    kick_foot_pos: torch.Tensor
-    kick_foot_vel: torch.Tensor
-    feet_contact: torch.Tensor
-    first_contact: torch.Tensor
-    last_air_time: torch.Tensor
-    short_contact_liftoff: torch.Tensor
-    undesired_contact: torch.Tensor
+    contacts: Contacts

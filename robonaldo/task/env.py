@@ -22,10 +22,9 @@ from robonaldo.task.managers import EventManager, ObservationManager, RewardMana
 from robonaldo.task.modes import FrameClock, KickModes, planner_active
 from robonaldo.sim.physics import check_device, make_backend, may_be_set
 from robonaldo.sim.scene import actuator_params, build_scene, default_joint_pos, joint_names
-from robonaldo.sim.scene.soccer import BodyStates
 from robonaldo.task.soccer_state import SoccerState
 from robonaldo.core.streams import WorldStreams
-from robonaldo.task.context import Reference
+from robonaldo.task.context import BallState, Contacts, Reference, RobotState
 
 
 def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,
@@ -82,8 +81,7 @@ class SoccerEnv:
 
         f32 = dict(dtype=torch.float32, device=self.device)
         sc = cfg.scene
-        self.ball_radius, self.goal_plane_x, self.target_area = sc.ball_radius, sc.goal_plane_x, tuple(sc.target_area)
-        self.ball_nominal = self.motion.ball_nominal  # each motion's own ball: spawn ranges are offsets
+        self.goal_plane_x, self.target_area = sc.goal_plane_x, tuple(sc.target_area)
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32)
         act = actuator_params(cfg.robot)
         self.action_scale = torch.tensor(act.action_scale, **f32)
@@ -110,12 +108,7 @@ class SoccerEnv:
         self.soccer = SoccerState.zeros(n, self.device)
         self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
         self.stalled = torch.zeros(n, dtype=torch.bool, device=self.device)
-        self.feet_contact = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
-        self.contact_time = torch.zeros(n, 2, **f32)
-        self.air_time = torch.zeros(n, 2, **f32)
-        self.last_air_time = torch.zeros(n, 2, **f32)
-        self.first_contact = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
-        self.short_contact_liftoff = torch.zeros(n, 2, dtype=torch.bool, device=self.device)
+        self.contacts = Contacts.zeros(n, self.device)
         self.instabilities = torch.zeros((), dtype=torch.long, device=self.device)
         # what kind of episodes: training's (events.episodes) or the evaluation regime's (regime.episodes)
         self.episode_kind = cfg.regime.episodes if evaluation else cfg.events.episodes
@@ -155,33 +148,18 @@ class SoccerEnv:
             self.state_finite[ids] = finite
             for buf, x in zip((self.qpos_full, self.qvel_full, self._sens, self._kick_sub), rows):
                 buf[ids] = x
-            self.feet_contact_now, self.undesired_contact, self.kick_contact_found, self.kick_contact_force = \
-                self.layout.contacts(self._sens, self._kick_sub)
+            self.contacts.read(*self.layout.contacts(self._sens, self._kick_sub))
             self.robot.derived.clear()
             return
         self.state_finite, (self.qpos_full, self.qvel_full, self._sens, self._kick_sub) = \
             _finite_float32(raw, self.device)
         r = self.layout.read(self._sens, self._kick_sub)
-        self.robot = BodyStates(r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w, self.anchor_idx)
-        self.ball_pos, self.ball_vel = r.ball_pos, r.ball_vel
-        self.imu_ang_vel, self.imu_lin_vel = r.imu_ang_vel, r.imu_lin_vel
-        self.joint_pos = self.qpos_full[:, 7:7 + self.num_actions]
-        self.joint_vel = self.qvel_full[:, 6:6 + self.num_actions]
-        self.kick_foot_pos = self.robot.body_pos_w[:, self.kick_idx]
-        self.kick_foot_vel = self.robot.body_lin_vel_w[:, self.kick_idx]
-        self.feet_contact_now, self.undesired_contact = r.feet_floor_contact, r.undesired_contact
-        self.kick_contact_found, self.kick_contact_force = r.kick_contact_found, r.kick_contact_force
-
-    def _update_feet_contact(self) -> None:
-        """Once per step: foot contact, its duration, and lift-offs after a too-short contact."""
-        contact = self.feet_contact_now
-        liftoff = self.feet_contact & ~contact
-        self.short_contact_liftoff = liftoff & (self.contact_time < self.cfg.reward.feet_min_contact_s)
-        self.contact_time = torch.where(contact, self.contact_time + self.step_dt, torch.zeros_like(self.contact_time))
-        self.first_contact = contact & ~self.feet_contact
-        self.last_air_time = torch.where(self.first_contact, self.air_time, torch.zeros_like(self.air_time))
-        self.air_time = torch.where(contact, torch.zeros_like(self.air_time), self.air_time + self.step_dt)
-        self.feet_contact = contact
+        na = self.num_actions
+        self.robot = RobotState(r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w, self.anchor_idx,
+                                joint_pos=self.qpos_full[:, 7:7 + na], joint_vel=self.qvel_full[:, 6:6 + na],
+                                imu_ang_vel=r.imu_ang_vel, imu_lin_vel=r.imu_lin_vel, kick_idx=self.kick_idx)
+        self.ball = BallState(r.ball_pos, r.ball_vel, self.cfg.scene.ball_radius, self.motion.ball_nominal)
+        self.contacts.read(r.feet_floor_contact, r.undesired_contact, r.kick_contact_found, r.kick_contact_force)
 
     def _update_reference(self) -> None:
         """The reference at ``frame`` (for the next observation), re-anchored on the robot's anchor pose when first
@@ -215,7 +193,7 @@ class SoccerEnv:
     @property
     def joint_torque(self) -> torch.Tensor:
         """PD torque of the position actuators, clipped to the effort limits."""
-        tau = self.kp * (self.ctrl - self.joint_pos) - self.kd * self.joint_vel
+        tau = self.kp * (self.ctrl - self.robot.joint_pos) - self.kd * self.robot.joint_vel
         return torch.maximum(torch.minimum(tau, self.effort), -self.effort)
 
     # -- VecEnv ------------------------------------------------------------------------------------------
@@ -234,12 +212,12 @@ class SoccerEnv:
         self.stalled = (self.backend.time - t_before).to(self.device) < 0.5 * self.step_dt
         self._read_state()
         amp_next = self.amp_features() if self.amp is not None else None   # Phi(s'), before any reset
-        self._update_feet_contact()
+        self.contacts.update(self.step_dt, self.cfg.reward.feet_min_contact_s)
         self.episode_length_buf += 1
         self._reanchor_reference()
-        self.soccer.update(step=self.episode_length_buf, ball_pos=self.ball_pos, ball_vel=self.ball_vel,
-                           target=self.target_pos, kick_contact_found=self.kick_contact_found,
-                           kick_force=self.kick_contact_force, goal_plane_x=self.goal_plane_x,
+        self.soccer.update(step=self.episode_length_buf, ball_pos=self.ball.pos, ball_vel=self.ball.vel,
+                           target=self.target_pos, kick_contact_found=self.contacts.kick_found,
+                           kick_force=self.contacts.kick_force, goal_plane_x=self.goal_plane_x,
                            shot_threshold=self.cfg.stage.shot_threshold, burst_steps=self.cfg.reward.goal_burst_steps,
                            direction_delay=self.cfg.eval.direction_delay_steps,
                            round_reset_delay=self.round_reset_delay, anchor_pos=self.robot.anchor_pos_w)
@@ -297,13 +275,11 @@ class SoccerEnv:
         for buf in (self.actions, self.prev_actions, self.prev_prev_actions):
             buf[ids] = 0.0
         self.target_hist[:, ids] = qpos[None, :, 7:]
-        self.contact_time[ids] = 0.0
-        self.air_time[ids] = 0.0
+        self.contacts.reset(ids)
         self.clock.reset(self, ids)
         self.rewards.reset(ids)
         self._read_state(ids)  # pure reads: the other worlds' contact timers are not advanced again
-        self.feet_contact[ids] = False
-        self.short_contact_liftoff[ids] = False
+        self.contacts.clear(ids)
         self.ctrl = self.target_hist[0].clone()   # the reference follows in _plan, after every reset
 
     def reset_all(self, seed: int) -> TensorDict:
@@ -365,7 +341,7 @@ class SoccerEnv:
         from robonaldo.task.phi import KinematicState, features
 
         r = self.robot
-        xs = (self.joint_pos, self.joint_vel, r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w)
+        xs = (r.joint_pos, r.joint_vel, r.body_pos_w, r.body_quat_w, r.body_lin_vel_w, r.body_ang_vel_w)
         state = KinematicState(*(xs if ids is None else (x.index_select(0, ids) for x in xs)))
         return features(state, self.amp.features, self.root_idx, self.amp_key)
 

@@ -114,7 +114,7 @@ def default_pose_init(env: "TaskContext", frames: torch.Tensor, pos_xy: float, y
 def stage_ball(env: "TaskContext", n: int, frames: torch.Tensor, spawn_xy: float, speed_xy: float):
     """Ball around the nominal ball within +-spawn_xy, rolling at U(0, speed_xy) in a uniform heading
     (Table "Three-stage curriculum")."""
-    ball = env.ball_nominal.repeat(n, 1)
+    ball = env.ball.nominal.repeat(n, 1)
     ball[:, :2] += sym(env, (n, 2), spawn_xy)
     speed = uniform(env, (n,), 0.0, speed_xy)
     heading = uniform(env, (n,), -math.pi, math.pi)
@@ -128,7 +128,7 @@ def regime_ball(env: "TaskContext", n: int, frames: torch.Tensor, half_width: fl
     square of +-``half_width`` around the nominal ball, launched at U(speed) from within +-incoming_half_angle of -x, arriving
     ``arrival_s`` after the episode start (None: at the reference's strike time from ``frames``), +- jitter.
     A zero speed gives the free kick's stationary ball at the aim point."""
-    aim = env.ball_nominal.repeat(n, 1)
+    aim = env.ball.nominal.repeat(n, 1)
     aim[:, :2] += sym(env, (n, 2), half_width)
     v = uniform(env, (n,), speed[0], speed[1])
     heading = math.pi + sym(env, (n,), math.radians(incoming_half_angle_deg))
@@ -140,7 +140,7 @@ def regime_ball(env: "TaskContext", n: int, frames: torch.Tensor, half_width: fl
         t_arrive = torch.full((n,), float(arrival_s), device=env.device)
     t_arrive = t_arrive + sym(env, (n,), arrival_jitter_s)
     ball = aim - direction * (v * t_arrive.clamp(min=0.0))[:, None]
-    ball[:, 2] = env.ball_radius
+    ball[:, 2] = env.ball.radius
     return ball, direction * v[:, None]
 
 

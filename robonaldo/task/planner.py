@@ -112,15 +112,15 @@ class HeuristicPlanner:
     def command(self, env: "TaskContext") -> Command:
         c = self.cfg
         anchor_pos, anchor_quat = env.robot.anchor_pos_w, env.robot.anchor_quat_w
-        predicted = predicted_ball_position(env.ball_pos[:, :2], env.ball_vel[:, :2], c.horizon_s)
+        predicted = predicted_ball_position(env.ball.pos[:, :2], env.ball.vel[:, :2], c.horizon_s)
         d_b, _ = ball_direction(predicted, anchor_pos[:, :2])
         p_des = desired_anchor(anchor_pos[:, :2], predicted, c.max_step)
         heading = yaw_quat(anchor_quat)
-        zeros = torch.zeros_like(env.ball_pos[:, :1])
-        ball_b = quat_apply_inverse(heading, torch.cat([env.ball_pos[:, :2] - anchor_pos[:, :2], zeros], -1))[:, :2]
-        vel_b = quat_apply_inverse(heading, torch.cat([env.ball_vel[:, :2], zeros], -1))[:, :2]
+        zeros = torch.zeros_like(env.ball.pos[:, :1])
+        ball_b = quat_apply_inverse(heading, torch.cat([env.ball.pos[:, :2] - anchor_pos[:, :2], zeros], -1))[:, :2]
+        vel_b = quat_apply_inverse(heading, torch.cat([env.ball.vel[:, :2], zeros], -1))[:, :2]
         d_min, _ = closest_approach(ball_b, vel_b, self.p_offset, c.horizon_s)
-        trigger = kick_trigger(d_min, env.ball_pos[:, 2], env.modes.kick_started, c.r_thr, c.h_max)
+        trigger = kick_trigger(d_min, env.ball.pos[:, 2], env.modes.kick_started, c.r_thr, c.h_max)
         return Command(torch.cat([p_des, _anchor_z(env)[:, None]], -1), desired_heading(d_b), trigger)
 
 

@@ -71,7 +71,7 @@ def proximity_relaxation(d: torch.Tensor, mu: torch.Tensor, d_near: float, d_far
 
 def kick_ankle_ball_distance(env: "TaskContext") -> torch.Tensor:
     """d_ball of Eq. prox_relax: the kick ankle's distance to the ball centre [N]."""
-    return (env.kick_foot_pos - env.ball_pos).norm(dim=-1)
+    return (env.robot.kick_foot_pos - env.ball.pos).norm(dim=-1)
 
 
 # -- task (x w_task) ------------------------------------------------------------------------------------------
@@ -89,11 +89,11 @@ def predicted_error_ball_to_target(env: "TaskContext", sigma: float) -> torch.Te
     """Densified Shooting Reward (Eq. densified): ballistic extrapolation of the post-contact ball to the
     goal plane. The paper's goal line is its y axis; ours is x. After the ball crosses, the actual
     crossing point is used."""
-    p, v, tgt = env.ball_pos, env.ball_vel, env.target_pos
+    p, v, tgt = env.ball.pos, env.ball.vel, env.target_pos
     eps = 1e-6
     t_star = (tgt[:, 0] - p[:, 0]) / (v[:, 0] + eps)
     p_hat = p + v * t_star[:, None]
-    p_hat[:, 2] = (p_hat[:, 2] - 0.5 * GRAVITY * t_star.square()).clamp(min=env.ball_radius)
+    p_hat[:, 2] = (p_hat[:, 2] - 0.5 * GRAVITY * t_star.square()).clamp(min=env.ball.radius)
     pred = torch.exp(-(p_hat - tgt).square().sum(-1) / sigma**2) * (t_star > 0)
     actual = torch.exp(-(env.soccer.cross_point - tgt).square().sum(-1) / sigma**2)
     r = torch.where(env.soccer.crossed, actual, pred)
@@ -107,7 +107,7 @@ def goal_reward_burst(env: "TaskContext") -> torch.Tensor:
 
 def _kick_foot_ball_gap(env: "TaskContext") -> torch.Tensor:
     """Kick-ankle to ball-surface distance, >= 0."""
-    return ((env.kick_foot_pos - env.ball_pos).norm(dim=-1) - env.ball_radius).clamp(min=0.0)
+    return ((env.robot.kick_foot_pos - env.ball.pos).norm(dim=-1) - env.ball.radius).clamp(min=0.0)
 
 
 def robot_ball_contact(env: "TaskContext", sigma_f: float, sigma_g: float, v_min: float, f_thresh: float) -> torch.Tensor:
@@ -116,7 +116,7 @@ def robot_ball_contact(env: "TaskContext", sigma_f: float, sigma_g: float, v_min
     r_contact = torch.where(env.soccer.contacted, torch.ones_like(r_contact), r_contact)
     d_hat = env.soccer.min_dist_all
     r_goal = torch.exp(-(d_hat - sigma_g / 2).clamp(min=0.0).square() / (2 * sigma_g) ** 2)
-    r_vel = 1.0 - torch.exp(-(env.ball_vel.norm(dim=-1) - v_min).clamp(min=0.0).square() / 10.0)
+    r_vel = 1.0 - torch.exp(-(env.ball.vel.norm(dim=-1) - v_min).clamp(min=0.0).square() / 10.0)
     r_force = (env.soccer.kick_force / f_thresh).clamp(max=1.0)
     return (r_contact + r_goal) * (r_vel + r_force) / 4.0
 
@@ -124,9 +124,9 @@ def robot_ball_contact(env: "TaskContext", sigma_f: float, sigma_g: float, v_min
 def contact_orientation(env: "TaskContext", sigma_f: float) -> torch.Tensor:
     """Cosine of the kick-ankle velocity with the ball->target direction, weighted by foot-ball proximity,
     before contact (the paper gives the quantity, not the form)."""
-    u = env.target_pos - env.ball_pos
+    u = env.target_pos - env.ball.pos
     u = u / u.norm(dim=-1, keepdim=True).clamp(min=1e-6)
-    v = env.kick_foot_vel
+    v = env.robot.kick_foot_vel
     cos = (v * u).sum(-1) / v.norm(dim=-1).clamp(min=1e-6)
     r = cos.clamp(min=0.0) * torch.exp(-_kick_foot_ball_gap(env) / sigma_f)
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
@@ -140,14 +140,14 @@ def ankle_ball_distance(env: "TaskContext", sigma: float) -> torch.Tensor:
 
 def torso_ball_distance(env: "TaskContext", sigma: float, offset: float) -> torch.Tensor:
     """1 / (1 + (max(d_xy - offset, 0) / sigma)^2), torso-ball horizontal distance, before contact (official form)."""
-    d = (env.robot.anchor_pos_w[:, :2] - env.ball_pos[:, :2]).norm(dim=-1)
+    d = (env.robot.anchor_pos_w[:, :2] - env.ball.pos[:, :2]).norm(dim=-1)
     r = 1.0 / (1.0 + ((d - offset).clamp(min=0.0) / sigma).square())
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 
 def ball_velocity(env: "TaskContext") -> torch.Tensor:
     """Saturating s / (1 + s) on the post-contact ball speed s (m/s), gated per world."""
-    s = env.ball_vel.norm(dim=-1)
+    s = env.ball.vel.norm(dim=-1)
     return torch.where(env.soccer.contacted, s / (1.0 + s), torch.zeros_like(s))
 
 
@@ -174,15 +174,15 @@ def action_smoothness(env: "TaskContext") -> torch.Tensor:
 
 def feet_slip(env: "TaskContext") -> torch.Tensor:
     v = env.robot.body_lin_vel_w[:, env.feet_idx, :2].square().sum(-1)
-    return (v * env.feet_contact).sum(-1)
+    return (v * env.contacts.feet).sum(-1)
 
 
 def no_fly(env: "TaskContext") -> torch.Tensor:
-    return (~env.feet_contact.any(-1)).float()
+    return (~env.contacts.feet.any(-1)).float()
 
 
 def joint_velocity(env: "TaskContext") -> torch.Tensor:
-    return env.joint_vel.square().sum(-1)
+    return env.robot.joint_vel.square().sum(-1)
 
 
 def joint_torque(env: "TaskContext") -> torch.Tensor:
@@ -191,19 +191,19 @@ def joint_torque(env: "TaskContext") -> torch.Tensor:
 
 def joint_limit(env: "TaskContext") -> torch.Tensor:
     """Sum over joints of the distance (rad) beyond the soft limits (BeyondMimic's and the official form)."""
-    q = env.joint_pos
+    q = env.robot.joint_pos
     below = (env.soft_limits[:, 0] - q).clamp(min=0.0)
     above = (q - env.soft_limits[:, 1]).clamp(min=0.0)
     return (below + above).sum(-1)
 
 
 def undesired_contacts(env: "TaskContext") -> torch.Tensor:
-    return env.undesired_contact.float()
+    return env.contacts.undesired.float()
 
 
 def feet_contact_time(env: "TaskContext") -> torch.Tensor:
     """Feet that lift off after a contact shorter than ``feet_min_contact_s`` (official form)."""
-    return env.short_contact_liftoff.float().sum(-1)
+    return env.contacts.short_liftoff.float().sum(-1)
 
 
 # -- Stage-3 locomotion (x w_loco, locomotion mode only) --------------------------------------------------------
@@ -227,7 +227,7 @@ def velocity_tracking(env: "TaskContext", sigma: float, gain: float, max_dist: f
 def feet_air_time(env: "TaskContext", threshold: float, min_command: float) -> torch.Tensor:
     """Sum over feet of (t_air - threshold) at each foot's first contact (gait quality), in locomotion mode while
     the command asks to move more than ``min_command`` m."""
-    r = ((env.last_air_time - threshold) * env.first_contact).sum(-1)
+    r = ((env.contacts.last_air_time - threshold) * env.contacts.first).sum(-1)
     moving = _command_xy(env).norm(dim=-1) > min_command
     return torch.where(env.modes.locomoting & moving, r, torch.zeros_like(r))
 
@@ -251,7 +251,7 @@ def target_point_proximity(env: "TaskContext", sigma: float) -> torch.Tensor:
     """PAiD's approach term exp(-|p_anchor,xy - p_ball,xy|^2 / sigma^2), frozen at its value of the first contact."""
     s = env.soccer
     anchor = torch.where(s.contacted[:, None], s.anchor_at_contact, env.robot.anchor_pos_w)
-    ball = torch.where(s.contacted[:, None], s.ball_at_contact, env.ball_pos)
+    ball = torch.where(s.contacted[:, None], s.ball_at_contact, env.ball.pos)
     return torch.exp(-(anchor[:, :2] - ball[:, :2]).square().sum(-1) / sigma**2)
 
 
@@ -273,9 +273,9 @@ def target_point_contact(env: "TaskContext") -> torch.Tensor:
 def sideways_kick(env: "TaskContext", axis: list[float]) -> torch.Tensor:
     """PAiD's kick-direction bonus at the first valid contact: the cosine of the kick foot's velocity with the
     foot frame's ``axis`` (+y for a right kick)."""
-    q = env.robot.body_quat_w[:, env.kick_idx]
+    q = env.robot.body_quat_w[:, env.robot.kick_idx]
     a = quat_apply(q, torch.as_tensor(axis, dtype=q.dtype, device=q.device).expand(q.shape[0], 3))
-    v = env.kick_foot_vel
+    v = env.robot.kick_foot_vel
     cos = (v * a).sum(-1) / (v.norm(dim=-1) * a.norm(dim=-1)).clamp(min=1e-6)
     return torch.where(_first_contact_now(env), cos, torch.zeros_like(cos))
 
@@ -283,7 +283,7 @@ def sideways_kick(env: "TaskContext", axis: list[float]) -> torch.Tensor:
 def ball_velocity_direction_alignment(env: "TaskContext", sigma: float, steps: int) -> torch.Tensor:
     """PAiD's direction term exp(-theta^2 / sigma^2) for ``steps`` control steps after the first valid contact,
     theta the angle between the ball's xy velocity and the direction from the ball at contact to the target."""
-    cos = ball_direction_cos(env.target_pos, env.soccer.ball_at_contact, env.ball_vel)
+    cos = ball_direction_cos(env.target_pos, env.soccer.ball_at_contact, env.ball.vel)
     theta = torch.acos(cos.clamp(-1.0, 1.0))
     r = torch.exp(-theta.square() / sigma**2)
     return torch.where(_after_contact(env, steps), r, torch.zeros_like(r))
@@ -291,7 +291,7 @@ def ball_velocity_direction_alignment(env: "TaskContext", sigma: float, steps: i
 
 def ball_speed_reward(env: "TaskContext", sigma: float, steps: int) -> torch.Tensor:
     """PAiD's speed term 1 - exp(-v_xy^2 / sigma^2) for ``steps`` control steps after the first valid contact."""
-    r = 1.0 - torch.exp(-env.ball_vel[:, :2].square().sum(-1) / sigma**2)
+    r = 1.0 - torch.exp(-env.ball.vel[:, :2].square().sum(-1) / sigma**2)
     return torch.where(_after_contact(env, steps), r, torch.zeros_like(r))
 
 
@@ -304,11 +304,11 @@ def eef_contact_exp(env: "TaskContext", sigma_p: float, sigma_f: float, f_thresh
     e = max(|p_eef - p_tgt| - tol, 0), p_eef the kick ankle plus ``offset`` in its frame, p_tgt the ball centre
     moved back by the ball radius along the shot direction (world frame), g = min(F - f_thresh, 0), F the kick
     foot-ball contact force; 1 outside the window (r = c gain r_i + 1 - c)."""
-    q = env.robot.body_quat_w[:, env.kick_idx]
-    p_eef = env.kick_foot_pos + quat_apply(q, torch.as_tensor(offset, dtype=q.dtype, device=q.device).expand(q.shape[0], 3))
-    u = env.target_pos - env.ball_pos
+    q = env.robot.body_quat_w[:, env.robot.kick_idx]
+    p_eef = env.robot.kick_foot_pos + quat_apply(q, torch.as_tensor(offset, dtype=q.dtype, device=q.device).expand(q.shape[0], 3))
+    u = env.target_pos - env.ball.pos
     u = u / u.norm(dim=-1, keepdim=True).clamp(min=1e-6)
-    p_tgt = env.ball_pos - env.ball_radius * u
+    p_tgt = env.ball.pos - env.ball.radius * u
     e = ((p_eef - p_tgt).norm(dim=-1) - tol).clamp(min=0.0)
     g = (env.soccer.kick_force - f_thresh).clamp(max=0.0)
     r = torch.exp(-e / sigma_p) * torch.exp(g / sigma_f)
