@@ -4,8 +4,9 @@ checkpoint from frame 0 (its episodes.parquet), write one figure and one JSON:
 - the learning rate and the KL that holds it (rsl-rl's adaptive schedule halves or raises the rate around the KL
   target, with a floor of 1e-5), per run, so runs of different worlds per iteration compare;
 - each tracking term's share of its maximum (the weight) at the start and end of the window: which terms stall;
-- where episodes end along the reference: the frame at which each eval episode fell, against the motion's strike
-  frame (a fall before the strike: the support phase; after: the landing).
+- where episodes end along the reference, and why: the frame at which each eval episode fell, by the termination
+  that ended it (episodes.parquet's ``ended_by``), against the motion's strike frame (a fall before the strike:
+  the support phase; after: the landing).
 
     python benchmarks/learning_limits.py --runs RUN_DIR [RUN_DIR ...] --eval EVAL_DIR --out docs/learning_limits
 
@@ -61,8 +62,22 @@ def fall_frames(eval_dir: Path) -> dict:
 
     df = pd.read_parquet(eval_dir / "episodes.parquet")
     fell = df[~df.alive.astype(bool)]
+    causes = fell.ended_by.fillna("").replace("", "unrecorded") if "ended_by" in fell else \
+        pd.Series("unrecorded", index=fell.index)   # an eval from before episodes recorded their termination
     return {"episodes": int(len(df)), "fell": int(len(fell)), "alive": float(100 * df.alive.astype(bool).mean()),
-            "fall_frames": fell.length_steps.astype(int).tolist(), "failures": df.failure.value_counts().to_dict()}
+            "fall_frames": fell.length_steps.astype(int).tolist(), "causes": causes.tolist(),
+            "failures": df.failure.value_counts().to_dict()}
+
+
+def by_cause(falls: dict, strike: int) -> dict:
+    """Per termination: how many falls, their frame quartiles, how many before the strike frame."""
+    frames, causes = np.array(falls["fall_frames"], dtype=int), np.array(falls["causes"], dtype=object)
+    out = {}
+    for c in sorted(set(causes.tolist())):
+        f = frames[causes == c]
+        out[c] = {"falls": int(len(f)), "frame_quartiles": np.percentile(f, [25, 50, 75]).tolist(),
+                  "before_strike": int((f < strike).sum())}
+    return out
 
 
 def main() -> None:
@@ -112,7 +127,10 @@ def main() -> None:
     ax[1].set_title("tracking terms: start vs end of training")
     ax[1].legend(fontsize=7)
     if falls:
-        ax[2].hist(falls["fall_frames"], bins=40, color="tab:red")
+        causes = sorted(set(falls["causes"]))
+        frames = np.array(falls["fall_frames"], dtype=int)
+        ax[2].hist([frames[np.array(falls["causes"], dtype=object) == c] for c in causes], bins=40, stacked=True,
+                   label=causes)
         ax[2].axvline(strike, color="k", ls="--", label=f"strike frame {strike}")
         ax[2].set_xlabel("frame of the fall (eval from frame 0)")
         ax[2].set_ylabel("episodes")
@@ -123,9 +141,9 @@ def main() -> None:
     result = {"runs": dict(zip(labels, summaries)), "strike_frame": strike}
     if falls:
         frames = np.array(falls["fall_frames"]) if falls["fall_frames"] else np.zeros(0)
-        result["eval"] = {**{k: v for k, v in falls.items() if k != "fall_frames"},
+        result["eval"] = {**{k: v for k, v in falls.items() if k not in ("fall_frames", "causes")},
                           "fall_frame_quartiles": np.percentile(frames, [25, 50, 75]).tolist() if len(frames) else None,
-                          "fell_before_strike": int((frames < strike).sum())}
+                          "fell_before_strike": int((frames < strike).sum()), "by_termination": by_cause(falls, strike)}
     jsonio.write(args.out / "learning_limits.json", result)
     print(json.dumps(jsonio.finite_or_none({k: v for k, v in result.items() if k != "runs"}), indent=1))
     for label, s in result["runs"].items():

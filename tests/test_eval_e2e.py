@@ -201,7 +201,10 @@ def test_stage3_rows_train_evaluate_and_report_by_lineage(tmp_path, monkeypatch)
 def test_the_rows_alive_rule_picks_the_terminations_of_evaluation(workdir, checkpoint, monkeypatch):
     """experiment.alive=fall swaps the stage's tracking terminations for the fall rule (eval.fall_terminations):
     the untrained policy drifts from the reference long before its anchor falls, so its episodes last longer."""
+    from robonaldo.cli.compose import compose_config
+
     monkeypatch.chdir(workdir)
+    cfg = compose_config([])
     lengths = {}
     for rule in ("terminations", "fall"):
         r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", f"experiment.alive={rule}", "eval.episodes=4",
@@ -209,7 +212,13 @@ def test_the_rows_alive_rule_picks_the_terminations_of_evaluation(workdir, check
         assert r.exit_code == 0, r.output
         summary = strict_json((workdir / "outputs" / "eval" / f"alive_{rule}" / "summary.json").read_text())
         assert summary["alive_rule"] == rule
-        lengths[rule] = pd.read_parquet(workdir / "outputs" / "eval" / f"alive_{rule}" / "episodes.parquet")["length_steps"]
+        df = pd.read_parquet(workdir / "outputs" / "eval" / f"alive_{rule}" / "episodes.parquet")
+        lengths[rule] = df["length_steps"]
+        # each ended episode names the rule's term that ended it; the summary counts them
+        terms = set(cfg.termination if rule == "terminations" else cfg.eval.fall_terminations) | {"instability"}
+        ended = df.ended_by[~df.alive]
+        assert set(ended) <= terms and (df.ended_by[df.alive] == "").all(), (rule, df.ended_by.tolist())
+        assert summary["ended_by"] == ended.value_counts().to_dict() and sum(summary["ended_by"].values()) == len(ended)
     assert lengths["fall"].mean() > lengths["terminations"].mean()
     r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", "experiment.alive=sideways"])
     assert r.exit_code == 1 and "experiment.alive" in r.output and "fall" in r.output, r.output

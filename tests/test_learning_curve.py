@@ -63,7 +63,11 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
     run = result["runs"]["run"]
     assert run["iterations"] == 3 and set(run["terms"]) >= {"motion_body_pos", "motion_anchor_ori"}
     assert run["end"]["learning_rate"] > 0 and 0 <= run["end"]["lr_at_floor"] <= 1
-    assert result["eval"]["episodes"] == 4 and result["eval"]["fell"] >= result["eval"]["fell_before_strike"]
+    ev = result["eval"]
+    assert ev["episodes"] == 4 and ev["fell"] >= ev["fell_before_strike"]
+    assert sum(c["falls"] for c in ev["by_termination"].values()) == ev["fell"]
+    terms = {"anchor_height", "anchor_orientation", "end_effector_height", "nonfinite_state", "instability"}
+    assert set(ev["by_termination"]) <= terms, ev["by_termination"]
     assert (out / "learning_limits.png").stat().st_size > 10000
 
 

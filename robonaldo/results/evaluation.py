@@ -162,8 +162,16 @@ def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
             for k, v in eps.items():
                 records.setdefault(k, []).append(v.cpu()[keep].numpy())
     rec = {k: np.concatenate(v) for k, v in records.items()}
+    rec["ended_by"] = termination_names(rec["ended_by"], list(env.terminations.terms), rec["fell"])
     order = np.argsort(rec.pop("world"), kind="stable")  # world order: the same table however steps interleave
     return {k: v[order] for k, v in rec.items()}
+
+
+def termination_names(codes: np.ndarray, names: list[str], fell: np.ndarray) -> np.ndarray:
+    """Each episode's ending as a name: the first termination term that fired (``TerminationManager.first_fired``),
+    "instability" for a world ended by the simulation check alone, "" for an episode no termination ended."""
+    named = np.array([*names, ""], dtype=object)[np.where(codes >= 0, codes, len(names))]
+    return np.where((codes < 0) & fell.astype(bool), "instability", named).astype(object)
 
 
 def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:

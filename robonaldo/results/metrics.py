@@ -53,6 +53,7 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
         "crossed": crossed, "cross_y": np.where(crossed, cross[:, 1], np.nan),
         "cross_z": np.where(crossed, cross[:, 2], np.nan), "direction_cos": rec["direction_cos"],
         "length_steps": rec["length"], "trigger_step": rec.get("trigger_step", np.full(len(contacted), -1)),   # Stage 3's kick trigger (-1: none)
+        "ended_by": rec.get("ended_by", np.full(len(contacted), "", dtype=object)),   # the termination ("": none)
     })
 
 
@@ -68,6 +69,8 @@ def summarize(df: pd.DataFrame) -> dict:
         out["peak_speed_post"] = float(df.peak_speed_post.mean())
     out["direction_cos"] = float(np.nanmean(df.direction_cos)) if df.direction_cos.notna().any() else float("nan")
     out["failures"] = {k: int(v) for k, v in df.failure.value_counts().items()}
+    if "ended_by" in df:   # which termination ended the episodes that did not live (the alive rule's terms)
+        out["ended_by"] = {k: int(v) for k, v in df.ended_by[df.ended_by != ""].value_counts().items()}
     return out
 
 

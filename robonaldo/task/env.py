@@ -299,7 +299,7 @@ class SoccerEnv:
                 "peak_speed_post": s.peak_speed[ids].clone(), "fell": self.terminated[ids].clone(),
                 "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),
                 "target": self.target_pos[ids].clone(), "direction_cos": s.direction_cos[ids].clone(),
-                "length": self.episode_length_buf[ids].clone(),
+                "length": self.episode_length_buf[ids].clone(), "ended_by": self.terminations.first_fired(ids),
                 "trigger_step": self.clock.trigger_steps(ids)}
 
     def _log_episodes(self, ids: torch.Tensor) -> None:

@@ -300,6 +300,14 @@ class TerminationManager:
             out |= self.fired[k]
         return out
 
+    def first_fired(self, ids: torch.Tensor) -> torch.Tensor:
+        """[len(ids)] long: of the worlds ``ids``, the index in ``terms`` of the first term that fired this step,
+        -1 where none did."""
+        if not self.fired:
+            return torch.full((ids.numel(),), -1, dtype=torch.long, device=ids.device)
+        fired = torch.stack(list(self.fired.values()), dim=1).index_select(0, ids)
+        return torch.where(fired.any(1), fired.int().argmax(1), -1)
+
 
 # -- events ------------------------------------------------------------------------------------------------------------
 
