@@ -1,5 +1,6 @@
 """The scripts of benchmarks/: learning_curve.py finds its run without parsing the trainer's output (any checkout name);
-cold_after_physics.py times its situations."""
+cold_after_physics.py times its situations; learning_limits.py, strike_demand.py and kl_vs_lr.py measure what limits a
+training."""
 
 import json
 import subprocess
@@ -69,6 +70,27 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
     terms = {"anchor_height", "anchor_orientation", "end_effector_height", "nonfinite_state", "instability"}
     assert set(ev["by_termination"]) <= terms, ev["by_termination"]
     assert (out / "learning_limits.png").stat().st_size > 10000
+    # strike_demand.py on the same checkpoint: the swing's demand of the motion, the foot through the strike
+    sd = tmp_path / "sd"
+    r = subprocess.run([sys.executable, str(SCRIPT.parent / "strike_demand.py"), "--motions", "synth_kick",
+                        "--checkpoint", str(tmp_path / "run" / "model_2.pt"), "--num-envs", "4", "--out", str(sd),
+                        "--window", "265"],   # from frame 0: an untrained policy falls long before the strike
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    demand = json.loads((sd / "strike_demand.json").read_text())
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.motion.paths import load_motion
+
+    m = load_motion(compose_config([]).motion)
+    knee = demand["motions"]["synth_kick"]["joints"]["right_knee_joint"]
+    lo, hi = demand["motions"]["synth_kick"]["window"]
+    j = m.joint_names.index("right_knee_joint")
+    assert knee["peak_speed"] == pytest.approx(float(abs(m.joint_vel[lo:hi + 1, j]).max()))
+    assert 0 < knee["lead_rad"] < knee["lead_action"] and lo <= knee["peak_frame"] <= hi
+    p = demand["policy"]
+    assert p["frame"][0] == 0 and p["frame"] == sorted(p["frame"]) and all(0 < a <= 4 for a in p["alive"])
+    assert len(p["z"]) == len(p["frame"]) and abs(p["z_ref"][0] - p["z"][0]) < 0.05   # a start on the reference
+    assert (sd / "strike_demand.png").stat().st_size > 10000
 
 
 def test_kl_vs_lr_script_separates_the_updates_from_the_inputs(tmp_path, monkeypatch):
