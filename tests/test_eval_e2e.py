@@ -59,6 +59,7 @@ def test_eval_both_regimes_writes_parquet_and_summary(workdir, stage1, checkpoin
         summary = strict_json(s.read_text())  # NaN (no ball direction) is written as null
         assert summary["episodes"] == 6 and summary["stage"] == 1
         assert summary["lineage"]["chain"] == stage1[0]["chain"]  # what the checkpoint is, from the root
+        assert summary["training"]["device"] == "CPU" and len(summary["training"]["machines"]) == 1   # trained here
         df = pd.read_parquet(s.parent / "episodes.parquet")
         assert len(df) == 6 and {"shot_error", "failure", "target_y", "cross_y", "direction_cos"} <= set(df)
         assert 0 <= summary["contact"] <= 100 and summary["shot_error"] > 0

@@ -324,14 +324,14 @@ def test_one_training_seed_prints_no_spread_and_rows_below_the_papers_scale_are_
     rng = np.random.default_rng(6)
     d = fake_result(tmp_path, "a0", (1,), "free_kick", rng)
     summary = json.loads((d / "summary.json").read_text())
-    summary["training"] = {"env_steps": 3.1e7, "paper_env_steps": 9.8304e9}
+    summary["training"] = {"env_steps": 3.1e7, "paper_env_steps": 9.8304e9, "device": "CPU"}
     (d / "summary.json").write_text(json.dumps(summary))
     fake_result(tmp_path, "b0", (1, 2), "free_kick", rng)   # no training record: scale not recorded
     agg = aggregate(place(find_results([str(tmp_path)])).rows)
     tex, _ = table1(agg)
     row = next(line for line in tex.splitlines() if line.startswith(r"\quad Stage~1"))
     assert r"\pm" not in row and row.split(" & ")[0].endswith(r"$^\dagger$")
-    assert "3.1e+07 env steps, 0.32" in tex and "training scale not recorded" in tex
+    assert "3.1e+07 env steps on a CPU, 0.32" in tex and "training scale not recorded" in tex
 
 
 def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_path):

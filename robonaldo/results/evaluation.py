@@ -128,9 +128,16 @@ def training_scale(infos: dict, ckpt: Path, cfg: Config) -> dict:
     saved = infos["config"]   # checkpoint_config has refused a checkpoint without one
     progress = runs.progress_of(infos, runs.checkpoint_iteration(ckpt), steps_per_iteration(saved))
     paper = paper_env_steps(cfg)
+    machines = sorted({p["machine"] for p in progress.get("pieces", []) if p.get("machine")})
     return {"iterations": progress["iterations"], "env_steps": progress["env_steps"], "hours": progress["hours"],
             "num_envs": saved["env"]["num_envs"], "paper_env_steps": paper,
-            "fraction_of_paper": progress["env_steps"] / paper}
+            "fraction_of_paper": progress["env_steps"] / paper, "device": device_kind(saved.get("device")),
+            "machines": machines}
+
+
+def device_kind(device: str | None) -> str | None:
+    """The kind of a torch device string: "CPU" or "GPU" (None: not recorded)."""
+    return None if not device else "GPU" if str(device).startswith("cuda") else "CPU"
 
 
 def part_name(batch: int) -> str:

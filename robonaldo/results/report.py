@@ -188,7 +188,8 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
             recs.append({"row": name, **{m: metrics.get(m, math.nan) for m in (*METRICS, *EXTRA_METRICS)}})
             trained = [(r.summary.get("training") or {}) for r in sample]
             scale.append({"row": name, "env_steps": min((t.get("env_steps", math.nan) for t in trained), default=math.nan),
-                          "paper_env_steps": max((t.get("paper_env_steps", math.nan) for t in trained), default=math.nan)})
+                          "paper_env_steps": max((t.get("paper_env_steps", math.nan) for t in trained), default=math.nan),
+                          "device": "/".join(sorted({t["device"] for t in trained if t.get("device")}))})
     df = pd.DataFrame(recs)
     g = df.groupby("row", sort=False)
     mean, std = g.mean(), g.std(ddof=0).fillna(0.0)
@@ -197,6 +198,7 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
     trained = pd.DataFrame(scale).groupby("row", sort=False)   # the least-trained sample of each row
     out[("env_steps", "")] = trained.env_steps.min()
     out[("paper_env_steps", "")] = trained.paper_env_steps.max()
+    out[("device", "")] = trained.device.agg(lambda d: "/".join(sorted({x for v in d for x in v.split("/") if x})))
     return out
 
 
@@ -213,7 +215,9 @@ def below_scale(agg: pd.DataFrame) -> dict[str, str]:
         if steps != steps or paper != paper:
             out[row] = "training scale not recorded"
         elif steps < paper:
-            out[row] = rf"{steps:.2g} env steps, {100 * steps / paper:.2g}\,\% of the paper's {paper:.2g}"
+            device = agg.loc[row, ("device", "")] if ("device", "") in agg.columns else ""
+            on = f" on a {device}" if device else ""
+            out[row] = rf"{steps:.2g} env steps{on}, {100 * steps / paper:.2g}\,\% of the paper's {paper:.2g}"
     return out
 
 
