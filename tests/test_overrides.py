@@ -43,6 +43,23 @@ def test_a_plus_key_that_the_schema_lacks_fails_naming_the_valid_keys(tmp_path, 
     assert r.exit_code == 1 and "did you mean 'train'" in r.output
 
 
+@pytest.mark.parametrize("command", ["eval", "play", "export"])
+def test_a_command_that_opens_a_checkpoint_refuses_a_key_of_what_the_policy_was_trained_on(command, tmp_path,
+                                                                                            monkeypatch):
+    """The checkpoint's stage (terminations, ...), reward, observation ... replace the user's in eval, play and
+    export: such an override is refused in one line, not silently replaced; a group choice is not (it selects the
+    run), and train takes the key."""
+    from robonaldo.cli.commands import check_override_keys
+
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, [command, "checkpoint=nowhere.pt", "stage.eef_dz_termination=0.5"])
+    assert r.exit_code == 1 and len(r.output.strip().splitlines()) == 1, r.output
+    assert r.output.startswith(f"robonaldo {command}: stage.eef_dz_termination: {command} takes the policy's stage")
+    assert "experiment.alive=fall" in r.output and "Traceback" not in r.output
+    check_override_keys(command, ["stage=2", "regime=moving", "eval.episodes=8", "dr=none"])   # the user's: no exit
+    check_override_keys("train", ["stage.eef_dz_termination=0.5", "reward.task.ball_velocity.weight=0"])
+
+
 @pytest.mark.parametrize("override", ["hydra.run.dir=out/x", "hydra.sweep.dir=out/s", "hydra.sweep.subdir=j",
                                       "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "hydra.verbose=true",
                                       "stage=2", "train.max_iterations=3", "+report.related_work.X=[true]"])

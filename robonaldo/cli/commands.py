@@ -93,8 +93,9 @@ def check_override_keys(command: str, overrides: list[str]) -> None:
     """Before any work: an override that imports or calls something, or a Hydra setting outside the allowlist
     (``robonaldo.cli.overrides``), is refused; a misspelt key (``trian.max_iterations=3``), added (``+foo=1``) or
     deleted, fails naming the closest valid keys (Hydra only suggests appending it with ``+``). Group choices are
-    left to Hydra, which names the valid options."""
-    from robonaldo.core.config import override_key_problem, override_value_problem
+    left to Hydra, which names the valid options. A command that opens a checkpoint refuses a key of what the policy
+    was trained on (``POLICY_GROUPS``): the checkpoint's value would replace it."""
+    from robonaldo.core.config import POLICY_GROUPS, override_key_problem, override_value_problem
     from robonaldo.cli.overrides import PLAN_GROUP, override_problem
 
     groups = config_groups()
@@ -111,6 +112,14 @@ def check_override_keys(command: str, overrides: list[str]) -> None:
             fail(command, f"unknown config key {problem}")
         if problem := override_value_problem(bare, o.partition("=")[2]):
             fail(command, problem)
+        if command in OPENS_CHECKPOINT and bare.split(".")[0] in POLICY_GROUPS:
+            fail(command, f"{bare}: {command} takes the policy's {', '.join(POLICY_GROUPS)} from its checkpoint (what "
+                          "it was trained on), which would replace this override; the regime, eval, dr, sim, env and "
+                          "seed keys are yours (to end episodes by falls, not the stage's terminations: "
+                          "experiment.alive=fall)")
+
+
+OPENS_CHECKPOINT = ("eval", "play", "export")   # commands whose policy config is the checkpoint's
 
 
 def row_train_step(args: list[str]) -> list[str]:

@@ -46,6 +46,11 @@ class AliveRule(str, Enum):
     fall = "fall"
 
 
+# What a policy was trained on: a checkpoint records these groups, and eval, play and export take them from it
+# (robonaldo.learn.policy.checkpoint_config); the regime, episodes, seeds, randomization and simulation stay the user's.
+POLICY_GROUPS = ("stage", "motion", "method", "ablation", "robot", "observation", "termination", "reward", "events")
+
+
 @dataclass
 class TermCfg:
     """One row of a term table (mjlab-style): the function of the concept's module named by ``fn``

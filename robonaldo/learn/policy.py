@@ -11,13 +11,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
-from robonaldo.core.config import Config, TermCfg
+from robonaldo.core.config import POLICY_GROUPS, Config, TermCfg
 from robonaldo.learn.train import RoboNaldoRunner, train_cfg_dict
 from robonaldo.lineage import runs
 
 # what a policy was trained with and is evaluated with: its stage, motion, network, inputs and terminations
 # (the reward and reset tables too, so that a baseline's run is checked and built as what it is)
-POLICY_GROUPS = ("stage", "motion", "method", "ablation", "robot", "observation", "termination", "reward", "events")
 
 
 class PolicyConfigError(runs.CheckpointMismatch):
