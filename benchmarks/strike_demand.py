@@ -4,8 +4,11 @@
   actuator's damping torque at those speeds, and the target lead that it needs just to hold them: the PD law
   tau = kp (q* - q) - kd qd (``robonaldo.sim.scene.actuator_params``) gives q* - q = kd qd / kp, in rad and in
   action units (q* = default + action_scale * action).
+- Per motion, an actuated replay (``actuated_replay``): the reference's joints as the targets, the root held on the
+  reference, with and without that lead: the kick-foot speed the actuators reach at the strike.
 - With ``--checkpoint``: how the policy's kick foot follows the reference through the strike, in free-kick
-  episodes from frame 0 (the mean over the worlds still alive at each frame, and how many are).
+  episodes from frame 0 (the mean over the worlds still alive at each frame, and how many are), and the knee target
+  the policy sets against the reference's (its lead) beside the lead that cancels the damping.
 
     python benchmarks/strike_demand.py --motions synth_kick right_kick --checkpoint models:stage1 --out docs/strike_demand
 
@@ -50,6 +53,67 @@ def motion_demand(name: str, window: int) -> dict:
             "peak_foot_speed": float(foot.max()), "peak_foot_frame": lo + int(foot.argmax()), "joints": joints}
 
 
+def actuated_replay(name: str, window: int, lead: bool) -> dict:
+    """The reference's joint positions as the actuators' targets through the swing, with the root held on the
+    reference (a kinematic pelvis: only the joints are simulated, the ball moved away): the best a policy that
+    follows the reference could do with these actuators. ``lead``: the targets lead by kd qd_ref / kp, the offset
+    that cancels the damping at the reference's speed. Returns the kick foot's speed at the strike, the kick leg's
+    peak joint speeds and the share of control steps with a kick-leg actuator at its effort limit."""
+    import mujoco
+
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.core.rotations import quat_apply_inverse
+    from robonaldo.motion.paths import load_motion
+    from robonaldo.sim.scene import build_scene
+
+    import torch
+
+    cfg = compose_config([f"motion={name}"])
+    m = load_motion(cfg.motion)
+    scene = build_scene(cfg.robot, cfg.scene, cfg.sim)
+    model, data = scene.model, mujoco.MjData(scene.model)
+    nj, dec = len(scene.joint_names), cfg.sim.decimation
+    kp, kd = -model.actuator_biasprm[:nj, 1], -model.actuator_biasprm[:nj, 2]
+    limit = model.actuator_forcerange[:nj, 1]
+    root = m.body_names.index(scene.layout.root_body)
+    foot = scene.body_id(m.kick_foot)
+    side = m.kick_foot.split("_")[0]
+    leg = [m.joint_names.index(f"{side}_{part}_joint") for part in KICK_LEG]
+    lo, hi = max(m.strike_frame - window, 0), min(m.strike_frame + window, m.num_frames - 1)
+    bq, bv = scene.ball_qpos, scene.ball_qvel
+
+    def hold_root(f: int, a: float) -> None:
+        f1 = min(f + 1, m.num_frames - 1)
+        data.qpos[0:3] = (1 - a) * m.body_pos_w[f, root] + a * m.body_pos_w[f1, root]
+        q = m.body_quat_w[f, root] if a < 0.5 else m.body_quat_w[f1, root]
+        data.qpos[3:7] = q
+        data.qvel[0:3] = m.body_lin_vel_w[f, root]
+        data.qvel[3:6] = quat_apply_inverse(torch.as_tensor(q, dtype=torch.float64)[None],
+                                            torch.as_tensor(m.body_ang_vel_w[f, root])[None])[0].numpy()
+        data.qpos[bq.start:bq.start + 3] = (50.0, 0.0, 1.0)   # the ball out of the way
+        data.qvel[bv.start:bv.stop] = 0.0
+
+    data.qpos[7:7 + nj], data.qvel[6:6 + nj] = m.joint_pos[lo], m.joint_vel[lo]
+    hold_root(lo, 0.0)
+    mujoco.mj_forward(model, data)
+    speeds, saturated, qd_peak, err = {}, 0, np.zeros(len(leg)), []
+    vel = np.zeros(6)
+    for f in range(lo, hi):
+        data.ctrl[:nj] = m.joint_pos[f + 1] + (kd / kp * m.joint_vel[f + 1] if lead else 0.0)
+        for sub in range(dec):
+            hold_root(f, sub / dec)
+            mujoco.mj_step(model, data)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, foot, vel, 0)
+        speeds[f + 1] = float(np.linalg.norm(vel[3:]))
+        saturated += bool((np.abs(data.actuator_force[leg]) >= limit[leg] - 1e-6).any())
+        qd_peak = np.maximum(qd_peak, np.abs(data.qvel[6 + np.array(leg)]))
+        err.append(float(np.abs(data.qpos[7 + np.array(leg)] - m.joint_pos[f + 1, leg]).max()))
+    ref_speed = float(np.linalg.norm(m.body_lin_vel_w[m.strike_frame, m.body_names.index(m.kick_foot)]))
+    return {"lead": lead, "foot_speed_at_strike": speeds.get(m.strike_frame), "reference_foot_speed": ref_speed,
+            "peak_foot_speed": max(speeds.values()), "kick_leg_saturated_share": saturated / max(hi - lo, 1),
+            "max_joint_error": max(err), "peak_joint_speed": {m.joint_names[j]: float(v) for j, v in zip(leg, qd_peak)}}
+
+
 def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int]) -> dict:
     """Per frame in ``frames``: the kick foot's x and z, the policy's against the reference (placed on the robot),
     averaged over the worlds alive after the step, and their count."""
@@ -65,7 +129,12 @@ def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int]) -> dic
     tp = open_policy(cfg, Path(ckpt), num_envs=num_envs)
     env, act = tp.env, tp.inference()
     k = env.robot.kick_idx
-    out = {k_: [] for k_ in ("frame", "alive", "x", "x_ref", "z", "z_ref", "speed", "speed_ref")}
+    side = env.layout.kick_foot.split("_")[0]
+    names = env.scene.joint_names
+    knee = names.index(f"{side}_knee_joint")
+    out = {k_: [] for k_ in ("frame", "alive", "x", "x_ref", "z", "z_ref", "speed", "speed_ref", "knee_lead",
+                             "knee_lead_needed")}
+    kp, kd = env.kp[knee].item(), env.kd[knee].item()
     try:
         obs = env.reset_all(tp.cfg.seed)
         alive = torch.ones(num_envs, dtype=torch.bool)
@@ -78,7 +147,10 @@ def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int]) -> dic
             if not now.any():
                 continue
             ref, rob = env.ref, env.robot
-            out["frame"].append(int(frame[now][0]))
+            f = frame[now]
+            out["knee_lead"].append(float((env.ctrl[now, knee] - env.motion.joint_pos(f)[:, knee]).mean()))
+            out["knee_lead_needed"].append(float((kd / kp * env.motion.joint_vel(f)[:, knee]).mean()))
+            out["frame"].append(int(f[0]))
             out["alive"].append(int(now.sum()))
             for key, src in (("x", rob.body_pos_w[:, k, 0]), ("x_ref", ref.body_pos_rel_w[:, k, 0]),
                              ("z", rob.body_pos_w[:, k, 2]), ("z_ref", ref.body_pos_rel_w[:, k, 2]),
@@ -104,11 +176,13 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     result = {"motions": {name: motion_demand(name, args.window) for name in args.motions}}
+    for name in args.motions:
+        result["motions"][name]["replay"] = [actuated_replay(name, args.window, lead) for lead in (False, True)]
     first = result["motions"][args.motions[0]]
     if args.checkpoint:
         result["policy"] = policy_swing(args.checkpoint, args.num_envs, tuple(first["window"]))
     args.out.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(1, 2 if args.checkpoint else 1, figsize=(13 if args.checkpoint else 7, 4.2), squeeze=False)
+    fig, ax = plt.subplots(1, 3 if args.checkpoint else 1, figsize=(19 if args.checkpoint else 7, 4.2), squeeze=False)
     ax = ax[0]
     names = list(first["joints"])
     x = np.arange(len(names))
@@ -120,6 +194,12 @@ def main() -> None:
     ax[0].set_xticks(x + 0.4 - width / 2, [n.split("_", 1)[1].removesuffix("_joint") for n in names], rotation=20)
     ax[0].set_ylabel("target lead to hold the peak speed (action units)")
     ax[0].set_title("what the swing asks of the kick leg's PD actuators")
+    top = max(v["lead_action"] for d in result["motions"].values() for v in d["joints"].values())
+    ax[0].set_ylim(0, 1.6 * top)   # room for the legend above the bars
+    for i, name in enumerate(args.motions):   # the actuated replays' foot speed at the strike, in the legend
+        plain, led = result["motions"][name]["replay"]
+        ax[0].plot([], [], " ", label=f"{name} replayed: foot {plain['foot_speed_at_strike']:.1f} m/s at the strike, "
+                                      f"{led['foot_speed_at_strike']:.1f} with the lead")
     ax[0].legend(fontsize=8)
     if args.checkpoint:
         p = result["policy"]
@@ -135,10 +215,23 @@ def main() -> None:
         tw.set_ylabel(f"worlds alive (of {p['num_envs']})", color="0.5")
         ax[1].set_title(f"the policy's kick foot through the strike ({Path(p['checkpoint']).name})")
         ax[1].legend(fontsize=7, loc="upper left")
+        ax[2].plot(p["frame"], p["knee_lead"], "g-", label="the policy's knee target - reference")
+        ax[2].plot(p["frame"], p["knee_lead_needed"], "g--", label="the lead that cancels the damping (kd qd_ref / kp)")
+        ax[2].axhline(0.0, color="0.6", lw=0.6)
+        ax[2].axvline(first["strike_frame"], color="k", ls=":")
+        ax[2].set_xlabel("reference frame")
+        ax[2].set_ylabel("rad")
+        ax[2].set_title("the kick knee's target lead")
+        ax[2].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(args.out / "strike_demand.png", dpi=110)
     jsonio.write(args.out / "strike_demand.json", result)
     for name, d in result["motions"].items():
+        for r in d["replay"]:
+            print(f"{name}: actuated replay, root held, targets {'with' if r['lead'] else 'without'} the damping lead: "
+                  f"kick foot {r['foot_speed_at_strike']:.2f} m/s at the strike (reference {r['reference_foot_speed']:.2f}), "
+                  f"kick leg at its effort limit {100 * r['kick_leg_saturated_share']:.0f} % of steps, "
+                  f"max joint error {r['max_joint_error']:.2f} rad")
         print(name, f"peak foot {d['peak_foot_speed']:.2f} m/s at frame {d['peak_foot_frame']};",
               ", ".join(f"{j.split('_', 1)[1].removesuffix('_joint')} {v['peak_speed']:.1f} rad/s "
                         f"(lead {v['lead_action']:.1f})" for j, v in d["joints"].items()))

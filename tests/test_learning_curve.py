@@ -87,9 +87,12 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
     j = m.joint_names.index("right_knee_joint")
     assert knee["peak_speed"] == pytest.approx(float(abs(m.joint_vel[lo:hi + 1, j]).max()))
     assert 0 < knee["lead_rad"] < knee["lead_action"] and lo <= knee["peak_frame"] <= hi
+    plain, led = demand["motions"]["synth_kick"]["replay"]   # the damping lead makes the replayed swing faster
+    assert not plain["lead"] and led["lead"]
+    assert 0 < plain["peak_foot_speed"] < led["peak_foot_speed"] <= 1.2 * plain["reference_foot_speed"]
     p = demand["policy"]
     assert p["frame"][0] == 0 and p["frame"] == sorted(p["frame"]) and all(0 < a <= 4 for a in p["alive"])
-    assert len(p["z"]) == len(p["frame"]) and abs(p["z_ref"][0] - p["z"][0]) < 0.05   # a start on the reference
+    assert len(p["z"]) == len(p["frame"]) == len(p["knee_lead"]) and abs(p["z_ref"][0] - p["z"][0]) < 0.05
     assert (sd / "strike_demand.png").stat().st_size > 10000
 
 
