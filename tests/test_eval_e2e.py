@@ -88,7 +88,7 @@ def test_report_pools_eval_seeds_of_one_checkpoint(workdir, monkeypatch):
     # 5 free-kick evals of one checkpoint: pooled into one sample, one training seed
     # a row trained far below the paper's scale carries a dagger and its env steps in the caption
     assert r"\quad Stage~1 motion tracking$^\dagger$ & Free-kick & {\boldmath $" in tex
-    assert "Trained below the paper's scale, not comparable with its rows: " in tex and " env steps, " in tex
+    assert "Trained below the paper's scale, not comparable with its rows: " in tex and " env steps on a CPU, " in tex
     assert "(Stage 1 motion tracking)" in tex
     line = next(x for x in tex.splitlines() if x.startswith(r"\quad Stage~1 motion tracking"))
     assert line.rstrip(" \\").endswith("& 1")
@@ -148,8 +148,7 @@ def test_a_killed_eval_resumes_and_gives_the_uninterrupted_summary(tmp_path, mon
             "sim.nthread=2", "method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]"]
     assert runner.invoke(app, ["train", "stage=1", *tiny]).exit_code == 0
     ckpt = sorted((tmp_path / "outputs" / "train").glob("*/*/model_*.pt"))[-1]
-    args = ["eval", f"checkpoint={ckpt}", "eval.episodes=10", "env.num_envs=4", "sim.nthread=2",
-            "method.ppo.actor_hidden_dims=[32]", "method.ppo.critic_hidden_dims=[32]"]
+    args = ["eval", f"checkpoint={ckpt}", "eval.episodes=10", "env.num_envs=4", "sim.nthread=2"]   # its networks: the checkpoint's
     r = runner.invoke(app, args)
     assert r.exit_code == 0, r.output
     full = sorted((tmp_path / "outputs" / "eval").glob("*/*/summary.json"))[-1]
