@@ -64,6 +64,9 @@ play:                         # robonaldo play: evaluation episodes rendered (or
   camera: [20.0, -20.0, 6.0]  # azimuth (deg, from +x), elevation (deg), distance (m): behind the robot, facing the goal
   trail_steps: 25             # control steps of ball trail
   trail_radius: 0.03          # m
+  strip: null                 # out.png: frames of the first episode side by side, each labelled with its step
+  strip_steps: []             # which control steps (those past the episode's end are left out); empty: evenly spaced
+  strip_count: 6
 report:
   launch_speed: 1.0           # m/s, n_valid of the real-world table: contact with this post-contact speed
   heatmap_bins: [8, 4]        # goal-plane bins (y, z) of the target-conditioned heatmaps

@@ -55,3 +55,17 @@ def test_play_renders_an_episode_of_a_checkpoint(tmp_path, monkeypatch):
 
     with Image.open(tmp_path / "ep.gif") as im:
         assert im.n_frames == out["episodes"][0]["steps"] and im.size == (160, 120)
+    # a strip of chosen steps (one past the episode's end is left out), each tile labelled with its step
+    r = runner.invoke(app, ["play", f"checkpoint={ckpt}", "--strip", "ep.png", "play.size=[120,160]",
+                            "play.strip_steps=[0,2,100000]"])
+    assert r.exit_code == 0, r.output
+    with Image.open(tmp_path / "ep.png") as im:
+        assert im.size == (2 * 160, 120)
+        tiles = np.asarray(im.convert("RGB"))
+    with Image.open(tmp_path / "ep.gif") as gif:
+        gif.seek(0)
+        first = np.asarray(gif.convert("RGB"))
+    assert np.abs(tiles[40:, :160].astype(int) - first[40:].astype(int)).mean() < 8   # tile 0 is step 0 (below its label)
+    assert "strip:" in r.output and "steps [0, 2]" in r.output
+    r = runner.invoke(app, ["play", f"checkpoint={ckpt}", "--strip", "ep.jpg"])
+    assert r.exit_code == 1 and "write .png" in r.output

@@ -193,7 +193,9 @@ _experiment_command("bench", "bench_job",
 def play(ctx: typer.Context,
          video: Annotated[Optional[str], typer.Option(help="Write a video: out.mp4 (the video extra) or out.gif.")] = None,
          viewer: Annotated[bool, typer.Option("--viewer", help="Show MuJoCo's passive viewer (needs a display).")] = False,
-         episodes: Annotated[int, typer.Option(help="Evaluation episodes to play.")] = 1):
+         episodes: Annotated[int, typer.Option(help="Evaluation episodes to play.")] = 1,
+         strip: Annotated[Optional[str], typer.Option(help="Write frames of the first episode side by side: out.png "
+                                                           "(play.strip_steps=[...] picks them).")] = None):
     """Watch a policy: checkpoint=PATH|RUN_ID or experiment=<row> (and regime=...), rendered offscreen with the ball,
     its trail and the target (MUJOCO_GL=egl on a headless machine), or in the viewer; prints each episode's metrics."""
     from robonaldo.cli import hydra_jobs
@@ -202,6 +204,8 @@ def play(ctx: typer.Context,
     extra = [f"play.episodes={episodes}"] + (["play.viewer=true"] if viewer else [])
     if video is not None:
         extra.append(f"play.video='{video}'")
+    if strip is not None:
+        extra.append(f"play.strip='{strip}'")
     run_hydra(hydra_jobs.play_job, hydra_argv("play", [*ctx.args, *extra]))
 
 

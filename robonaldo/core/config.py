@@ -426,6 +426,9 @@ class PlayCfg:
     camera: List[float] = MISSING      # azimuth (deg, from +x), elevation (deg), distance (m)
     trail_steps: int = MISSING         # control steps of ball trail
     trail_radius: float = MISSING      # m
+    strip: Optional[str] = MISSING     # .png: frames of the first episode side by side; null: none
+    strip_steps: List[int] = MISSING   # its control steps; empty: strip_count evenly spaced over the episode
+    strip_count: int = MISSING
 
 
 @dataclass

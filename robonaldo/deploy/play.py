@@ -19,6 +19,7 @@ import torch
 
 from robonaldo.core import jsonio
 from robonaldo.core.config import Config
+from robonaldo.results.metrics import termination_names
 
 
 class PlayError(RuntimeError):
@@ -37,27 +38,58 @@ def record_episode(env, policy, seed: int) -> tuple[list[dict], dict]:
         mode = MODE_NAMES[int(env.modes.mode[0])] if env.modes is not None else None
         steps.append({"qpos": env.backend.qpos[0, :nq].double().cpu().numpy().copy(),
                       "ball": env.ball.pos[0].double().cpu().numpy().copy(),
-                      "target": env.target_pos[0].double().cpu().numpy().copy(), "mode": mode})
+                      "target": env.target_pos[0].double().cpu().numpy().copy(), "mode": mode,
+                      "frame": int(env.frame[0])})
         obs, _, _, extras = env.step(policy(obs))
         eps = extras.get("episodes")
         if eps is not None and bool((eps["world"] == 0).any()):
             i = int((eps["world"] == 0).nonzero()[0, 0])
-            return steps, {k: v[i:i + 1].cpu().numpy() for k, v in eps.items() if k != "world"}
+            rec = {k: v[i:i + 1].cpu().numpy() for k, v in eps.items() if k != "world"}
+            rec["ended_by"] = termination_names(rec["ended_by"], list(env.terminations.terms), rec["fell"])
+            return steps, rec
 
 
-def video_frames(steps: list[dict], cfg: Config) -> list[np.ndarray]:
+def video_frames(steps: list[dict], cfg: Config, only: list[int] | None = None) -> list[np.ndarray]:
+    """A rendered frame of each step (of the steps ``only``, when given), with the ball's trail and the target."""
     from robonaldo.sim.render import Marker, Renderer
 
     p = cfg.play
     frames = []
     with Renderer(cfg.robot, cfg.scene, cfg.sim, tuple(p.size), tuple(p.camera)) as r:
-        for i, s in enumerate(steps):
+        for i in (range(len(steps)) if only is None else only):
+            s = steps[i]
             trail = [Marker(tuple(steps[j]["ball"]), p.trail_radius, (1.0, 0.85, 0.2, 0.6))
                      for j in range(max(0, i - p.trail_steps), i)]
             # look from behind the robot towards its target, so the robot, the ball and the goal stay in view
             look = 0.6 * np.asarray(s["qpos"][:3]) + 0.4 * np.asarray(s["target"])
             frames.append(r.frame(s["qpos"], s["ball"], [look[0], look[1], 0.5], trail, target=s["target"]))
     return frames
+
+
+def strip_steps(length: int, p) -> list[int]:
+    """The control steps of the strip: ``play.strip_steps`` within the episode, else ``play.strip_count`` evenly
+    spaced from the first to the last."""
+    if p.strip_steps:
+        return [s for s in p.strip_steps if 0 <= s < length]
+    return sorted({int(round(x)) for x in np.linspace(0, length - 1, max(p.strip_count, 1))})
+
+
+def write_strip(frames: list[np.ndarray], labels: list[str], path: Path) -> Path:
+    """The frames side by side, each labelled in its corner, as a PNG (written atomically)."""
+    import io
+
+    from PIL import Image, ImageDraw
+
+    h, w = frames[0].shape[:2]
+    sheet = Image.new("RGB", (w * len(frames), h))
+    for i, (f, label) in enumerate(zip(frames, labels)):
+        tile = Image.fromarray(f)
+        ImageDraw.Draw(tile).text((6, 4), label, fill=(255, 255, 255))
+        sheet.paste(tile, (i * w, 0))
+    buf = io.BytesIO()
+    sheet.save(buf, format="PNG")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return jsonio.write_bytes(path, buf.getvalue())
 
 
 def check_video_path(path: Path) -> None:
@@ -129,9 +161,11 @@ def play(cfg: Config, run_dir: Path) -> dict:
     if p.viewer and not has_display():
         raise PlayError("--viewer needs a display, and this machine has none (DISPLAY is unset); write a video "
                         "instead: --video out.gif")
-    if not p.viewer and p.video is None:
-        raise PlayError("say what to show: --video out.gif|out.mp4 (offscreen, MUJOCO_GL=egl on a headless "
-                        "machine) or --viewer")
+    if not p.viewer and p.video is None and p.strip is None:
+        raise PlayError("say what to show: --video out.gif|out.mp4 or --strip out.png (offscreen, MUJOCO_GL=egl on a "
+                        "headless machine) or --viewer")
+    if p.strip is not None and Path(p.strip).suffix.lower() != ".png":
+        raise PlayError(f"--strip {p.strip}: write .png")
     if p.video is not None:
         check_video_path(Path(p.video))
     logging.getLogger("OpenGL").setLevel(logging.WARNING)
@@ -140,7 +174,7 @@ def play(cfg: Config, run_dir: Path) -> dict:
     trained = open_policy(cfg, ckpt, num_envs=1, adjust=lambda c: dataclasses.replace(c, seed=c.seed + c.eval.seed_offset))
     cfg, env = trained.cfg, trained.env
     out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "episodes": []}
-    all_steps = []
+    all_steps, first = [], []
     try:
         policy = trained.inference()
         with torch.inference_mode():
@@ -152,6 +186,7 @@ def play(cfg: Config, run_dir: Path) -> dict:
                     jsonio.finite_or_none({k: metrics[k] for k in ("success_05", "success_10", "shot_error",
                                                                    "peak_speed", "contact", "alive")})), flush=True)
                 all_steps += steps
+                first = first or steps
         step_dt = env.step_dt
     finally:
         env.close()
@@ -161,6 +196,15 @@ def play(cfg: Config, run_dir: Path) -> dict:
                            1.0 / step_dt)
         out["video"] = str(path)
         print(f"video: {path} ({len(all_steps)} frames at {1.0 / step_dt:g} fps)")
+    if p.strip is not None:
+        picked = strip_steps(len(first), p)
+        if not picked:
+            raise PlayError(f"play.strip_steps {list(p.strip_steps)}: the first episode has steps 0-{len(first) - 1}")
+        strip = Path(p.strip)
+        path = write_strip(video_frames(first, cfg, picked), [f"step {s} (frame {first[s]['frame']})" for s in picked],
+                           strip if strip.is_absolute() else Path.cwd() / strip)
+        out["strip"] = {"path": str(path), "steps": picked}
+        print(f"strip: {path} (steps {picked} of the first episode)")
     if p.viewer:
         show_in_viewer(all_steps, cfg, step_dt)
     jsonio.write(run_dir / "play.json", out)

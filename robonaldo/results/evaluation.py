@@ -19,7 +19,7 @@ from robonaldo.lineage import runs
 from robonaldo.core.config import AliveRule, Config
 from robonaldo.core.chain import describe_chain, unbuilt_steps
 from robonaldo.lineage.experiments import plain_label
-from robonaldo.results.metrics import episode_table, metrics_line, summarize
+from robonaldo.results.metrics import episode_table, metrics_line, summarize, termination_names
 
 class EvalError(RuntimeError):
     pass
@@ -173,12 +173,6 @@ def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
     order = np.argsort(rec.pop("world"), kind="stable")  # world order: the same table however steps interleave
     return {k: v[order] for k, v in rec.items()}
 
-
-def termination_names(codes: np.ndarray, names: list[str], fell: np.ndarray) -> np.ndarray:
-    """Each episode's ending as a name: the first termination term that fired (``TerminationManager.first_fired``),
-    "instability" for a world ended by the simulation check alone, "" for an episode no termination ended."""
-    named = np.array([*names, ""], dtype=object)[np.where(codes >= 0, codes, len(names))]
-    return np.where((codes < 0) & fell.astype(bool), "instability", named).astype(object)
 
 
 def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:

@@ -35,6 +35,13 @@ def metrics_line(summary: dict) -> str:
 
 
 
+def termination_names(codes: np.ndarray, names: list[str], fell: np.ndarray) -> np.ndarray:
+    """Each episode's ending as a name: the first termination term that fired (``TerminationManager.first_fired``),
+    "instability" for a world ended by the simulation check alone, "" for an episode no termination ended."""
+    named = np.array([*names, ""], dtype=object)[np.where(codes >= 0, codes, len(names))]
+    return np.where((codes < 0) & fell.astype(bool), "instability", named).astype(object)
+
+
 def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
     """Per-episode metrics from the environment's episode records."""
     contacted = rec["contacted"].astype(bool)
