@@ -8,7 +8,8 @@
   reference, with and without that lead: the kick-foot speed the actuators reach at the strike.
 - With ``--checkpoint``: how the policy's kick foot follows the reference through the strike, in free-kick
   episodes from frame 0 (the mean over the worlds still alive at each frame, and how many are), and the knee target
-  the policy sets against the reference's (its lead) beside the lead that cancels the damping.
+  the policy sets against the reference's (its lead) beside the lead that cancels the damping; over the whole
+  approach, the anchor's world x against the reference's and the ball's.
 
     python benchmarks/strike_demand.py --motions synth_kick right_kick --checkpoint models:stage1 --out docs/strike_demand
 
@@ -115,8 +116,10 @@ def actuated_replay(name: str, window: int, lead: bool) -> dict:
 
 
 def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int]) -> dict:
-    """Per frame in ``frames``: the kick foot's x and z, the policy's against the reference (placed on the robot),
-    averaged over the worlds alive after the step, and their count."""
+    """Per reference frame up to ``frames[1]`` (the frame the robot's state after a step corresponds to), averaged
+    over the worlds alive: the anchor's world x, the policy's against the reference's (the approach), and in
+    ``frames`` the kick foot's x and z against the reference placed on the robot, its speed, and the knee target's
+    lead; with the count of worlds alive."""
     import torch
 
     from robonaldo.cli.compose import compose_config
@@ -132,31 +135,30 @@ def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int]) -> dic
     side = env.layout.kick_foot.split("_")[0]
     names = env.scene.joint_names
     knee = names.index(f"{side}_knee_joint")
-    out = {k_: [] for k_ in ("frame", "alive", "x", "x_ref", "z", "z_ref", "speed", "speed_ref", "knee_lead",
-                             "knee_lead_needed")}
+    out = {k_: [] for k_ in ("frame", "alive", "anchor_x", "anchor_x_ref", "ball_x", "x", "x_ref", "z", "z_ref",
+                             "speed", "speed_ref", "knee_lead", "knee_lead_needed")}
     kp, kd = env.kp[knee].item(), env.kd[knee].item()
     try:
         obs = env.reset_all(tp.cfg.seed)
         alive = torch.ones(num_envs, dtype=torch.bool)
-        while alive.any() and int(env.frame[alive].max()) <= frames[1]:
-            frame = env.frame.clone()
+        while alive.any() and int(env.frame[alive].max()) < frames[1]:
             with torch.no_grad():
                 obs, _, dones, _ = env.step(act(obs))
+            ctrl = env.ctrl   # the step's targets (the newest ones, where a world reset in it)
             alive &= ~dones
-            now = alive & (frame >= frames[0])
-            if not now.any():
-                continue
-            ref, rob = env.ref, env.robot
-            f = frame[now]
-            out["knee_lead"].append(float((env.ctrl[now, knee] - env.motion.joint_pos(f)[:, knee]).mean()))
-            out["knee_lead_needed"].append(float((kd / kp * env.motion.joint_vel(f)[:, knee]).mean()))
+            if not alive.any():
+                break
+            ref, rob, f = env.ref, env.robot, env.frame[alive]   # the episode's frames advance together
             out["frame"].append(int(f[0]))
-            out["alive"].append(int(now.sum()))
-            for key, src in (("x", rob.body_pos_w[:, k, 0]), ("x_ref", ref.body_pos_rel_w[:, k, 0]),
-                             ("z", rob.body_pos_w[:, k, 2]), ("z_ref", ref.body_pos_rel_w[:, k, 2]),
-                             ("speed", rob.body_lin_vel_w[:, k].norm(dim=-1)),
+            out["alive"].append(int(alive.sum()))
+            for key, src in (("anchor_x", rob.anchor_pos_w[:, 0]), ("anchor_x_ref", ref.anchor_pos_w[:, 0]),
+                             ("ball_x", env.ball.pos[:, 0]), ("x", rob.body_pos_w[:, k, 0]),
+                             ("x_ref", ref.body_pos_rel_w[:, k, 0]), ("z", rob.body_pos_w[:, k, 2]),
+                             ("z_ref", ref.body_pos_rel_w[:, k, 2]), ("speed", rob.body_lin_vel_w[:, k].norm(dim=-1)),
                              ("speed_ref", ref.body_lin_vel_w[:, k].norm(dim=-1))):
-                out[key].append(float(src[now].mean()))
+                out[key].append(float(src[alive].mean()))
+            out["knee_lead"].append(float((ctrl[alive, knee] - env.motion.joint_pos(f)[:, knee]).mean()))
+            out["knee_lead_needed"].append(float((kd / kp * env.motion.joint_vel(f)[:, knee]).mean()))
     finally:
         tp.close()
     return {"checkpoint": str(ckpt), "num_envs": num_envs, **out}
@@ -182,7 +184,7 @@ def main() -> None:
     if args.checkpoint:
         result["policy"] = policy_swing(args.checkpoint, args.num_envs, tuple(first["window"]))
     args.out.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(1, 3 if args.checkpoint else 1, figsize=(19 if args.checkpoint else 7, 4.2), squeeze=False)
+    fig, ax = plt.subplots(1, 4 if args.checkpoint else 1, figsize=(25 if args.checkpoint else 7, 4.2), squeeze=False)
     ax = ax[0]
     names = list(first["joints"])
     x = np.arange(len(names))
@@ -223,6 +225,16 @@ def main() -> None:
         ax[2].set_ylabel("rad")
         ax[2].set_title("the kick knee's target lead")
         ax[2].legend(fontsize=7)
+        for a in ax[1:3]:
+            a.set_xlim(*first["window"])
+        ax[3].plot(p["frame"], p["anchor_x"], "m-", label="anchor (torso) x: policy")
+        ax[3].plot(p["frame"], p["anchor_x_ref"], "m--", label="anchor x: reference")
+        ax[3].plot(p["frame"], p["ball_x"], color="0.3", ls=":", label="ball x")
+        ax[3].axvline(first["strike_frame"], color="k", ls=":")
+        ax[3].set_xlabel("reference frame")
+        ax[3].set_ylabel("m (world)")
+        ax[3].set_title("the approach: where the robot is against the reference")
+        ax[3].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(args.out / "strike_demand.png", dpi=110)
     jsonio.write(args.out / "strike_demand.json", result)

@@ -91,7 +91,8 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
     assert not plain["lead"] and led["lead"]
     assert 0 < plain["peak_foot_speed"] < led["peak_foot_speed"] <= 1.2 * plain["reference_foot_speed"]
     p = demand["policy"]
-    assert p["frame"][0] == 0 and p["frame"] == sorted(p["frame"]) and all(0 < a <= 4 for a in p["alive"])
+    assert p["frame"][0] == 1 and p["frame"] == sorted(p["frame"]) and all(0 < a <= 4 for a in p["alive"])
+    assert abs(p["anchor_x"][0] - p["anchor_x_ref"][0]) < 0.05 and len(p["ball_x"]) == len(p["frame"])
     assert len(p["z"]) == len(p["frame"]) == len(p["knee_lead"]) and abs(p["z_ref"][0] - p["z"][0]) < 0.05
     assert (sd / "strike_demand.png").stat().st_size > 10000
 
