@@ -29,6 +29,12 @@ from robonaldo.core import jsonio
 KICK_LEG = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
 
 
+def kick_leg(joint_names: list[str], kick_foot: str, parts=KICK_LEG) -> dict[str, int]:
+    """The kick leg's joints (the kick foot's side) by name, with their index in ``joint_names``."""
+    side = kick_foot.split("_")[0]
+    return {f"{side}_{p}_joint": joint_names.index(f"{side}_{p}_joint") for p in parts}
+
+
 def motion_demand(name: str, window: int) -> dict:
     """The kick leg's peak speeds within ``window`` frames of the strike, and the lead each needs."""
     from robonaldo.cli.compose import compose_config
@@ -37,16 +43,14 @@ def motion_demand(name: str, window: int) -> dict:
 
     cfg = compose_config([f"motion={name}"])
     m, act = load_motion(cfg.motion), actuator_params(cfg.robot)
-    side = m.kick_foot.split("_")[0]
     lo, hi = max(m.strike_frame - window, 0), min(m.strike_frame + window + 1, m.num_frames)
     feet = m.body_names.index(m.kick_foot)
     joints = {}
-    for part in KICK_LEG:
-        j = m.joint_names.index(f"{side}_{part}_joint")
+    for joint, j in kick_leg(m.joint_names, m.kick_foot).items():
         qd = np.abs(m.joint_vel[lo:hi, j])
         peak = float(qd.max())
         lead = float(act.damping[j]) * peak / float(act.stiffness[j])
-        joints[f"{side}_{part}_joint"] = {
+        joints[joint] = {
             "peak_speed": peak, "peak_frame": lo + int(qd.argmax()), "damping_torque": float(act.damping[j]) * peak,
             "effort": float(act.effort[j]), "lead_rad": lead, "lead_action": lead / float(act.action_scale[j])}
     foot = np.linalg.norm(m.body_lin_vel_w[lo:hi, feet], axis=-1)
@@ -78,8 +82,7 @@ def actuated_replay(name: str, window: int, lead: bool) -> dict:
     limit = model.actuator_forcerange[:nj, 1]
     root = m.body_names.index(scene.layout.root_body)
     foot = scene.body_id(m.kick_foot)
-    side = m.kick_foot.split("_")[0]
-    leg = [m.joint_names.index(f"{side}_{part}_joint") for part in KICK_LEG]
+    leg = list(kick_leg(m.joint_names, m.kick_foot).values())
     lo, hi = max(m.strike_frame - window, 0), min(m.strike_frame + window, m.num_frames - 1)
     bq, bv = scene.ball_qpos, scene.ball_qvel
 
@@ -132,9 +135,7 @@ def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int]) -> dic
     tp = open_policy(cfg, Path(ckpt), num_envs=num_envs)
     env, act = tp.env, tp.inference()
     k = env.robot.kick_idx
-    side = env.layout.kick_foot.split("_")[0]
-    names = env.scene.joint_names
-    knee = names.index(f"{side}_knee_joint")
+    knee = next(iter(kick_leg(env.scene.joint_names, env.layout.kick_foot, ("knee",)).values()))
     out = {k_: [] for k_ in ("frame", "alive", "anchor_x", "anchor_x_ref", "ball_x", "x", "x_ref", "z", "z_ref",
                              "speed", "speed_ref", "knee_lead", "knee_lead_needed")}
     kp, kd = env.kp[knee].item(), env.kd[knee].item()

@@ -89,6 +89,9 @@ def sweep_jobs(overrides: list[str]) -> int:
     return threads.launcher_jobs({"_target_": "joblib", "n_jobs": int(n_jobs)})
 
 
+OPENS_CHECKPOINT = ("eval", "play", "export")   # commands whose policy config is the checkpoint's
+
+
 def check_override_keys(command: str, overrides: list[str]) -> None:
     """Before any work: an override that imports or calls something, or a Hydra setting outside the allowlist
     (``robonaldo.cli.overrides``), is refused; a misspelt key (``trian.max_iterations=3``), added (``+foo=1``) or
@@ -117,9 +120,6 @@ def check_override_keys(command: str, overrides: list[str]) -> None:
                           "it was trained on), which would replace this override; the regime, eval, dr, sim, env and "
                           "seed keys are yours (to end episodes by falls, not the stage's terminations: "
                           "experiment.alive=fall)")
-
-
-OPENS_CHECKPOINT = ("eval", "play", "export")   # commands whose policy config is the checkpoint's
 
 
 def row_train_step(args: list[str]) -> list[str]:

@@ -46,8 +46,10 @@ class AliveRule(str, Enum):
     fall = "fall"
 
 
-# What a policy was trained on: a checkpoint records these groups, and eval, play and export take them from it
-# (robonaldo.learn.policy.checkpoint_config); the regime, episodes, seeds, randomization and simulation stay the user's.
+# What a policy was trained on (its stage, motion, network, inputs and terminations; the reward and reset tables too,
+# so that a baseline's run is checked and built as what it is): a checkpoint records these groups, and eval, play and
+# export take them from it (robonaldo.learn.policy.checkpoint_config); the regime, episodes, seeds, randomization and
+# simulation stay the user's.
 POLICY_GROUPS = ("stage", "motion", "method", "ablation", "robot", "observation", "termination", "reward", "events")
 
 

@@ -306,6 +306,7 @@ class DeployLoop:
         self.fk = mujoco.MjData(robot.model)
         self.anchor_m = motion.body_names.index(layout.anchor_body)
         self.layout = layout
+        self.gravity_dir = torch.tensor([0.0, 0.0, -1.0])
         self.state, self.t, self.k = "stand", 0.0, 0
         self.log: list[tuple[float, str]] = [(0.0, "stand")]
         self.q_start = robot.read().joint_pos
@@ -421,7 +422,7 @@ class DeployLoop:
         ball = BallState(_t(ball_w if np.isfinite(ball_w).all() else pos)[None], _t(ball_v)[None], m.ball_radius,
                          _t(m.ball_nominal)[None])
         view = DeployView(robot=body, ref=self.reference(self.frame), anchor_cue=cue, root_idx=self.root,
-                          gravity_dir=torch.tensor([0.0, 0.0, -1.0]), encoder_bias=torch.zeros(1, len(r.joint_pos)),
+                          gravity_dir=self.gravity_dir, encoder_bias=torch.zeros(1, len(r.joint_pos)),
                           default_joint_pos=_t(self.default), actions=_t(self.actions)[None], ball=ball,
                           target_pos=_t(target_w)[None], layout=self.layout)
         self.last_obs = self.builder(view)

@@ -15,9 +15,6 @@ from robonaldo.core.config import POLICY_GROUPS, Config, TermCfg
 from robonaldo.learn.train import RoboNaldoRunner, train_cfg_dict
 from robonaldo.lineage import runs
 
-# what a policy was trained with and is evaluated with: its stage, motion, network, inputs and terminations
-# (the reward and reset tables too, so that a baseline's run is checked and built as what it is)
-
 
 class PolicyConfigError(runs.CheckpointMismatch):
     """A checkpoint that does not record the config its policy needs (a one-line error wherever a mismatch is)."""

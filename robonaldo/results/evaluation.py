@@ -174,7 +174,6 @@ def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
     return {k: v[order] for k, v in rec.items()}
 
 
-
 def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:
     """Copy the finished batches of the newest unfinished eval (batches to do, or no summary.json yet) with this
     ``spec`` (beside ``run_dir``) whose

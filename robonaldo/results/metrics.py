@@ -34,7 +34,6 @@ def metrics_line(summary: dict) -> str:
     return f"{summary['episodes']} episodes: " + ", ".join(fmt(k) for k in UNITS if k in summary)
 
 
-
 def termination_names(codes: np.ndarray, names: list[str], fell: np.ndarray) -> np.ndarray:
     """Each episode's ending as a name: the first termination term that fired (``TerminationManager.first_fired``),
     "instability" for a world ended by the simulation check alone, "" for an episode no termination ended."""

@@ -189,7 +189,7 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
             trained = [(r.summary.get("training") or {}) for r in sample]
             scale.append({"row": name, "env_steps": min((t.get("env_steps", math.nan) for t in trained), default=math.nan),
                           "paper_env_steps": max((t.get("paper_env_steps", math.nan) for t in trained), default=math.nan),
-                          "device": "/".join(sorted({t["device"] for t in trained if t.get("device")}))})
+                          "device": {t["device"] for t in trained if t.get("device")}})
     df = pd.DataFrame(recs)
     g = df.groupby("row", sort=False)
     mean, std = g.mean(), g.std(ddof=0).fillna(0.0)
@@ -198,7 +198,7 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
     trained = pd.DataFrame(scale).groupby("row", sort=False)   # the least-trained sample of each row
     out[("env_steps", "")] = trained.env_steps.min()
     out[("paper_env_steps", "")] = trained.paper_env_steps.max()
-    out[("device", "")] = trained.device.agg(lambda d: "/".join(sorted({x for v in d for x in v.split("/") if x})))
+    out[("device", "")] = trained.device.agg(lambda sets: "/".join(sorted(set().union(*sets))))
     return out
 
 
