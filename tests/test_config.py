@@ -72,3 +72,36 @@ def test_curriculum_weights_match_the_paper():
         s = to_object(_compose([f"stage={stage}"])).stage
         assert (s.w_task, s.w_reg, s.w_motion) == (w_task[i], w_reg[i], w_motion[i])
     assert to_object(_compose(["stage=3"])).stage.w_motion_loco == 0.1
+
+
+@pytest.mark.parametrize("overrides, expected", [
+    (["env.num_envs=256", "sim.nthread=1", "train=quick", "scale=paper", "logger=none", "seed=3"], {}),
+    (["stage=3", "ablation=no_planner"], {}),   # an ablation's own values are its defaults
+    (["stage=2", "method=amp"], {}),
+    (["reward.motion.motion_anchor_pos.weight=0.5"],
+     {"reward.motion.motion_anchor_pos.weight": {"value": 0.5, "default": 0.1}}),
+    (["stage=2", "~reward.reg.feet_slip"], {"reward.reg.feet_slip": {"value": None, "default": {
+        "weight": -0.01, "sigma": None, "params": {}, "fn": None, "stages": None, "always_active": False}}}),
+    (["sim.timestep=0.004", "env.episode_length_s=5"],
+     {"sim.timestep": {"value": 0.004, "default": 0.005}, "env.episode_length_s": {"value": 5.0, "default": 10.0}}),
+])
+def test_paper_deviations_name_what_a_training_sets_otherwise_than_conf(overrides, expected):
+    from robonaldo.cli.compose import compose_config, paper_deviations
+    from robonaldo.learn.train import asdict_safe
+
+    assert paper_deviations(asdict_safe(compose_config(overrides))) == expected
+
+
+def test_paper_deviations_count_a_removed_table_and_skip_another_versions_fields():
+    from robonaldo.cli.compose import compose_config, paper_deviations
+    from robonaldo.learn.train import asdict_safe
+
+    found = paper_deviations(asdict_safe(compose_config(["dr=none"])))
+    assert set(found) == {"dr.reset.randomize_robot_contact", "dr.reset.randomize_torso_com",
+                          "dr.reset.randomize_joint_default_offset", "dr.reset.randomize_actuator_delay",
+                          "dr.interval.push_robot"}
+    assert all(d["value"] is None for d in found.values())
+    saved = asdict_safe(compose_config([]))
+    del saved["stage"]["w_loco"], saved["eval"]   # written by a version without them
+    saved["stage"]["a_field_of_another_version"] = 1.0
+    assert paper_deviations(saved) == {}

@@ -60,6 +60,11 @@ def test_eval_both_regimes_writes_parquet_and_summary(workdir, stage1, checkpoin
         assert summary["episodes"] == 6 and summary["stage"] == 1
         assert summary["lineage"]["chain"] == stage1[0]["chain"]  # what the checkpoint is, from the root
         assert summary["training"]["device"] == "CPU" and len(summary["training"]["machines"]) == 1   # trained here
+        # TINY's rollout length and networks are not the paper's; its worlds and threads are compute, not counted
+        assert summary["training"]["deviations"]["method.ppo.num_steps_per_env"] == {"value": 4, "default": 24,
+                                                                                    "pieces": [1]}
+        assert "env.num_envs" not in summary["training"]["deviations"]
+        assert summary["training"]["deviations_unrecorded_pieces"] == []
         df = pd.read_parquet(s.parent / "episodes.parquet")
         assert len(df) == 6 and {"shot_error", "failure", "target_y", "cross_y", "direction_cos"} <= set(df)
         assert 0 <= summary["contact"] <= 100 and summary["shot_error"] > 0
@@ -87,7 +92,10 @@ def test_report_pools_eval_seeds_of_one_checkpoint(workdir, monkeypatch):
     tex = (workdir / "rep" / "table1.tex").read_text()
     # 5 free-kick evals of one checkpoint: pooled into one sample, one training seed
     # a row trained far below the paper's scale carries a dagger and its env steps in the caption
-    assert r"\quad Stage~1 motion tracking$^\dagger$ & Free-kick & {\boldmath $" in tex
+    # and TINY's rollout length, not the paper's, a double dagger and the value in the caption
+    assert r"\quad Stage~1 motion tracking$^\dagger$$^\ddagger$ & Free-kick & {\boldmath $" in tex
+    assert r"Trained with values other than the packaged config's (the paper's): method.ppo.num\_steps\_per\_env=4 " \
+           r"(conf: 24) (Stage 1 motion tracking)" in tex
     assert "Trained below the paper's scale, not comparable with its rows: " in tex and " env steps on a CPU, " in tex
     assert "(Stage 1 motion tracking)" in tex
     line = next(x for x in tex.splitlines() if x.startswith(r"\quad Stage~1 motion tracking"))

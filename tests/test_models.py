@@ -151,3 +151,48 @@ def test_ship_walks_back_through_every_unshipped_piece_to_the_shipped_model(in_t
     curve = models._read_curve(shipped.parent / "progress.csv")
     assert [r["iteration"] for r in curve] == [0, 1, 2, 3, 4] and [r["piece"] for r in curve] == [1, 1, 2, 3, 3]
     assert len(runs.load_infos(shipped)["progress"]["pieces"]) == 3
+
+
+PAPER_KEY = "reward.motion.motion_anchor_pos.weight"
+TINY_KEYS = {"method.ppo.num_steps_per_env", "method.ppo.actor_hidden_dims", "method.ppo.critic_hidden_dims"}
+
+
+def test_each_piece_records_what_it_sets_other_than_conf_and_ship_lists_it(in_tmp, tmp_path, cfg):  # noqa: F811
+    """TINY's PPO values are the paper's otherwise (worlds, threads, iterations are compute and not counted); a
+    second piece with the anchor weight changed records that too, and ship's table names it with its piece."""
+    train("stage=1", "hydra.run.dir=outputs/train/piece1")
+    r = train("stage=1", "resume=true", f"checkpoint={in_tmp / 'piece1' / 'model_1.pt'}", "train.max_iterations=3",
+              f"{PAPER_KEY}=0.5", "hydra.run.dir=outputs/train/piece2")
+    assert f"{PAPER_KEY}=0.5 (conf: 0.1)" in r.output
+    pieces = runs.load_infos(in_tmp / "piece2" / "model_2.pt")["progress"]["pieces"]
+    assert set(pieces[0]["deviations"]) == TINY_KEYS
+    assert set(pieces[1]["deviations"]) == TINY_KEYS | {PAPER_KEY}
+    assert pieces[1]["deviations"]["method.ppo.num_steps_per_env"] == {"value": 4, "default": 24}
+    shipped = models.ship(in_tmp / "piece2" / "model_2.pt", "stage1", tmp_path / "models", 1)
+    found = json.loads((shipped.parent / "model.json").read_text())["deviations"]
+    assert found["from_conf"][PAPER_KEY] == {"value": 0.5, "default": 0.1, "pieces": [2]}
+    assert found["unrecorded_pieces"] == []
+    assert f"{PAPER_KEY}=0.5 (conf: 0.1)" in (tmp_path / "models" / "README.md").read_text()
+
+
+def test_ship_fills_the_pieces_an_older_trainer_did_not_record_from_their_configs(two_pieces, tmp_path):
+    from robonaldo.cli.compose import paper_deviations
+
+    run_dir, _ = two_pieces
+    for ckpt in (run_dir.parent / "piece1" / "model_1.pt", run_dir / "model_3.pt"):   # as an older trainer saved them
+        data = runs.load_checkpoint(ckpt)
+        for piece in data["infos"]["progress"]["pieces"]:
+            del piece["deviations"]
+        runs.save_checkpoint(data, ckpt)
+    shipped = models.ship(run_dir / "model_3.pt", "a", tmp_path / "models", 1)
+    assert json.loads((shipped.parent / "model.json").read_text())["deviations"]["unrecorded_pieces"] == [1, 2]
+    shipped = models.ship(run_dir / "model_3.pt", "b", tmp_path / "models", 1, deviations_of=paper_deviations)
+    pieces = runs.load_infos(shipped)["progress"]["pieces"]
+    assert [set(p["deviations"]) for p in pieces] == [TINY_KEYS, TINY_KEYS]   # piece 1's from its run beside
+    assert {p["deviations_recorded_by"] for p in pieces} == {"robonaldo models ship"}
+    (run_dir.parent / "piece1" / "model_1.pt").unlink()
+    (run_dir.parent / "piece1" / "model_0.pt").unlink()
+    shipped = models.ship(run_dir / "model_3.pt", "c", tmp_path / "models", 1, deviations_of=paper_deviations)
+    manifest = json.loads((shipped.parent / "model.json").read_text())
+    assert manifest["deviations"]["unrecorded_pieces"] == [1]   # its run is gone: not guessed
+    assert "none; piece 1 not recorded" in (tmp_path / "models" / "README.md").read_text()

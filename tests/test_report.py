@@ -13,7 +13,7 @@ import yaml
 
 from robonaldo.core.chain import chain_key
 from robonaldo.lineage.experiments import is_implemented, table_rows
-from robonaldo.results.report import ReportError, aggregate, find_results, make_report, place, table1
+from robonaldo.results.report import ReportError, aggregate, comparison, find_results, make_report, place, table1
 from robonaldo.results.report_tables import real_world_latex, real_world_rows, related_work_latex
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
@@ -324,7 +324,8 @@ def test_one_training_seed_prints_no_spread_and_rows_below_the_papers_scale_are_
     rng = np.random.default_rng(6)
     d = fake_result(tmp_path, "a0", (1,), "free_kick", rng)
     summary = json.loads((d / "summary.json").read_text())
-    summary["training"] = {"env_steps": 3.1e7, "paper_env_steps": 9.8304e9, "device": "CPU"}
+    summary["training"] = {"env_steps": 3.1e7, "paper_env_steps": 9.8304e9, "device": "CPU", "deviations": {},
+                           "deviations_unrecorded_pieces": []}
     (d / "summary.json").write_text(json.dumps(summary))
     fake_result(tmp_path, "b0", (1, 2), "free_kick", rng)   # no training record: scale not recorded
     agg = aggregate(place(find_results([str(tmp_path)])).rows)
@@ -332,6 +333,29 @@ def test_one_training_seed_prints_no_spread_and_rows_below_the_papers_scale_are_
     row = next(line for line in tex.splitlines() if line.startswith(r"\quad Stage~1"))
     assert r"\pm" not in row and row.split(" & ")[0].endswith(r"$^\dagger$")
     assert "3.1e+07 env steps on a CPU, 0.32" in tex and "training scale not recorded" in tex
+
+
+def test_rows_trained_with_values_other_than_conf_say_which_or_that_it_was_not_recorded(tmp_path):
+    rng = np.random.default_rng(7)
+    for name, row, training in (
+            ("a0", (1,), {"deviations": {"reward.motion.motion_anchor_pos.weight": {"value": 0.5, "default": 0.1}},
+                          "deviations_unrecorded_pieces": []}),
+            ("b0", (1, 2), {"deviations": {}, "deviations_unrecorded_pieces": [1]}),    # a piece of an older trainer
+            ("c0", (1, 2, 3), {"deviations": {}, "deviations_unrecorded_pieces": []})):  # the paper's values
+        d = fake_result(tmp_path, name, row, "free_kick", rng)
+        summary = json.loads((d / "summary.json").read_text())
+        summary["training"] = {"env_steps": 1e10, "paper_env_steps": 9.8304e9, "device": "GPU", **training}
+        (d / "summary.json").write_text(json.dumps(summary))
+    agg = aggregate(place(find_results([str(tmp_path)])).rows)
+    tex, _ = table1(agg)
+    marked = [line.split(" & ")[0] for line in tex.splitlines() if line.startswith(r"\quad ") and "ddagger" in line]
+    assert len(marked) == 2, marked
+    caption = tex[tex.index("ddagger"):]
+    assert r"reward.motion.motion\_anchor\_pos.weight=0.5 (conf: 0.1)" in caption
+    assert "was not recorded" in caption
+    other = comparison(agg).groupby("row").other_than_conf.first()
+    assert other["stage1_free_kick"] == "reward.motion.motion_anchor_pos.weight=0.5 (conf: 0.1)"
+    assert other["stage3_free_kick"] == ""
 
 
 def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_path):

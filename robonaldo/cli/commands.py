@@ -429,7 +429,7 @@ def models_ship(source: Annotated[str, typer.Argument(help="A checkpoint path, r
     iterations, env steps, hours), its curve over all pieces and its evaluations; export its ONNX; rewrite
     models/README.md. The folder keeps only the newest checkpoint."""
     from robonaldo.lineage import models
-    from robonaldo.cli.compose import compose_config
+    from robonaldo.cli.compose import compose_config, paper_deviations
     from robonaldo.deploy.export import DeployError, export_onnx
     from robonaldo.cli.hydra_jobs import user_error_types
     from robonaldo.lineage.runs import models_dir, resolve_reference
@@ -438,7 +438,7 @@ def models_ship(source: Annotated[str, typer.Argument(help="A checkpoint path, r
     root = models_dir(cfg.train.models_root)
     try:
         ckpt = Path(resolve_reference(source, Path(cfg.train.runs_root), root)["checkpoint"])
-        shipped = models.ship(ckpt, name, root, models.paper_env_steps(cfg), tuple(eval_dirs or ()))
+        shipped = models.ship(ckpt, name, root, models.paper_env_steps(cfg), tuple(eval_dirs or ()), paper_deviations)
         typer.echo(f"shipped {ckpt} -> {shipped}")
         if onnx:
             out = shipped.parent / models.ONNX

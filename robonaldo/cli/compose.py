@@ -6,6 +6,7 @@ Only the CLI layer (``cli.py``, ``hydra_jobs.py``) composes; library modules tak
 
 from __future__ import annotations
 
+import math
 from importlib import resources
 
 from omegaconf import DictConfig
@@ -55,13 +56,73 @@ def validate(cfg: DictConfig) -> Config:
 
 
 def compose_dict(overrides: list[str]) -> DictConfig:
-    """The composed (untyped) config of ``overrides``, without a run dir."""
+    """The composed (untyped) config of ``overrides``, without a run dir (inside a Hydra job too)."""
     from hydra import compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
 
+    overrides = quote_numeric_group_choices(overrides, config_groups())
+    if GlobalHydra.instance().is_initialized():   # a job of the CLI's Hydra app: the same packaged conf/
+        return compose("config", overrides=overrides)
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        return compose("config", overrides=quote_numeric_group_choices(overrides, config_groups()))
+        return compose("config", overrides=overrides)
 
 
 def compose_config(overrides: list[str]) -> Config:
     """The typed config of ``overrides`` (for commands that only read the config)."""
     return validate(compose_dict(overrides))
+
+
+# How and where a run computes, not what it learns: left out of ``paper_deviations`` (the number of worlds is the
+# run's scale, which the lineage and the report's scale footnote give).
+NOT_TRAINED = ("seed", "device", "logger", "checkpoint", "resume", "init_from", "train", "scale", "eval", "play",
+               "bench", "report", "deploy", "experiment", "regime", "env.num_envs", "env.paper_num_envs",
+               "env.mib_per_world", "env.max_qvel", "sim.backend", "sim.nthread", "sim.torch_threads", "sim.warp",
+               "motion.name", "motion.file")
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+def _diff(saved: object, default: object, key: str, out: dict) -> None:
+    """``out[key] = {"value", "default"}`` for each leaf of ``default`` (a composed node) that ``saved`` sets
+    otherwise. In a table (a plain dict node: reward terms, DR events, joint poses) an entry only one side has is a
+    difference (value or default None); a schema field only one side has is another version's, and skipped."""
+    from omegaconf import DictConfig, OmegaConf
+
+    if key in NOT_TRAINED:
+        return
+    if not isinstance(default, DictConfig):
+        plain = OmegaConf.to_container(default, resolve=True) if OmegaConf.is_config(default) else default
+        if not _same(saved, plain):
+            out[key] = {"value": saved, "default": plain}
+        return
+    if not isinstance(saved, dict):
+        out[key] = {"value": saved, "default": OmegaConf.to_container(default, resolve=True, enum_to_str=True)}
+        return
+    table = OmegaConf.get_type(default) is dict
+    for name in sorted(set(default) | (set(saved) if table else set())):
+        sub = f"{key}.{name}" if key else str(name)
+        if name in default and name in saved:
+            _diff(saved[name], default[name], sub, out)
+        elif table and sub not in NOT_TRAINED:
+            out[sub] = {"value": saved.get(name), "default": OmegaConf.to_container(default[name], resolve=True,
+                                                                                     enum_to_str=True)
+                        if name in default and OmegaConf.is_config(default[name]) else default.get(name)}
+
+
+def paper_deviations(saved: dict) -> dict[str, dict]:
+    """What a training config (a checkpoint's ``infos["config"]``) sets otherwise than the packaged defaults of its
+    stage, method, ablation and motion, which hold the paper's values (``conf/``): ``{dotted key: {"value",
+    "default"}}``, compute settings (``NOT_TRAINED``) left out."""
+    identity = [f"stage={saved['stage']['id']}", f"method={saved['method']['name']}",
+                f"ablation={saved['ablation']['name']}"]
+    try:
+        default = compose_dict([*identity, f"motion={saved['motion']['name']}"])
+    except Exception:  # noqa: BLE001 - a motion of the user's (motion.file=...) has no group option: the default's
+        default = compose_dict(identity)
+    out: dict[str, dict] = {}
+    _diff(saved, default, "", out)
+    return out

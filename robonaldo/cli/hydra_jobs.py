@@ -141,10 +141,11 @@ def discarded_if_empty(folder: Path):
 
 
 def train_job(cfg: DictConfig) -> None:
-    from robonaldo.learn.train import train
+    from robonaldo.cli.compose import paper_deviations
+    from robonaldo.learn.train import asdict_safe, train
 
     with job("train", cfg) as config:
-        train(config, run_dir())
+        train(config, run_dir(), deviations=paper_deviations(asdict_safe(config)))
 
 
 def play_job(cfg: DictConfig) -> None:

@@ -96,6 +96,7 @@ class ProgressLogger(Logger):
         super().__init__(*args, **kwargs)
         self.prior = runs.NO_PROGRESS   # what earlier pieces of this training did (runs.prior_progress, set by train)
         self.first, self.started = 0, runs.now()  # this piece's first iteration and start (set by train)
+        self.deviations: Optional[dict] = None   # what this piece's config sets otherwise than conf/ (None: not recorded)
         self.tracking_keys = [f"Episode_Reward/{name}" for name in tracking_terms]
         self.kl_means: list[torch.Tensor] = []   # filled by the runner during the update
         self.steps_per_iteration = steps_per_iteration
@@ -153,7 +154,7 @@ class ProgressLogger(Logger):
         """This piece of the training so far (``runs.with_piece``)."""
         return {"run": run, "machine": runs.machine(), "started": self.started, "first_iteration": self.first,
                 "iterations": len(self.history), "env_steps": len(self.history) * self.steps_per_iteration,
-                "hours": (time.time() - self.start) / 3600}
+                "hours": (time.time() - self.start) / 3600, "deviations": self.deviations}
 
     def cumulative(self) -> dict:
         """progress.jsonl's totals over every piece of the training, this one's latest iteration included."""
@@ -282,8 +283,10 @@ class Interrupted(BaseException):
     it, which would leave a run that ignores every later signal."""
 
 
-def train(cfg: Config, run_dir: Path) -> Optional[Path]:
-    """Train one stage in ``run_dir``; returns the final checkpoint path (None when there is nothing to train)."""
+def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Optional[Path]:
+    """Train one stage in ``run_dir``; returns the final checkpoint path (None when there is nothing to train).
+    ``deviations``: what ``cfg`` sets otherwise than the packaged (paper) defaults (``cli.compose.paper_deviations``),
+    recorded with this piece of the training and printed; None: not recorded."""
     from robonaldo.task.env import SoccerEnv
 
     require_implemented(cfg)  # before anything is resolved or written
@@ -351,6 +354,10 @@ def train(cfg: Config, run_dir: Path) -> Optional[Path]:
         print("initialised from a random policy")
     first = runner.current_learning_iteration
     runner.logger.first, runner.logger.started = first, runs.now()
+    runner.logger.deviations = deviations
+    if deviations:
+        print(f"this piece trains with {len(deviations)} value(s) other than conf/'s (the paper's), recorded with "
+              f"its checkpoints: {runs.describe_deviations(deviations)}", flush=True)
     if resumed is not None and first >= cfg.train.max_iterations:   # nothing left: no new run, no new checkpoint
         env.close()
         print(f"the run has done its {cfg.train.max_iterations} iterations; nothing to do (raise "

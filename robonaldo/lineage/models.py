@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -110,7 +110,45 @@ def _eval_summary(eval_dir: Path) -> dict:
             "dir": str(eval_dir)}
 
 
-def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tuple[Path, ...] = ()) -> Path:
+def _runs_root(checkpoint: Path, run: str) -> Optional[Path]:
+    """The runs root that ``checkpoint`` of run id ``run`` lies in (None: not in its run dir, e.g. shipped)."""
+    parts = Path(run).parts
+    folder = Path(checkpoint).resolve().parent
+    if Path(run).is_absolute() or len(parts) > len(folder.parts) or folder.parts[-len(parts):] != parts:
+        return None
+    return Path(*folder.parts[:-len(parts)])
+
+
+def _piece_config(root: Optional[Path], piece: dict, before: Optional[int]) -> Optional[dict]:
+    """The config of a piece's newest checkpoint before iteration ``before`` (where the next piece began), from its
+    run dir under ``root``; None where that run is not on this machine."""
+    if root is None or not piece.get("run"):
+        return None
+    found = [c for c in runs.checkpoints(root / piece["run"]) if before is None or runs.checkpoint_iteration(c) < before]
+    try:
+        return runs.load_infos(found[-1]).get("config") if found else None
+    except (OSError, runs.UnsafeCheckpoint):
+        return None
+
+
+def fill_deviations(progress: dict, checkpoint: Path, config: dict, run: str,
+                    deviations_of: Callable[[dict], dict]) -> dict:
+    """``progress`` with each piece that recorded no deviations from conf/ (an older trainer) given them where its
+    config can be read: the last piece's from ``checkpoint``'s own ``config``, an earlier one's from its run's
+    checkpoint on this machine beside ``checkpoint``'s run (run id ``run``). Others stay unrecorded."""
+    pieces = [dict(p) for p in progress["pieces"]]
+    root = _runs_root(checkpoint, run)
+    for i, piece in enumerate(pieces):
+        if piece.get("deviations") is not None:
+            continue
+        saved = config if i == len(pieces) - 1 else _piece_config(root, piece, pieces[i + 1].get("first_iteration"))
+        if saved is not None:
+            piece["deviations"], piece["deviations_recorded_by"] = deviations_of(saved), "robonaldo models ship"
+    return {**progress, "pieces": pieces}
+
+
+def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tuple[Path, ...] = (),
+         deviations_of: Optional[Callable[[dict], dict]] = None) -> Path:
     """Copy ``checkpoint`` to ``models_root/<name>/`` with its progress over every piece of its training (written
     into the checkpoint's ``infos["progress"]`` where an older trainer did not), its curve and manifest; drop the
     folder's older checkpoint; rewrite ``models_root/README.md``. ``paper``: the paper's env steps for a stage
@@ -137,6 +175,9 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
             "run": lineage["run"], "machine": runs.machine(), "started": lineage.get("created"),
             "first_iteration": (resumed["iteration"] + 1) if resumed else 0, "iterations": len(rows),
             "env_steps": len(rows) * spi, "hours": hours, "machine_recorded_by": "robonaldo models ship"})
+    if deviations_of is not None:
+        progress = fill_deviations(progress, checkpoint, config, lineage["run"], deviations_of)
+    deviations, unrecorded = runs.training_deviations(progress)
     earlier = _earlier_rows(Path(resumed["checkpoint"]), resumed["iteration"], spi) if resumed else []
     evaluated = [_eval_summary(d) for d in evals]
     dest = Path(models_root) / name
@@ -159,6 +200,7 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
                 "stage": lineage["stage"], "method": lineage["method"], "ablation": lineage["ablation"],
                 "motion": lineage["motion"], "seed": lineage["seed"], "num_envs": config["env"]["num_envs"],
                 "lineage": lineage, "progress": progress,
+                "deviations": {"from_conf": deviations, "unrecorded_pieces": unrecorded},
                 "paper_scale": {"env_steps": paper, "fraction": progress["env_steps"] / paper},
                 "evals": evaluated, "onnx": onnx}   # an export of this same checkpoint stays
     jsonio.write(dest / MANIFEST, manifest)
@@ -226,6 +268,16 @@ def _pct(x: Optional[float]) -> str:
     return "--" if x is None else f"{x:.1f} %"
 
 
+def _deviation_cell(deviations: Optional[dict]) -> str:
+    """The table's cell of what a model was trained with otherwise than conf/ (the paper's values)."""
+    if deviations is None:
+        return "not recorded"
+    found, unrecorded = deviations["from_conf"], deviations["unrecorded_pieces"]
+    cell = runs.describe_deviations(found) if found else "none"
+    pieces = "piece" if len(unrecorded) == 1 else "pieces"
+    return cell + (f"; {pieces} {', '.join(map(str, unrecorded))} not recorded" if unrecorded else "")
+
+
 def model_rows(models_root: Path) -> list[dict]:
     """One row per shipped model and evaluation (``robonaldo models list``, ``models/README.md``)."""
     rows = []
@@ -236,7 +288,7 @@ def model_rows(models_root: Path) -> list[dict]:
                 "worlds": m["num_envs"], "iterations": p["iterations"], "env steps": f"{p['env_steps']:.3g}",
                 "of paper": f"{100 * m['paper_scale']['fraction']:.2g} %",
                 "hours": "--" if p["hours"] is None else f"{p['hours']:.2f}", "pieces": len(p["pieces"]),
-                "CPU": "; ".join(machines)}
+                "CPU": "; ".join(machines), "other than conf/": _deviation_cell(m.get("deviations"))}
         for e in m["evals"] or [None]:
             ev = {"eval": "--"} if e is None else {
                 "eval": f"{e['regime']}, {e['episodes']} ep.", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
@@ -265,8 +317,10 @@ robonaldo train stage=1 resume=true checkpoint=models:stage1 ...   # the next pi
 ```
 
 "of paper" is the share of the paper's env steps for one stage (`paper_scale` in model.json: conf's
-train.paper_iterations x env.paper_num_envs x train.paper_steps_per_env). This file is written by
-`robonaldo models ship`.
+train.paper_iterations x env.paper_num_envs x train.paper_steps_per_env). "other than conf/" lists the values a
+model was trained with that differ from the packaged config of its stage, method and ablation, which holds the
+paper's values; compute settings (worlds, threads, iterations) are not counted. `deviations` in model.json gives
+them per piece. This file is written by `robonaldo models ship`.
 
 """
 

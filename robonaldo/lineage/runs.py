@@ -526,6 +526,31 @@ def with_piece(prior: dict, piece: dict) -> dict:
             "hours": hours, "pieces": [*prior["pieces"], piece]}
 
 
+def deviation_text(key: str, deviation: dict) -> str:
+    """One value of ``paper_deviations``: ``key=value (conf: default)``."""
+    return f"{key}={deviation['value']} (conf: {deviation['default']})"
+
+
+def describe_deviations(deviations: dict, limit: int = 6) -> str:
+    """``deviation_text`` of each of ``deviations``, the first ``limit`` of them."""
+    items = [deviation_text(k, d) for k, d in deviations.items()]
+    return "; ".join(items[:limit]) + (f"; and {len(items) - limit} more" if len(items) > limit else "")
+
+
+def training_deviations(progress: dict) -> tuple[dict, list[int]]:
+    """What the pieces of a training set otherwise than conf/ (each key with the pieces, numbered from 1, that set
+    it) and the pieces that recorded nothing (trained by an older robonaldo, or not through the CLI)."""
+    merged: dict[str, dict] = {}
+    unrecorded = []
+    for n, piece in enumerate(progress.get("pieces", []), 1):
+        if piece.get("deviations") is None:
+            unrecorded.append(n)
+            continue
+        for k, d in piece["deviations"].items():
+            merged.setdefault(k, {**d, "pieces": []})["pieces"].append(n)
+    return merged, unrecorded
+
+
 def resolve_chain(chain: list, seed: int, motion: str, experiment: str, root: Path, what: str) -> Path:
     """The newest checkpoint of the one training whose lineage chain (stages, methods, ablations) is ``chain``
     and whose run has this seed, motion and train.experiment. Refuses when none or several trainings fit."""

@@ -122,17 +122,19 @@ EVAL_STATE = "eval_state.json"
 def training_scale(infos: dict, ckpt: Path, cfg: Config) -> dict:
     """What the checkpoint's stage was trained with (its ``infos``, as read once) against the paper's scale
     (appendix "PPO" and "Simulation": ``train.paper_iterations`` x ``env.paper_num_envs`` x steps per rollout):
-    iterations, env steps, hours (None where not recorded) and the fraction."""
+    iterations, env steps, hours (None where not recorded) and the fraction; the values its pieces set otherwise
+    than conf/ (``runs.training_deviations``) and the pieces that recorded none."""
     from robonaldo.lineage.models import paper_env_steps, steps_per_iteration
 
     saved = infos["config"]   # checkpoint_config has refused a checkpoint without one
     progress = runs.progress_of(infos, runs.checkpoint_iteration(ckpt), steps_per_iteration(saved))
     paper = paper_env_steps(cfg)
     machines = sorted({p["machine"] for p in progress.get("pieces", []) if p.get("machine")})
+    deviations, unrecorded = runs.training_deviations(progress)
     return {"iterations": progress["iterations"], "env_steps": progress["env_steps"], "hours": progress["hours"],
             "num_envs": saved["env"]["num_envs"], "paper_env_steps": paper,
             "fraction_of_paper": progress["env_steps"] / paper, "device": device_kind(saved.get("device")),
-            "machines": machines}
+            "machines": machines, "deviations": deviations, "deviations_unrecorded_pieces": unrecorded}
 
 
 def device_kind(device: str | None) -> str | None:

@@ -24,6 +24,7 @@ from robonaldo.core import jsonio, tex
 from robonaldo.core.config import AliveRule, ExperimentCfg, ReportCfg
 from robonaldo.results.metrics import METRICS, summarize
 from robonaldo.core.chain import describe_chain
+from robonaldo.lineage import runs
 from robonaldo.lineage.experiments import plain_label, row_of, table_rows
 
 SECTIONS = {"main_free_kick": "Main comparison: free-kick", "main_moving": "Main comparison: moving-ball shooting",
@@ -189,7 +190,11 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
             trained = [(r.summary.get("training") or {}) for r in sample]
             scale.append({"row": name, "env_steps": min((t.get("env_steps", math.nan) for t in trained), default=math.nan),
                           "paper_env_steps": max((t.get("paper_env_steps", math.nan) for t in trained), default=math.nan),
-                          "device": {t["device"] for t in trained if t.get("device")}})
+                          "device": {t["device"] for t in trained if t.get("device")},
+                          "deviations": {runs.deviation_text(k, d)
+                                         for t in trained for k, d in (t.get("deviations") or {}).items()},
+                          "unrecorded": any(t.get("deviations") is None or t.get("deviations_unrecorded_pieces")
+                                            for t in trained)})
     df = pd.DataFrame(recs)
     g = df.groupby("row", sort=False)
     mean, std = g.mean(), g.std(ddof=0).fillna(0.0)
@@ -199,6 +204,23 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
     out[("env_steps", "")] = trained.env_steps.min()
     out[("paper_env_steps", "")] = trained.paper_env_steps.max()
     out[("device", "")] = trained.device.agg(lambda sets: "/".join(sorted(set().union(*sets))))
+    out[("deviations", "")] = trained.deviations.agg(lambda sets: "; ".join(sorted(set().union(*sets))))
+    out[("deviations_unrecorded", "")] = trained.unrecorded.any()
+    return out
+
+
+def off_conf(agg: pd.DataFrame) -> dict[str, str]:
+    """Rows trained with values other than conf/'s (the paper's), each with them, or saying they were not recorded
+    (a piece trained by an older robonaldo, or not through the CLI)."""
+    if ("deviations", "") not in agg.columns:
+        return {}
+    out = {}
+    for row in agg.index:
+        found, unrecorded = agg.loc[row, ("deviations", "")], bool(agg.loc[row, ("deviations_unrecorded", "")])
+        what = [found] if found else []
+        what += ["what part of its training set otherwise was not recorded"] if unrecorded else []
+        if what:
+            out[row] = "; ".join(what)
     return out
 
 
@@ -256,12 +278,19 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
     for row, what in small.items():
         if row in labels:
             grouped.setdefault(what, []).append(labels[row])
+    other: dict[str, list[str]] = {}
+    marked = off_conf(agg)
+    for row, what in marked.items():
+        if row in labels:
+            other.setdefault(what, []).append(labels[row])
     falls = [labels[r.row] for r in reg if AliveRule(r.alive) is AliveRule.fall]
     caption = CAPTION + (" Alive: the episode is not ended by its stage's terminations (anchor and end-effector "
                          "height against the reference)" + (f"; by the fall rule (anchor height and tilt, "
                          f"eval.fall\\_terminations) for {', '.join(falls)}" if falls else "") + ".") + (
         "" if not grouped else " $^\\dagger$ Trained below the paper's scale, not comparable with "
-                         "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".")
+                         "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".") + (
+        "" if not other else " $^\\ddagger$ Trained with values other than the packaged config's (the paper's): "
+                         + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in other.items()) + ".")
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=caption, label="tab:main")
     latex = latex.replace(r"\boldmath{", r"{\boldmath").replace("\\centering\n", "\\centering\\small\n", 1)
@@ -275,7 +304,8 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                         out.append(r"\addlinespace[3pt]")
                     out.append(f"\\multicolumn{{9}}{{l}}{{\\emph{{{SECTIONS[r.section]}}}}} \\\\")
                     seen.add(r.section)
-                label = (f"\\textbf{{{r.label}}}" if r.nominal else r.label) + ("$^\\dagger$" if r.row in small else "")
+                label = (f"\\textbf{{{r.label}}}" if r.nominal else r.label) + ("$^\\dagger$" if r.row in small else "") \
+                    + ("$^\\ddagger$" if r.row in marked else "")
                 line = f"\\quad {label}" + line[len(r.row):]
         out.append(line)
     latex = "\n".join(out).replace(r"\begin{tabular}", r"\resizebox{\linewidth}{!}{%" + "\n" + r"\begin{tabular}")
@@ -286,11 +316,12 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
 
 def comparison(agg: pd.DataFrame) -> pd.DataFrame:
     """Ours next to the paper's figures, and the difference, per row and metric."""
-    out = []
+    out, other = [], off_conf(agg)
     for r in table_rows():
         if r.row not in agg.index:
             continue
-        scale = {"env_steps": agg.loc[r.row, ("env_steps", "")], "paper_env_steps": agg.loc[r.row, ("paper_env_steps", "")]}
+        scale = {"env_steps": agg.loc[r.row, ("env_steps", "")], "paper_env_steps": agg.loc[r.row, ("paper_env_steps", "")],
+                 "other_than_conf": other.get(r.row, "")}
         for m in (*METRICS, *EXTRA_METRICS):
             ours = float(agg.loc[r.row, ("mean", m)])
             paper = float(r.paper[m]) if m in r.paper else math.nan
