@@ -1,6 +1,6 @@
 """The scripts of benchmarks/: learning_curve.py finds its run without parsing the trainer's output (any checkout name);
 cold_after_physics.py times its situations; learning_limits.py, strike_demand.py and kl_vs_lr.py measure what limits a
-training."""
+training; side_by_side.py compares trainings run side by side."""
 
 import json
 import subprocess
@@ -41,7 +41,7 @@ def test_cold_after_physics_script_times_each_situation(tmp_path):
     assert "after_physics" in r.stdout
 
 
-def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
+def test_learning_limits_script_reads_runs_and_an_eval(tmp_path, cfg):
     """benchmarks/learning_limits.py on a tiny run of its own and a tiny eval of it: the KL and learning-rate
     windows, the tracking terms, and the fall frames of the eval, in its JSON and figure."""
     from typer.testing import CliRunner
@@ -95,6 +95,22 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path):
     assert abs(p["anchor_x"][0] - p["anchor_x_ref"][0]) < 0.05 and len(p["ball_x"]) == len(p["frame"])
     assert len(p["z"]) == len(p["frame"]) == len(p["knee_lead"]) and abs(p["z_ref"][0] - p["z"][0]) < 0.05
     assert (sd / "strike_demand.png").stat().st_size > 10000
+    # side_by_side.py: two arms (here the same run twice), the curve's terms on one scale, the eval, the approach
+    sbs = tmp_path / "sbs"
+    r = subprocess.run([sys.executable, str(SCRIPT.parent / "side_by_side.py"), "--arm", "a", str(tmp_path / "run"),
+                        str(tmp_path / "ev"), "--arm", "b", str(tmp_path / "run"), str(tmp_path / "ev"), "--approach",
+                        "--num-envs", "4", "--out", str(sbs)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    arms = json.loads((sbs / "side_by_side.json").read_text(), parse_constant=lambda c: None)["arms"]
+    summary = json.loads((tmp_path / "ev" / "summary.json").read_text())
+    rows = [json.loads(line) for line in (tmp_path / "run" / "progress.jsonl").read_text().splitlines()]
+    for a in arms:
+        assert a["alive"] == summary["alive"] and a["curve"]["iteration"] == [0, 1, 2]
+        assert a["curve"]["weights"]["motion_anchor_pos"] == pytest.approx(cfg.reward.motion["motion_anchor_pos"].weight)
+        assert a["curve"]["terms"]["motion_anchor_pos"][-1] == pytest.approx(
+            rows[-1]["reward/motion_anchor_pos"] / cfg.reward.motion["motion_anchor_pos"].weight)
+        assert a["approach"]["frame"][0] == 1 and len(a["approach"]["anchor_x"]) == len(a["approach"]["frame"])
+    assert "| a | 3 |" in r.stdout and (sbs / "side_by_side.png").stat().st_size > 10000
 
 
 def test_kl_vs_lr_script_separates_the_updates_from_the_inputs(tmp_path, monkeypatch):
