@@ -67,6 +67,11 @@ play:                         # robonaldo play: evaluation episodes rendered (or
   strip: null                 # out.png: frames of the first episode side by side, each labelled with its step
   strip_steps: []             # which control steps (those past the episode's end are left out); empty: evenly spaced
   strip_count: 6
+  worlds: 1                   # episodes run side by side (one per world); batch b is reset with seed + b
+  # show only the episodes where all of these hold (alive, contact, success_05, success_10), for example a kick that
+  # stays up: 'play.where=[alive,contact]' play.worlds=64. The printout and play.json say how many were tried.
+  where: []
+  max_tries: 1024             # with play.where: episodes tried before giving up
 report:
   launch_speed: 1.0           # m/s, n_valid of the real-world table: contact with this post-contact speed
   heatmap_bins: [8, 4]        # goal-plane bins (y, z) of the target-conditioned heatmaps

@@ -69,3 +69,42 @@ def test_play_renders_an_episode_of_a_checkpoint(tmp_path, monkeypatch):
     assert "strip:" in r.output and "steps [0, 2]" in r.output
     r = runner.invoke(app, ["play", f"checkpoint={ckpt}", "--strip", "ep.jpg"])
     assert r.exit_code == 1 and "write .png" in r.output
+
+
+def test_play_runs_worlds_side_by_side_and_shows_only_the_episodes_asked_for(tmp_path, monkeypatch):
+    from robonaldo.sim.render import RenderUnavailable, gl_context
+
+    try:
+        gl_context(64, 64).free()
+    except RenderUnavailable as e:
+        pytest.skip(str(e))
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, ["train", "stage=1", *TINY])
+    assert r.exit_code == 0, r.output
+    ckpt = next((tmp_path / "outputs" / "train").rglob("model_*.pt"))
+    short = [f"checkpoint={ckpt}", "play.size=[60,80]", "env.episode_length_s=0.2", "play.worlds=3"]  # 10 steps
+
+    def played(*args):
+        r = runner.invoke(app, ["play", *short, "--video", "ep.gif", *args])
+        assert r.exit_code == 0, r.output
+        return r, json.loads(sorted((tmp_path / "outputs" / "play").rglob("play.json"))[-1].read_text())
+
+    _, every = played("--episodes", "6")   # two batches of 3 worlds, each world's first episode
+    seed = every["episodes"][0]["seed"]
+    assert [(e["seed"] - seed, e["world"]) for e in every["episodes"]] == [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1),
+                                                                           (1, 2)]
+    up = [(e["seed"], e["world"], e["steps"]) for e in every["episodes"] if e["alive"]]
+    assert len(up) < 6, "every episode stayed up: the selection below would show nothing left out"
+    if not up:
+        pytest.skip("no tiny-policy episode stayed up for 10 steps")
+    r, some = played("play.episodes=" + str(len(up)), "play.where=[alive]")   # the same episodes, the fallen left out
+    assert [(e["seed"], e["world"], e["steps"]) for e in some["episodes"]] == up
+    assert f"showing {len(up)} of the {some['tried']} episodes tried" in r.output
+    from PIL import Image
+
+    with Image.open(tmp_path / "ep.gif") as im:
+        assert im.n_frames == sum(s for *_, s in up)
+    r = runner.invoke(app, ["play", *short, "--video", "ep.gif", "play.where=[alive,contact]", "play.max_tries=5"])
+    assert r.exit_code == 1 and "none of the 6 episodes tried had alive and contact" in r.output   # 2 batches
+    r = runner.invoke(app, ["play", *short, "--video", "ep.gif", "play.where=[kicked]"])
+    assert r.exit_code == 1 and "'kicked' is not an episode metric" in r.output and "success_05" in r.output

@@ -193,15 +193,17 @@ _experiment_command("bench", "bench_job",
 def play(ctx: typer.Context,
          video: Annotated[Optional[str], typer.Option(help="Write a video: out.mp4 (the video extra) or out.gif.")] = None,
          viewer: Annotated[bool, typer.Option("--viewer", help="Show MuJoCo's passive viewer (needs a display).")] = False,
-         episodes: Annotated[int, typer.Option(help="Evaluation episodes to play.")] = 1,
+         episodes: Annotated[Optional[int], typer.Option(help="Evaluation episodes to play (play.episodes, "
+                                                              "default 1).")] = None,
          strip: Annotated[Optional[str], typer.Option(help="Write frames of the first episode side by side: out.png "
                                                            "(play.strip_steps=[...] picks them).")] = None):
     """Watch a policy: checkpoint=PATH|RUN_ID or experiment=<row> (and regime=...), rendered offscreen with the ball,
-    its trail and the target (MUJOCO_GL=egl on a headless machine), or in the viewer; prints each episode's metrics."""
+    its trail and the target (MUJOCO_GL=egl on a headless machine), or in the viewer; prints each episode's metrics.
+    'play.where=[alive,contact]' play.worlds=64: only the episodes where those hold, and how many were tried."""
     from robonaldo.cli import hydra_jobs
 
     check_override_keys("play", ctx.args)
-    extra = [f"play.episodes={episodes}"] + (["play.viewer=true"] if viewer else [])
+    extra = ([] if episodes is None else [f"play.episodes={episodes}"]) + (["play.viewer=true"] if viewer else [])
     if video is not None:
         extra.append(f"play.video='{video}'")
     if strip is not None:

@@ -431,6 +431,9 @@ class PlayCfg:
     strip: Optional[str] = MISSING     # .png: frames of the first episode side by side; null: none
     strip_steps: List[int] = MISSING   # its control steps; empty: strip_count evenly spaced over the episode
     strip_count: int = MISSING
+    worlds: int = MISSING              # episodes run side by side, one per world (batch b reset with seed + b)
+    where: List[str] = MISSING         # show only episodes where these hold (alive, contact, success_*); []: all
+    max_tries: int = MISSING           # with where: give up after this many episodes
 
 
 @dataclass

@@ -26,27 +26,42 @@ class PlayError(RuntimeError):
     pass
 
 
-def record_episode(env, policy, seed: int) -> tuple[list[dict], dict]:
-    """World 0's first episode after a reseeded reset: per control step its robot qpos, ball, target and mode,
-    and its episode record."""
+def record_batch(env, policy, seed: int) -> list[tuple[list[dict], dict]]:
+    """Each world's first episode after a reseeded reset, in world order: per control step its robot qpos, ball,
+    target, mode and reference frame, and its episode record."""
     from robonaldo.task.modes import MODE_NAMES
 
     obs = env.reset_all(seed)
     nq = 7 + env.num_actions
-    steps: list[dict] = []
-    while True:
-        mode = MODE_NAMES[int(env.modes.mode[0])] if env.modes is not None else None
-        steps.append({"qpos": env.backend.qpos[0, :nq].double().cpu().numpy().copy(),
-                      "ball": env.ball.pos[0].double().cpu().numpy().copy(),
-                      "target": env.target_pos[0].double().cpu().numpy().copy(), "mode": mode,
-                      "frame": int(env.frame[0])})
+    snaps: list[dict] = []
+    ended: dict[int, tuple[int, dict]] = {}
+    while len(ended) < env.num_envs:
+        snaps.append({"qpos": env.backend.qpos[:, :nq].double().cpu().numpy().copy(),
+                      "ball": env.ball.pos.double().cpu().numpy().copy(),
+                      "target": env.target_pos.double().cpu().numpy().copy(),
+                      "mode": None if env.modes is None else env.modes.mode.cpu().numpy().copy(),
+                      "frame": env.frame.cpu().numpy().copy()})
         obs, _, _, extras = env.step(policy(obs))
         eps = extras.get("episodes")
-        if eps is not None and bool((eps["world"] == 0).any()):
-            i = int((eps["world"] == 0).nonzero()[0, 0])
-            rec = {k: v[i:i + 1].cpu().numpy() for k, v in eps.items() if k != "world"}
-            rec["ended_by"] = termination_names(rec["ended_by"], list(env.terminations.terms), rec["fell"])
-            return steps, rec
+        for i, w in enumerate([] if eps is None else eps["world"].tolist()):
+            if w not in ended:
+                rec = {k: v[i:i + 1].cpu().numpy() for k, v in eps.items() if k != "world"}
+                rec["ended_by"] = termination_names(rec["ended_by"], list(env.terminations.terms), rec["fell"])
+                ended[w] = (len(snaps), rec)
+    return [([{"qpos": s["qpos"][w], "ball": s["ball"][w], "target": s["target"][w], "frame": int(s["frame"][w]),
+               "mode": None if s["mode"] is None else MODE_NAMES[int(s["mode"][w])]} for s in snaps[:length]], rec)
+            for w, (length, rec) in sorted(ended.items())]
+
+
+# the episode metrics ``play.where`` may ask for: each true of an episode, or not (success, contact, alive)
+SELECTABLE = ("success_05", "success_10", "contact", "alive")
+
+
+def check_where(where: list[str]) -> None:
+    unknown = [w for w in where if w not in SELECTABLE]
+    if unknown:
+        raise PlayError(f"play.where {list(where)}: {', '.join(map(repr, unknown))} is not an episode metric that "
+                        f"holds or not; valid: {', '.join(SELECTABLE)}")
 
 
 def video_frames(steps: list[dict], cfg: Config, only: list[int] | None = None) -> list[np.ndarray]:
@@ -171,25 +186,46 @@ def play(cfg: Config, run_dir: Path) -> dict:
     logging.getLogger("OpenGL").setLevel(logging.WARNING)
     ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root), newest=True)
     print(f"playing {ckpt} in regime {cfg.regime.name}", flush=True)
-    trained = open_policy(cfg, ckpt, num_envs=1, adjust=lambda c: dataclasses.replace(c, seed=c.seed + c.eval.seed_offset))
+    check_where(p.where)
+    trained = open_policy(cfg, ckpt, num_envs=p.worlds,
+                          adjust=lambda c: dataclasses.replace(c, seed=c.seed + c.eval.seed_offset))
     cfg, env = trained.cfg, trained.env
-    out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "episodes": []}
-    all_steps, first = [], []
+    where = list(p.where)
+    out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "worlds": p.worlds, "where": where,
+                 "episodes": []}
+    all_steps, first, tried = [], [], 0
     try:
         policy = trained.inference()
         with torch.inference_mode():
-            for e in range(p.episodes):
-                steps, rec = record_episode(env, policy, cfg.seed + e)
-                metrics = summarize(episode_table(rec, cfg))
-                out["episodes"].append({"seed": cfg.seed + e, "steps": len(steps), **metrics})
-                print(f"episode {e + 1}/{p.episodes}: {len(steps)} steps | " + json.dumps(
-                    jsonio.finite_or_none({k: metrics[k] for k in ("success_05", "success_10", "shot_error",
-                                                                   "peak_speed", "contact", "alive")})), flush=True)
-                all_steps += steps
-                first = first or steps
+            batch = 0
+            while len(out["episodes"]) < p.episodes and (not where or tried < p.max_tries):
+                for w, (steps, rec) in enumerate(record_batch(env, policy, cfg.seed + batch)):
+                    tried += 1
+                    metrics = summarize(episode_table(rec, cfg))
+                    if any(not metrics[k] for k in where) or len(out["episodes"]) == p.episodes:
+                        continue
+                    e = len(out["episodes"])
+                    out["episodes"].append({"seed": cfg.seed + batch, "world": w, "tried": tried, "steps": len(steps),
+                                            **metrics})
+                    print(f"episode {e + 1}/{p.episodes}" + (f" (episode {tried} tried)" if where else "")
+                          + f": {len(steps)} steps | " + json.dumps(jsonio.finite_or_none(
+                              {k: metrics[k] for k in ("success_05", "success_10", "shot_error", "peak_speed",
+                                                       "contact", "alive")})), flush=True)
+                    all_steps += steps
+                    first = first or steps
+                batch += 1
         step_dt = env.step_dt
     finally:
         env.close()
+    out["tried"] = tried
+    if where:
+        matched = len(out["episodes"])
+        print(f"play.where {where}: showing {matched} of the {tried} episodes tried" + (
+            f" (the first {matched} that held; the share that holds is robonaldo eval's to measure)"
+            if matched else ""), flush=True)
+        if not matched:
+            raise PlayError(f"none of the {tried} episodes tried had {' and '.join(where)} (play.max_tries="
+                            f"{p.max_tries}); nothing to show. Raise play.max_tries, or drop play.where")
     if p.video is not None:
         video = Path(p.video)
         path = write_video(video_frames(all_steps, cfg), video if video.is_absolute() else Path.cwd() / video,
