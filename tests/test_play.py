@@ -36,7 +36,9 @@ def test_play_refuses_a_viewer_without_a_display_and_nothing_to_show(tmp_path, m
     assert r.exit_code == 1 and "say what to show" in r.output
 
 
-def test_play_renders_an_episode_of_a_checkpoint(tmp_path, monkeypatch):
+@pytest.fixture
+def ckpt(tmp_path, monkeypatch):
+    """A tiny Stage-1 checkpoint, trained in ``tmp_path`` (the working directory); skips where nothing renders."""
     from robonaldo.sim.render import RenderUnavailable, gl_context
 
     try:
@@ -47,6 +49,10 @@ def test_play_renders_an_episode_of_a_checkpoint(tmp_path, monkeypatch):
     r = runner.invoke(app, ["train", "stage=1", *TINY])
     assert r.exit_code == 0, r.output
     ckpt = next((tmp_path / "outputs" / "train").rglob("model_*.pt"))
+    return ckpt
+
+
+def test_play_renders_an_episode_of_a_checkpoint(tmp_path, ckpt):
     r = runner.invoke(app, ["play", f"checkpoint={ckpt}", "--video", "ep.gif", "play.size=[120,160]"])
     assert r.exit_code == 0, r.output
     assert "episode 1/1:" in r.output and "video:" in r.output
@@ -71,17 +77,7 @@ def test_play_renders_an_episode_of_a_checkpoint(tmp_path, monkeypatch):
     assert r.exit_code == 1 and "write .png" in r.output
 
 
-def test_play_runs_worlds_side_by_side_and_shows_only_the_episodes_asked_for(tmp_path, monkeypatch):
-    from robonaldo.sim.render import RenderUnavailable, gl_context
-
-    try:
-        gl_context(64, 64).free()
-    except RenderUnavailable as e:
-        pytest.skip(str(e))
-    monkeypatch.chdir(tmp_path)
-    r = runner.invoke(app, ["train", "stage=1", *TINY])
-    assert r.exit_code == 0, r.output
-    ckpt = next((tmp_path / "outputs" / "train").rglob("model_*.pt"))
+def test_play_runs_worlds_side_by_side_and_shows_only_the_episodes_asked_for(tmp_path, ckpt):
     short = [f"checkpoint={ckpt}", "play.size=[60,80]", "env.episode_length_s=0.2", "play.worlds=3"]  # 10 steps
 
     def played(*args):
