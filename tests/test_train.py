@@ -117,9 +117,13 @@ def test_sweep_pairs_each_seed_with_its_own_stage1_parent(in_tmp):
     assert [(x["stage"], x["seed"]) for x in rows] == [(1, 0), (1, 1), (2, 0), (2, 1)]
     assert all(x["iterations"] == 1 and x["checkpoint"].endswith("model_0.pt") for x in rows)
     assert [x["parent"] for x in rows[2:]] == [stage1[0], stage1[1]]
+    # TINY's rollout length is not the paper's: each run records it (its worlds and threads are compute)
+    assert all(x["deviations"]["method.ppo.num_steps_per_env"] == {"value": 4, "default": 24} for x in rows)
+    assert not any("env.num_envs" in x["deviations"] for x in rows)
     r = runner.invoke(app, ["runs", "--wide"])
     assert r.exit_code == 0, r.output
-    for col in ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "checkpoint"):
+    for col in ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "checkpoint",
+                "other than conf/"):
         assert col in r.output
     assert stage1[0] in r.output and "model_0.pt" in r.output
     r = runner.invoke(app, ["runs"])   # narrow: fits a terminal

@@ -365,8 +365,9 @@ def reproduce(ctx: typer.Context,
 def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: train.runs_root, outputs/train).")] = None,
          as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
          wide: Annotated[bool, typer.Option("--wide", help="Every column (seed, ablation, motion, parent).")] = False):
-    """The training runs and their lineage: stage, seed, method, ablation, motion, iterations, parent, checkpoint."""
-    from robonaldo.lineage.runs import run_rows
+    """The training runs and their lineage: stage, seed, method, ablation, motion, iterations, parent, checkpoint,
+    and the values each was trained with other than conf/'s (the paper's)."""
+    from robonaldo.lineage.runs import describe_deviations, run_rows
 
     if root is None:
         from robonaldo.cli.compose import compose_config
@@ -385,8 +386,9 @@ def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: 
     from rich.table import Table
 
     table = Table(title=f"runs under {root}" + ("" if wide else " (--wide: seed, ablation, motion, parent)"))
-    columns = ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "newest checkpoint")
-    shown = columns if wide else ("id", "stage", "method", "iterations", "newest checkpoint")
+    columns = ("id", "stage", "seed", "method", "ablation", "motion", "iterations", "parent", "newest checkpoint",
+               "other than conf/")
+    shown = columns if wide else ("id", "stage", "method", "iterations", "newest checkpoint", "other than conf/")
     for col in shown:
         table.add_column(col, justify="right" if col in ("stage", "seed", "iterations") else "left",
                          overflow="fold")
@@ -396,7 +398,9 @@ def runs(root: Annotated[Optional[Path], typer.Option(help="Runs root (default: 
             parent += f" (resumes {r['resumed_from']})"
         ckpt = "-" if r["checkpoint"] is None else Path(r["checkpoint"]).name
         cells = dict(zip(columns, (r["id"], str(r["stage"]), str(r["seed"]), r["method"], r["ablation"], r["motion"],
-                                   "-" if r["iterations"] is None else str(r["iterations"]), parent, ckpt)))
+                                   "-" if r["iterations"] is None else str(r["iterations"]), parent, ckpt,
+                                   "not recorded" if r["deviations"] is None else
+                                   describe_deviations(r["deviations"], limit=2) or "none")))
         table.add_row(*(cells[c] for c in shown))
     Console(width=200 if wide else None).print(table)
 

@@ -320,6 +320,7 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
         jsonio.write(run_dir / "active_terms.json", env.active_terms())
     signature = runs.checkpoint_signature(cfg, env)
     record = runs.lineage(cfg, rid, parent=parent, resumed=resumed)
+    record["deviations"] = deviations   # this piece's (robonaldo runs); the checkpoints carry every piece's
     infos = {"signature": signature, "config": asdict_safe(cfg), "lineage": record}
     tracking = [t.name for t in env.rewards.terms if t.group == "motion"]
     p = cfg.method.ppo

@@ -576,5 +576,6 @@ def run_rows(root: Path) -> list[dict]:
                      "ablation": r.ablation, "motion": r.motion, "iterations": r.iterations,
                      "parent": r.parent["run"] if r.parent else None,
                      "resumed_from": r.resumed_from["run"] if r.resumed_from else None,
-                     "checkpoint": None if ckpt is None else str(ckpt)})
+                     "checkpoint": None if ckpt is None else str(ckpt),
+                     "deviations": r.record.get("deviations")})   # None: not recorded (an older trainer)
     return rows
