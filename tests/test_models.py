@@ -195,4 +195,4 @@ def test_ship_fills_the_pieces_an_older_trainer_did_not_record_from_their_config
     shipped = models.ship(run_dir / "model_3.pt", "c", tmp_path / "models", 1, deviations_of=paper_deviations)
     manifest = json.loads((shipped.parent / "model.json").read_text())
     assert manifest["deviations"]["unrecorded_pieces"] == [1]   # its run is gone: not guessed
-    assert "none; piece 1 not recorded" in (tmp_path / "models" / "README.md").read_text()
+    assert "(conf: 24); piece 1 not recorded" in (tmp_path / "models" / "README.md").read_text()
