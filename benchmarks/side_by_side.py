@@ -27,6 +27,9 @@ import numpy as np
 
 from robonaldo.core import jsonio
 
+sys.path.insert(0, str(Path(__file__).parent))
+from strike_demand import policy_swing  # noqa: E402 - a script beside this one
+
 METRICS = (("alive", "alive %"), ("contact", "contact %"), ("success_10", "1.0 m success %"),
            ("shot_error", "shot error m"), ("peak_speed", "peak speed m/s"))
 SMOOTH = 25   # iterations of the running median on the curves
@@ -64,14 +67,11 @@ def arm(label: str, run_dir: Path, eval_dir: Path, approach: bool, num_envs: int
            "episodes": summary["episodes"], **{m: summary.get(m) for m, _ in METRICS},
            "ended_by": summary.get("ended_by"), "deviations": (summary.get("training") or {}).get("deviations"),
            "curve": arm_curve(run_dir)}
-    if approach:
-        sys.path.insert(0, str(Path(__file__).parent))
-        from strike_demand import policy_swing
-
+    if approach:   # the strike of the motion the checkpoint was trained on
         from robonaldo.cli.compose import compose_config
         from robonaldo.motion.paths import load_motion
 
-        strike = load_motion(compose_config([]).motion).strike_frame
+        strike = load_motion(compose_config([f"motion={summary['lineage']['motion']}"]).motion).strike_frame
         swing = policy_swing(summary["checkpoint"], num_envs, (0, strike))
         out["approach"] = {k: swing[k] for k in ("frame", "alive", "anchor_x", "anchor_x_ref", "ball_x")}
         out["approach"]["strike_frame"] = strike

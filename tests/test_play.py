@@ -95,7 +95,7 @@ def test_play_runs_worlds_side_by_side_and_shows_only_the_episodes_asked_for(tmp
         pytest.skip("no tiny-policy episode stayed up for 10 steps")
     r, some = played("play.episodes=" + str(len(up)), "play.where=[alive]")   # the same episodes, the fallen left out
     assert [(e["seed"], e["world"], e["steps"]) for e in some["episodes"]] == up
-    assert f"showing {len(up)} of the {some['tried']} episodes tried" in r.output
+    assert some["held"] == len(up) and f"{some['held']} of the {some['tried']} episodes tried held" in r.output
     from PIL import Image
 
     with Image.open(tmp_path / "ep.gif") as im:

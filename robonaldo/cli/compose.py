@@ -86,6 +86,12 @@ def _same(a: object, b: object) -> bool:
     return a == b
 
 
+def _plain(node: object) -> object:
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(node, resolve=True, enum_to_str=True) if OmegaConf.is_config(node) else node
+
+
 def _diff(saved: object, default: object, key: str, out: dict) -> None:
     """``out[key] = {"value", "default"}`` for each leaf of ``default`` (a composed node) that ``saved`` sets
     otherwise. In a table (a plain dict node: reward terms, DR events, joint poses) an entry only one side has is a
@@ -94,23 +100,18 @@ def _diff(saved: object, default: object, key: str, out: dict) -> None:
 
     if key in NOT_TRAINED:
         return
-    if not isinstance(default, DictConfig):
-        plain = OmegaConf.to_container(default, resolve=True) if OmegaConf.is_config(default) else default
-        if not _same(saved, plain):
-            out[key] = {"value": saved, "default": plain}
-        return
-    if not isinstance(saved, dict):
-        out[key] = {"value": saved, "default": OmegaConf.to_container(default, resolve=True, enum_to_str=True)}
+    if not isinstance(default, DictConfig) or not isinstance(saved, dict):
+        if not isinstance(default, DictConfig) and _same(saved, _plain(default)):
+            return
+        out[key] = {"value": saved, "default": _plain(default)}
         return
     table = OmegaConf.get_type(default) is dict
     for name in sorted(set(default) | (set(saved) if table else set())):
         sub = f"{key}.{name}" if key else str(name)
         if name in default and name in saved:
             _diff(saved[name], default[name], sub, out)
-        elif table and sub not in NOT_TRAINED:
-            out[sub] = {"value": saved.get(name), "default": OmegaConf.to_container(default[name], resolve=True,
-                                                                                     enum_to_str=True)
-                        if name in default and OmegaConf.is_config(default[name]) else default.get(name)}
+        elif table:
+            out[sub] = {"value": saved.get(name), "default": _plain(default.get(name))}
 
 
 def paper_deviations(saved: dict) -> dict[str, dict]:

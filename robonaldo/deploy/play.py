@@ -193,7 +193,7 @@ def play(cfg: Config, run_dir: Path) -> dict:
     where = list(p.where)
     out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "worlds": p.worlds, "where": where,
                  "episodes": []}
-    all_steps, first, tried = [], [], 0
+    all_steps, first, tried, held = [], [], 0, 0
     try:
         policy = trained.inference()
         with torch.inference_mode():
@@ -202,7 +202,10 @@ def play(cfg: Config, run_dir: Path) -> dict:
                 for w, (steps, rec) in enumerate(record_batch(env, policy, cfg.seed + batch)):
                     tried += 1
                     metrics = summarize(episode_table(rec, cfg))
-                    if any(not metrics[k] for k in where) or len(out["episodes"]) == p.episodes:
+                    if any(not metrics[k] for k in where):
+                        continue
+                    held += 1
+                    if len(out["episodes"]) == p.episodes:   # the rest of the batch is counted, not shown
                         continue
                     e = len(out["episodes"])
                     out["episodes"].append({"seed": cfg.seed + batch, "world": w, "tried": tried, "steps": len(steps),
@@ -217,12 +220,11 @@ def play(cfg: Config, run_dir: Path) -> dict:
         step_dt = env.step_dt
     finally:
         env.close()
-    out["tried"] = tried
+    out["tried"], out["held"] = tried, held
     if where:
         matched = len(out["episodes"])
-        print(f"play.where {where}: showing {matched} of the {tried} episodes tried" + (
-            f" (the first {matched} that held; the share that holds is robonaldo eval's to measure)"
-            if matched else ""), flush=True)
+        print(f"play.where {where}: {held} of the {tried} episodes tried held; showing the first {matched} (the "
+              "share that holds is robonaldo eval's to measure)", flush=True)
         if not matched:
             raise PlayError(f"none of the {tried} episodes tried had {' and '.join(where)} (play.max_tries="
                             f"{p.max_tries}); nothing to show. Raise play.max_tries, or drop play.where")

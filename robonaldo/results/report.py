@@ -243,6 +243,15 @@ def below_scale(agg: pd.DataFrame) -> dict[str, str]:
     return out
 
 
+def _labels_by_text(found: dict[str, str], labels: dict[str, str]) -> dict[str, list[str]]:
+    """The row labels that share each footnote text (rows of ``found`` that the table shows)."""
+    out: dict[str, list[str]] = {}
+    for row, what in found.items():
+        if row in labels:
+            out.setdefault(what, []).append(labels[row])
+    return out
+
+
 def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[str, list[str]]:
     """LaTeX Table 1 in the paper's layout, with n training seeds per row; returns the .tex and the rows
     without results."""
@@ -274,15 +283,8 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
     styler = df.style.apply(lambda _: np.where(bold, "boldmath:--wrap;", ""), axis=None)
     small = below_scale(agg)
     labels = {r.row: tex.escape(plain_label(r.label)) for r in reg}
-    grouped: dict[str, list[str]] = {}
-    for row, what in small.items():
-        if row in labels:
-            grouped.setdefault(what, []).append(labels[row])
-    other: dict[str, list[str]] = {}
     marked = off_conf(agg)
-    for row, what in marked.items():
-        if row in labels:
-            other.setdefault(what, []).append(labels[row])
+    grouped, other = _labels_by_text(small, labels), _labels_by_text(marked, labels)
     falls = [labels[r.row] for r in reg if AliveRule(r.alive) is AliveRule.fall]
     caption = CAPTION + (" Alive: the episode is not ended by its stage's terminations (anchor and end-effector "
                          "height against the reference)" + (f"; by the fall rule (anchor height and tilt, "
