@@ -324,3 +324,30 @@ def test_a_signal_inside_a_librarys_except_exception_still_stops_the_run(in_tmp,
     r = train("stage=1", "train.max_iterations=50")
     assert r.exit_code == 130, r.output
     assert "SIGINT: saved" in r.output and "it 50/50" not in r.output
+
+
+def test_init_from_noise_std_sets_the_childs_noise_and_is_refused_without_a_parent(in_tmp):
+    def std(path: Path) -> torch.Tensor:
+        return torch.load(path, weights_only=False)["actor_state_dict"]["distribution.std_param"]
+
+    r = train("stage=1", "method.ppo.init_from_noise_std=0.25")
+    assert r.exit_code == 1 and "starts from a random policy" in r.output and "method.ppo.init_noise_std" in r.output
+    assert not list(in_tmp.rglob("run.json"))
+    assert train("stage=1").exit_code == 0
+    s1 = newest(run_records(in_tmp), stage=1)
+    assert float(std(in_tmp / s1["run"] / "model_1.pt").mean()) > 0.9   # init_noise_std 1.0, two tiny updates
+
+    r = train("stage=2", "method.ppo.init_from_noise_std=0.25")
+    assert r.exit_code == 0, r.output
+    assert "-> 0.25 (method.ppo.init_from_noise_std)" in r.output
+    assert "method.ppo.init_from_noise_std=0.25 (conf: None)" in r.output   # a value other than conf/'s: recorded
+    s2 = newest(run_records(in_tmp), stage=2)
+    assert s2["deviations"]["method.ppo.init_from_noise_std"]["value"] == 0.25
+    assert torch.allclose(std(in_tmp / s2["run"] / "model_1.pt"), torch.full((29,), 0.25), atol=2e-3)
+
+    r = train("stage=2", "resume=true", "train.max_iterations=3", "method.ppo.init_from_noise_std=0.5")
+    assert r.exit_code == 0, r.output
+    assert "method.ppo.init_from_noise_std=0.5 is not applied: a resumed run keeps its checkpoint's noise" in r.output
+    resumed = newest(run_records(in_tmp), stage=2)
+    assert resumed["resumed_from"]["run"] == s2["run"]
+    assert torch.allclose(std(in_tmp / resumed["run"] / "model_2.pt"), torch.full((29,), 0.25), atol=3e-3)

@@ -20,3 +20,7 @@ ppo:
   activation: elu
   obs_normalization: true
   init_noise_std: 1.0
+  # The action-noise std a run initialised from its parent stage (init_from) starts at; null keeps the parent's.
+  # The paper is silent (its 1.0 is Stage 1's start); the official code's README resumes Stages 2-3 with a small
+  # --noise_std. Applied after the parent's weights are loaded; a resumed run (resume=true) keeps its own.
+  init_from_noise_std: null

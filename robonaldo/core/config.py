@@ -256,6 +256,7 @@ class PpoCfg:
     activation: str = MISSING
     obs_normalization: bool = MISSING
     init_noise_std: float = MISSING
+    init_from_noise_std: Optional[float] = None   # the std a run initialised from its parent starts at (null: its)
     rnn: Optional[RnnCfg] = None    # a recurrent actor-critic (rsl-rl RNNModel) in front of the MLPs
 
 
@@ -688,6 +689,7 @@ RANGES = {"env.num_envs": (1, None, False), "env.episode_length_s": (0, None, Tr
           "method.ppo.num_mini_batches": (1, None, False), "method.ppo.learning_rate": (0, None, True),
           "method.ppo.desired_kl": (0, None, True), "method.ppo.gamma": (0, 1, False), "method.ppo.lam": (0, 1, False),
           "method.ppo.clip_param": (0, None, True), "method.ppo.init_noise_std": (0, None, True),
+          "method.ppo.init_from_noise_std": (0, None, True),
           "bench.num_envs": (1, None, False), "bench.steps": (1, None, False), "bench.repeats": (1, None, False),
           "bench.contend": (0, None, False), "play.episodes": (1, None, False), "seed": (0, None, False)}
 

@@ -305,6 +305,11 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
     # resolved before anything is written, so this run never passes for its own parent
     resumed, others = runs.resolve_resume(cfg, root) if cfg.resume else (None, [])
     parent = None if cfg.resume else runs.resolve_parent(cfg, root)
+    new_std = cfg.method.ppo.init_from_noise_std
+    if new_std is not None and parent is None and not cfg.resume:
+        raise ValueError(f"method.ppo.init_from_noise_std={new_std} sets the noise of a run initialised from its "
+                         "parent (init_from); this run starts from a random policy, whose noise is "
+                         "method.ppo.init_noise_std")
 
     os.environ.setdefault("WANDB_MODE", "offline")
     os.environ.setdefault("WANDB_SILENT", "true")   # no summary block before the one-line done:, no per-save warnings
@@ -341,6 +346,9 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
         runs.check_compatible(read.data.get("infos"), signature, resumed["checkpoint"])
         runner.load_data(read.data, resumed["checkpoint"])
         runner.current_learning_iteration += 1
+        if new_std is not None:
+            print(f"method.ppo.init_from_noise_std={new_std} is not applied: a resumed run keeps its checkpoint's "
+                  f"noise (std {noise_std(runner.alg.actor):.3f})", flush=True)
         runner.logger.prior = runs.prior_progress(resumed["checkpoint"], runner.logger.steps_per_iteration)
         print(f"resumed from {resumed['checkpoint']} (run {resumed['run']}) at iteration "
               f"{runner.current_learning_iteration}" + (f"; other candidates, older: {', '.join(r.id for r in others)}"
@@ -351,6 +359,10 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
         runner.load_data(read.data, parent["checkpoint"], load_cfg={"actor": True, "critic": True,
                                                                     "optimizer": False, "iteration": False})
         print(f"initialised from {parent['checkpoint']} (run {parent['run']})" + runs.describe_skipped(parent))
+        if new_std is not None:
+            was = set_noise_std(runner.alg.actor, new_std)
+            print(f"action noise std {was:.3f} (the parent's) -> {new_std} (method.ppo.init_from_noise_std)",
+                  flush=True)
     else:
         print("initialised from a random policy")
     first = runner.current_learning_iteration
@@ -399,6 +411,24 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+
+
+def noise_std(actor) -> float:
+    """The mean std of ``actor``'s Gaussian action noise (read from its parameter: no forward pass needed)."""
+    dist = actor.distribution
+    return float(dist.std_param.detach().mean() if dist.std_type == "scalar" else dist.log_std_param.detach().exp().mean())
+
+
+def set_noise_std(actor, std: float) -> float:
+    """Set the Gaussian action noise of ``actor`` to ``std`` in every dimension; returns the mean std it had."""
+    dist = actor.distribution
+    was = noise_std(actor)
+    with torch.no_grad():
+        if dist.std_type == "scalar":
+            dist.std_param.fill_(std)
+        else:
+            dist.log_std_param.fill_(math.log(std))
+    return was
 
 
 def summary_line(history: list[dict], steps_per_iteration: int, checkpoint: Path, seconds: float,
