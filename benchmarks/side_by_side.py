@@ -3,7 +3,7 @@
 Each ``--arm LABEL RUN_DIR EVAL_DIR``: a training run dir (its ``progress.jsonl``) and a ``robonaldo eval`` run dir
 of its final checkpoint (``summary.json``, ``episodes.parquet``). Per arm:
 
-- the training curve of this piece: mean episode length, and each tracking term divided by its weight (so arms that
+- the training curve of this piece: mean episode length and the action noise std, and each tracking term divided by its weight (so arms that
   weight a term differently compare on the same 0-1 scale), against the piece's wall-clock hours;
 - the eval: alive, contact, 1.0 m success, shot error, and the terminations that ended the episodes;
 - with ``--approach``: the anchor's world x over the reference's frames in free-kick episodes from frame 0, against
@@ -51,6 +51,7 @@ def arm_curve(run_dir: Path) -> dict:
     terms = sorted({k.removeprefix("reward/") for r in rows for k in r if k.startswith("reward/motion_")})
     return {"iteration": [r["iteration"] for r in rows], "hours": [r["elapsed_s"] / 3600 for r in rows],
             "mean_episode_length": [r["mean_episode_length"] for r in rows],
+            "action_std": [r.get("action_std", np.nan) for r in rows],
             "weights": {t: weights.get(t) for t in terms},
             "terms": {t: [r.get(f"reward/{t}", np.nan) / weights[t] if weights.get(t) else np.nan for r in rows]
                       for t in terms}}
@@ -104,16 +105,20 @@ def plot(arms: list[dict], path: Path) -> None:
     approach = all("approach" in a for a in arms)
     fig, ax = plt.subplots(1, 4 if approach else 3, figsize=(24 if approach else 18, 4.4))
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    noise = ax[0].twinx()
     for a, color in zip(arms, colors):
         c = a["curve"]
         ax[0].plot(c["hours"], running_median(c["mean_episode_length"]), color=color, label=a["label"])
+        noise.plot(c["hours"], c["action_std"], color=color, ls=":", lw=1)
         for term, ls in (("motion_anchor_pos", "-"), ("motion_body_pos", "--")):
             if term in c["terms"]:
                 ax[1].plot(c["hours"], running_median(c["terms"][term]), color=color, ls=ls,
                            label=f"{a['label']}: {term} (weight {c['weights'][term]:g})")
     ax[0].set_xlabel("hours of this piece")
     ax[0].set_ylabel(f"mean training episode length (steps; running median of {SMOOTH})")
-    ax[0].set_title("training: episode length")
+    noise.set_ylabel("action noise std (dotted)")
+    noise.set_ylim(bottom=0)
+    ax[0].set_title("training: episode length and action noise")
     ax[0].legend(fontsize=8)
     ax[1].set_xlabel("hours of this piece")
     ax[1].set_ylabel("episode reward of the term / its weight")

@@ -106,6 +106,7 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path, cfg):
     rows = [json.loads(line) for line in (tmp_path / "run" / "progress.jsonl").read_text().splitlines()]
     for a in arms:
         assert a["alive"] == summary["alive"] and a["curve"]["iteration"] == [0, 1, 2]
+        assert a["curve"]["action_std"] == [r["action_std"] for r in rows]
         assert a["curve"]["weights"]["motion_anchor_pos"] == pytest.approx(cfg.reward.motion["motion_anchor_pos"].weight)
         assert a["curve"]["terms"]["motion_anchor_pos"][-1] == pytest.approx(
             rows[-1]["reward/motion_anchor_pos"] / cfg.reward.motion["motion_anchor_pos"].weight)
