@@ -73,7 +73,8 @@ def arm(label: str, run_dir: Path, eval_dir: Path, approach: bool, num_envs: int
         from robonaldo.motion.paths import load_motion
 
         strike = load_motion(compose_config([f"motion={summary['lineage']['motion']}"]).motion).strike_frame
-        swing = policy_swing(summary["checkpoint"], num_envs, (0, strike))
+        swing = policy_swing(summary["checkpoint"], num_envs, (0, strike),
+                             f"stage{summary['lineage']['stage']}_free_kick")
         out["approach"] = {k: swing[k] for k in ("frame", "alive", "anchor_x", "anchor_x_ref", "ball_x")}
         out["approach"]["strike_frame"] = strike
         at = swing["frame"].index(strike) if strike in swing["frame"] else -1

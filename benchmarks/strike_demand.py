@@ -118,18 +118,19 @@ def actuated_replay(name: str, window: int, lead: bool) -> dict:
             "max_joint_error": max(err), "peak_joint_speed": {m.joint_names[j]: float(v) for j, v in zip(leg, qd_peak)}}
 
 
-def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int]) -> dict:
+def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int],
+                 experiment: str = "stage1_free_kick") -> dict:
     """Per reference frame up to ``frames[1]`` (the frame the robot's state after a step corresponds to), averaged
     over the worlds alive: the anchor's world x, the policy's against the reference's (the approach), and in
     ``frames`` the kick foot's x and z against the reference placed on the robot, its speed, and the knee target's
-    lead; with the count of worlds alive."""
+    lead; with the count of worlds alive. Free kicks of ``experiment`` (its stage's terminations)."""
     import torch
 
     from robonaldo.cli.compose import compose_config
     from robonaldo.learn.policy import open_policy
     from robonaldo.lineage import runs
 
-    cfg = compose_config(["experiment=stage1_free_kick"])
+    cfg = compose_config([f"experiment={experiment}"])
     ckpt = runs.resolve_reference(checkpoint, Path(cfg.train.runs_root), cfg.train.models_root)["checkpoint"] \
         if checkpoint.startswith(runs.SHIPPED) else Path(checkpoint)
     tp = open_policy(cfg, Path(ckpt), num_envs=num_envs)

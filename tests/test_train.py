@@ -340,7 +340,7 @@ def test_init_from_noise_std_sets_the_childs_noise_and_is_refused_without_a_pare
     r = train("stage=2", "method.ppo.init_from_noise_std=0.25")
     assert r.exit_code == 0, r.output
     assert "-> 0.25 (method.ppo.init_from_noise_std)" in r.output
-    assert "method.ppo.init_from_noise_std=0.25 (conf: None)" in r.output   # a value other than conf/'s: recorded
+    assert "method.ppo.init_from_noise_std=0.25 (conf: null)" in r.output   # a value other than conf/'s: recorded
     s2 = newest(run_records(in_tmp), stage=2)
     assert s2["deviations"]["method.ppo.init_from_noise_std"]["value"] == 0.25
     assert torch.allclose(std(in_tmp / s2["run"] / "model_1.pt"), torch.full((29,), 0.25), atol=2e-3)

@@ -527,8 +527,11 @@ def with_piece(prior: dict, piece: dict) -> dict:
 
 
 def deviation_text(key: str, deviation: dict) -> str:
-    """One value of ``paper_deviations``: ``key=value (conf: default)``."""
-    return f"{key}={deviation['value']} (conf: {deviation['default']})"
+    """One value of ``paper_deviations``: ``key=value (conf: default)``, None written as YAML's null."""
+    def text(v: object) -> str:
+        return "null" if v is None else str(v)
+
+    return f"{key}={text(deviation['value'])} (conf: {text(deviation['default'])})"
 
 
 def describe_deviations(deviations: dict, limit: int = 6) -> str:
