@@ -3,8 +3,9 @@
 Each ``--arm LABEL RUN_DIR EVAL_DIR``: a training run dir (its ``progress.jsonl``) and a ``robonaldo eval`` run dir
 of its final checkpoint (``summary.json``, ``episodes.parquet``). Per arm:
 
-- the training curve of this piece: mean episode length and the action noise std, and each tracking term divided by its weight (so arms that
-  weight a term differently compare on the same 0-1 scale), against the piece's wall-clock hours;
+- the training curve of this piece: mean episode length and the action noise std, and each tracking term divided by
+  its weight (so arms that weight a term differently compare on the same 0-1 scale), against the piece's wall-clock
+  hours;
 - the eval: alive, contact, 1.0 m success, shot error, and the terminations that ended the episodes;
 - with ``--approach``: the anchor's world x over the reference's frames in free-kick episodes from frame 0, against
   the reference's (``strike_demand.policy_swing``): whether the robot walks the approach.

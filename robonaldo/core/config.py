@@ -256,7 +256,7 @@ class PpoCfg:
     activation: str = MISSING
     obs_normalization: bool = MISSING
     init_noise_std: float = MISSING
-    init_from_noise_std: Optional[float] = None   # the std a run initialised from its parent starts at (null: its)
+    init_from_noise_std: Optional[float] = None   # the std a run from its parent starts at (null: the parent's)
     rnn: Optional[RnnCfg] = None    # a recurrent actor-critic (rsl-rl RNNModel) in front of the MLPs
 
 

@@ -416,7 +416,8 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
 def noise_std(actor) -> float:
     """The mean std of ``actor``'s Gaussian action noise (read from its parameter: no forward pass needed)."""
     dist = actor.distribution
-    return float(dist.std_param.detach().mean() if dist.std_type == "scalar" else dist.log_std_param.detach().exp().mean())
+    std = dist.std_param if dist.std_type == "scalar" else dist.log_std_param.exp()
+    return float(std.detach().mean())
 
 
 def set_noise_std(actor, std: float) -> float:
