@@ -348,7 +348,7 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
         runner.current_learning_iteration += 1
         if new_std is not None:
             print(f"method.ppo.init_from_noise_std={new_std} is not applied: a resumed run keeps its checkpoint's "
-                  f"noise (std {noise_std(runner.alg.actor):.3f})", flush=True)
+                  f"noise (std {noise_std(runner.alg.get_policy()):.3f})", flush=True)
         runner.logger.prior = runs.prior_progress(resumed["checkpoint"], runner.logger.steps_per_iteration)
         print(f"resumed from {resumed['checkpoint']} (run {resumed['run']}) at iteration "
               f"{runner.current_learning_iteration}" + (f"; other candidates, older: {', '.join(r.id for r in others)}"
@@ -360,7 +360,7 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
                                                                     "optimizer": False, "iteration": False})
         print(f"initialised from {parent['checkpoint']} (run {parent['run']})" + runs.describe_skipped(parent))
         if new_std is not None:
-            was = set_noise_std(runner.alg.actor, new_std)
+            was = set_noise_std(runner.alg.get_policy(), new_std)
             print(f"action noise std {was:.3f} (the parent's) -> {new_std} (method.ppo.init_from_noise_std)",
                   flush=True)
     else:
