@@ -5,8 +5,9 @@ checkpoint from frame 0 (its episodes.parquet), write one figure and one JSON:
   target, with a floor of 1e-5), per run, so runs of different worlds per iteration compare;
 - each tracking term's share of its maximum (the weight) at the start and end of the window: which terms stall;
 - where episodes end along the reference, and why: the frame at which each eval episode fell, by the termination
-  that ended it (episodes.parquet's ``ended_by``), against the motion's strike frame (a fall before the strike:
-  the support phase; after: the landing).
+  that ended it (episodes.parquet's ``ended_by``; the EEF Delta p_z termination split by the end effector farthest
+  from the reference and whether it was below or above it), against the motion's strike frame (a fall before the
+  strike: the support phase; after: the follow-through and the landing).
 
     python benchmarks/learning_limits.py --runs RUN_DIR [RUN_DIR ...] --eval EVAL_DIR --out docs/learning_limits
 
@@ -64,8 +65,14 @@ def fall_frames(eval_dir: Path) -> dict:
     fell = df[~df.alive.astype(bool)]
     causes = fell.ended_by.fillna("").replace("", "unrecorded") if "ended_by" in fell else \
         pd.Series("unrecorded", index=fell.index)   # an eval from before episodes recorded their termination
+    if "worst_ee" in fell:   # the EEF Delta p_z termination by end effector and side
+        eef = causes == "end_effector_height"
+        side = np.where(fell.worst_ee_dz > 0, "below", "above")
+        causes = causes.where(~eef, "end_effector_height: " + fell.worst_ee.astype(str).str.removesuffix("_link")
+                              + " " + side)
+    frames = fell.end_frame if "end_frame" in fell else fell.length_steps   # the reference frame (from frame 0)
     return {"episodes": int(len(df)), "fell": int(len(fell)), "alive": float(100 * df.alive.astype(bool).mean()),
-            "fall_frames": fell.length_steps.astype(int).tolist(), "causes": causes.tolist(),
+            "fall_frames": frames.astype(int).tolist(), "causes": causes.tolist(),
             "failures": df.failure.value_counts().to_dict()}
 
 

@@ -5,7 +5,9 @@
   tau = kp (q* - q) - kd qd (``robonaldo.sim.scene.actuator_params``) gives q* - q = kd qd / kp, in rad and in
   action units (q* = default + action_scale * action).
 - Per motion, an actuated replay (``actuated_replay``): the reference's joints as the targets, the root held on the
-  reference, with and without that lead: the kick-foot speed the actuators reach at the strike.
+  reference, with no lead, the damping lead, and the lead that also gives the reference's own joint torques
+  (inverse dynamics): the kick-foot speed the actuators reach at the strike, and how far the kick foot falls below
+  the reference against stage 1's EEF Delta p_z termination.
 - With ``--checkpoint``: how the policy's kick foot follows the reference through the strike, in free-kick
   episodes from frame 0 (the mean over the worlds still alive at each frame, and how many are), and the knee target
   the policy sets against the reference's (its lead) beside the lead that cancels the damping; over the whole
@@ -58,12 +60,18 @@ def motion_demand(name: str, window: int) -> dict:
             "peak_foot_speed": float(foot.max()), "peak_foot_frame": lo + int(foot.argmax()), "joints": joints}
 
 
-def actuated_replay(name: str, window: int, lead: bool) -> dict:
+LEADS = ("none", "damping", "inverse")
+
+
+def actuated_replay(name: str, window: int, lead: str) -> dict:
     """The reference's joint positions as the actuators' targets through the swing, with the root held on the
     reference (a kinematic pelvis: only the joints are simulated, the ball moved away): the best a policy that
-    follows the reference could do with these actuators. ``lead``: the targets lead by kd qd_ref / kp, the offset
-    that cancels the damping at the reference's speed. Returns the kick foot's speed at the strike, the kick leg's
-    peak joint speeds and the share of control steps with a kick-leg actuator at its effort limit."""
+    follows the reference could do with these actuators. ``lead`` (``LEADS``): "none"; "damping": the targets lead
+    by kd qd_ref / kp, the offset that cancels the damping at the reference's speed; "inverse": by
+    (kd qd_ref + tau_ref) / kp, with tau_ref the joint torques of the reference's own motion (``reference_torques``),
+    so that the PD law gives them where the robot is on the reference. Returns the kick foot's speed at the strike, the kick leg's
+    peak joint speeds, the share of control steps with a kick-leg actuator at its effort limit, and how far below
+    the reference the kick foot falls (``eef_margin``) against stage 1's EEF Delta p_z termination."""
     import mujoco
 
     from robonaldo.cli.compose import compose_config
@@ -100,10 +108,19 @@ def actuated_replay(name: str, window: int, lead: bool) -> dict:
     data.qpos[7:7 + nj], data.qvel[6:6 + nj] = m.joint_pos[lo], m.joint_vel[lo]
     hold_root(lo, 0.0)
     mujoco.mj_forward(model, data)
-    speeds, saturated, qd_peak, err = {}, 0, np.zeros(len(leg)), []
+    speeds, saturated, qd_peak, err, foot_dz = {}, 0, np.zeros(len(leg)), [], {}
+    kick_body = m.body_names.index(m.kick_foot)
     vel = np.zeros(6)
+    if lead not in LEADS:
+        raise ValueError(f"lead={lead!r}; valid: {LEADS}")
+    tau = reference_torques(model, m, root, nj, cfg.sim.decimation * model.opt.timestep) if lead == "inverse" else None
     for f in range(lo, hi):
-        data.ctrl[:nj] = m.joint_pos[f + 1] + (kd / kp * m.joint_vel[f + 1] if lead else 0.0)
+        if tau is None:
+            offset = 0.0 if lead == "none" else kd * m.joint_vel[f + 1]
+            data.ctrl[:nj] = m.joint_pos[f + 1] + offset / kp
+        else:   # the interval's midpoint: its position, and the torque the reference needs there
+            mid = lambda x: 0.5 * (x[f] + x[f + 1])
+            data.ctrl[:nj] = mid(m.joint_pos) + (kd * mid(m.joint_vel) + mid(tau)) / kp
         for sub in range(dec):
             hold_root(f, sub / dec)
             mujoco.mj_step(model, data)
@@ -112,10 +129,58 @@ def actuated_replay(name: str, window: int, lead: bool) -> dict:
         saturated += bool((np.abs(data.actuator_force[leg]) >= limit[leg] - 1e-6).any())
         qd_peak = np.maximum(qd_peak, np.abs(data.qvel[6 + np.array(leg)]))
         err.append(float(np.abs(data.qpos[7 + np.array(leg)] - m.joint_pos[f + 1, leg]).max()))
+        foot_dz[f + 1] = float(m.body_pos_w[f + 1, kick_body, 2] - data.xpos[foot, 2])
     ref_speed = float(np.linalg.norm(m.body_lin_vel_w[m.strike_frame, m.body_names.index(m.kick_foot)]))
-    return {"lead": lead, "foot_speed_at_strike": speeds.get(m.strike_frame), "reference_foot_speed": ref_speed,
+    if tau is None:
+        torque = {}
+    else:   # the lead in action units (q* = default + action_scale * action, action_scale = factor * effort / kp)
+        scale = cfg.robot.action_scale_factor * limit[leg] / kp[leg]
+        need = np.abs(kd[leg] * m.joint_vel[lo:hi + 1, leg] + tau[lo:hi + 1, leg]) / kp[leg] / scale
+        torque = {"reference_torque_share": float((np.abs(tau[lo:hi + 1, leg]) / limit[leg]).max()),
+                  "lead_action_peak": float(need.max())}
+    return {"lead": lead, **torque, "foot_speed_at_strike": speeds.get(m.strike_frame), "reference_foot_speed": ref_speed,
             "peak_foot_speed": max(speeds.values()), "kick_leg_saturated_share": saturated / max(hi - lo, 1),
-            "max_joint_error": max(err), "peak_joint_speed": {m.joint_names[j]: float(v) for j, v in zip(leg, qd_peak)}}
+            "max_joint_error": max(err), "peak_joint_speed": {m.joint_names[j]: float(v) for j, v in zip(leg, qd_peak)},
+            **eef_margin(foot_dz, cfg.stage.eef_dz_termination)}
+
+
+def reference_torques(model, m, root: int, nj: int, dt: float) -> np.ndarray:
+    """[F, nj] the joint torques of the reference's own motion (``mujoco.mj_inverse``, contacts off: the kick leg
+    swings in the air): its joint and root positions and velocities, accelerations by central differences."""
+    import mujoco
+
+    from robonaldo.core.rotations import quat_apply_inverse
+
+    import torch
+
+    quat = torch.as_tensor(m.body_quat_w[:, root], dtype=torch.float64)
+    ang_b = quat_apply_inverse(quat, torch.as_tensor(m.body_ang_vel_w[:, root], dtype=torch.float64)).numpy()
+    qvel = np.concatenate([m.body_lin_vel_w[:, root], ang_b, m.joint_vel], axis=1)
+    qacc = np.gradient(qvel, dt, axis=0)
+    data = mujoco.MjData(model)
+    saved = model.opt.disableflags
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    out = np.zeros((m.num_frames, nj))
+    try:
+        for f in range(m.num_frames):
+            data.qpos[:] = model.qpos0
+            data.qvel[:], data.qacc[:] = 0.0, 0.0
+            data.qpos[0:3], data.qpos[3:7], data.qpos[7:7 + nj] = m.body_pos_w[f, root], m.body_quat_w[f, root], \
+                m.joint_pos[f]
+            data.qvel[:6 + nj], data.qacc[:6 + nj] = qvel[f], qacc[f]
+            mujoco.mj_inverse(model, data)
+            out[f] = data.qfrc_inverse[6:6 + nj]
+    finally:
+        model.opt.disableflags = saved
+    return out
+
+
+def eef_margin(foot_dz: dict[int, float], threshold: float) -> dict:
+    """The kick foot's height against the reference's (z_ref - z, m; > 0: below) at its worst frame, and the frames
+    on which it passes ``threshold``, the EEF Delta p_z termination of the config's stage."""
+    worst = max(foot_dz, key=lambda f: abs(foot_dz[f]))
+    return {"kick_foot_dz_worst": foot_dz[worst], "kick_foot_dz_worst_frame": worst, "eef_threshold": threshold,
+            "frames_over_eef_threshold": [f for f, dz in sorted(foot_dz.items()) if abs(dz) > threshold]}
 
 
 def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int],
@@ -181,7 +246,7 @@ def main() -> None:
 
     result = {"motions": {name: motion_demand(name, args.window) for name in args.motions}}
     for name in args.motions:
-        result["motions"][name]["replay"] = [actuated_replay(name, args.window, lead) for lead in (False, True)]
+        result["motions"][name]["replay"] = [actuated_replay(name, args.window, lead) for lead in LEADS]
     first = result["motions"][args.motions[0]]
     if args.checkpoint:
         result["policy"] = policy_swing(args.checkpoint, args.num_envs, tuple(first["window"]))
@@ -199,12 +264,16 @@ def main() -> None:
     ax[0].set_ylabel("target lead to hold the peak speed (action units)")
     ax[0].set_title("what the swing asks of the kick leg's PD actuators")
     top = max(v["lead_action"] for d in result["motions"].values() for v in d["joints"].values())
-    ax[0].set_ylim(0, 1.6 * top)   # room for the legend above the bars
-    for i, name in enumerate(args.motions):   # the actuated replays' foot speed at the strike, in the legend
-        plain, led = result["motions"][name]["replay"]
-        ax[0].plot([], [], " ", label=f"{name} replayed: foot {plain['foot_speed_at_strike']:.1f} m/s at the strike, "
-                                      f"{led['foot_speed_at_strike']:.1f} with the lead")
-    ax[0].legend(fontsize=8)
+    ax[0].set_ylim(0, 2.3 * top)   # room for the legend above the bars
+    for i, name in enumerate(args.motions):   # the actuated replays' foot at the strike and its worst height
+        plain, led, inv = result["motions"][name]["replay"]
+        ax[0].plot([], [], " ", label=f"{name} replayed, lead none / damping / torque: foot at the strike "
+                                      + " / ".join(f"{r['foot_speed_at_strike']:.1f}" for r in (plain, led, inv))
+                                      + " m/s,")
+        ax[0].plot([], [], " ", label="    kick foot below the reference at worst "
+                                      + " / ".join(f"{r['kick_foot_dz_worst']:+.2f}" for r in (plain, led, inv))
+                                      + f" m (termination {plain['eef_threshold']:g})")
+    ax[0].legend(fontsize=7)
     if args.checkpoint:
         p = result["policy"]
         ax[1].plot(p["frame"], p["x"], "b-", label="kick foot x: policy")
@@ -242,10 +311,14 @@ def main() -> None:
     jsonio.write(args.out / "strike_demand.json", result)
     for name, d in result["motions"].items():
         for r in d["replay"]:
-            print(f"{name}: actuated replay, root held, targets {'with' if r['lead'] else 'without'} the damping lead: "
+            print(f"{name}: actuated replay, root held, target lead {r['lead']}: "
                   f"kick foot {r['foot_speed_at_strike']:.2f} m/s at the strike (reference {r['reference_foot_speed']:.2f}), "
                   f"kick leg at its effort limit {100 * r['kick_leg_saturated_share']:.0f} % of steps, "
-                  f"max joint error {r['max_joint_error']:.2f} rad")
+                  f"max joint error {r['max_joint_error']:.2f} rad, kick foot below the reference at worst "
+                  f"{r['kick_foot_dz_worst']:+.2f} m (frame {r['kick_foot_dz_worst_frame']}; over the termination's "
+                  f"{r['eef_threshold']:g} m on {len(r['frames_over_eef_threshold'])} frames)"
+                  + (f", torque {100 * r['reference_torque_share']:.0f} % of the limit, lead up to "
+                     f"{r['lead_action_peak']:.1f} action units" if "lead_action_peak" in r else ""))
         print(name, f"peak foot {d['peak_foot_speed']:.2f} m/s at frame {d['peak_foot_frame']};",
               ", ".join(f"{j.split('_', 1)[1].removesuffix('_joint')} {v['peak_speed']:.1f} rad/s "
                         f"(lead {v['lead_action']:.1f})" for j, v in d["joints"].items()))

@@ -114,3 +114,21 @@ def test_eval_takes_the_policy_groups_from_the_checkpoint(tmp_path, cfg):
     assert got.method.ppo.actor_hidden_dims == [32] and got.method.ppo.critic_hidden_dims == [16]
     assert sorted(got.termination) == ["anchor_height", "end_effector_height", "nonfinite_state"]
     assert got.seed == 5 and got.regime == cfg.regime
+
+
+def test_end_effector_ends_count_each_body_and_side_with_their_frames(cfg):
+    """summarize's end_effector_ends: the EEF Delta p_z ends by end effector and side (below: z^relref - z > 0),
+    with the quartiles of their end frames; other endings are not counted."""
+    import pandas as pd
+
+    ee = list(cfg.robot.ee_bodies)
+    rec = {"worst_ee": np.array([1, 1, 1, 1, 0, 2]), "worst_ee_dz": np.array([0.3, 0.26, 0.4, -0.3, 0.27, 0.1]),
+           "end_frame": np.array([270, 271, 272, 280, 100, 50])}
+    from robonaldo.results.metrics import end_effector_columns, end_effector_ends
+
+    df = pd.DataFrame({**end_effector_columns(rec, ee), "ended_by": ["end_effector_height"] * 5 + ["anchor_height"]})
+    got = end_effector_ends(df)
+    assert list(got) == [f"{ee[1]} below", f"{ee[0]} below", f"{ee[1]} above"]
+    assert got[f"{ee[1]} below"] == {"episodes": 3, "end_frame_quartiles": [270.5, 271.0, 271.5]}
+    assert got[f"{ee[1]} above"]["episodes"] == 1 and got[f"{ee[0]} below"]["end_frame_quartiles"] == [100.0] * 3
+    assert end_effector_columns({"contacted": np.zeros(2)}, ee) == {}   # records from before they were kept

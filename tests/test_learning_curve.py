@@ -68,7 +68,12 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path, cfg):
     assert ev["episodes"] == 4 and ev["fell"] >= ev["fell_before_strike"]
     assert sum(c["falls"] for c in ev["by_termination"].values()) == ev["fell"]
     terms = {"anchor_height", "anchor_orientation", "end_effector_height", "nonfinite_state", "instability"}
-    assert set(ev["by_termination"]) <= terms, ev["by_termination"]
+    assert {c.split(":")[0] for c in ev["by_termination"]} <= terms, ev["by_termination"]
+    ees = {b.removesuffix("_link") for b in cfg.robot.ee_bodies}
+    for c in ev["by_termination"]:   # EEF Delta p_z ends name their end effector and its side
+        if c.startswith("end_effector_height"):
+            body, side = c.split(": ")[1].split(" ")
+            assert body in ees and side in ("below", "above"), c
     assert (out / "learning_limits.png").stat().st_size > 10000
     # strike_demand.py on the same checkpoint: the swing's demand of the motion, the foot through the strike
     sd = tmp_path / "sd"
@@ -87,9 +92,14 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path, cfg):
     j = m.joint_names.index("right_knee_joint")
     assert knee["peak_speed"] == pytest.approx(float(abs(m.joint_vel[lo:hi + 1, j]).max()))
     assert 0 < knee["lead_rad"] < knee["lead_action"] and lo <= knee["peak_frame"] <= hi
-    plain, led = demand["motions"]["synth_kick"]["replay"]   # the damping lead makes the replayed swing faster
-    assert not plain["lead"] and led["lead"]
+    plain, led, inv = demand["motions"]["synth_kick"]["replay"]   # the damping lead makes the replayed swing faster
+    assert [r["lead"] for r in (plain, led, inv)] == ["none", "damping", "inverse"]
     assert 0 < plain["peak_foot_speed"] < led["peak_foot_speed"] <= 1.2 * plain["reference_foot_speed"]
+    # without a lead the kick foot lags the reference's follow-through past stage 1's 0.25 m termination; the
+    # torque lead keeps it within, with the kick leg's reference torques under their limits
+    assert plain["kick_foot_dz_worst"] > plain["eef_threshold"] == 0.25 and plain["frames_over_eef_threshold"]
+    assert abs(inv["kick_foot_dz_worst"]) < abs(plain["kick_foot_dz_worst"]) and 0 < inv["reference_torque_share"] < 1
+    assert inv["lead_action_peak"] > 0 and "reference_torque_share" not in led
     p = demand["policy"]
     assert p["frame"][0] == 1 and p["frame"] == sorted(p["frame"]) and all(0 < a <= 4 for a in p["alive"])
     assert abs(p["anchor_x"][0] - p["anchor_x_ref"][0]) < 0.05 and len(p["ball_x"]) == len(p["frame"])

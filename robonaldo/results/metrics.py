@@ -60,7 +60,18 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
         "cross_z": np.where(crossed, cross[:, 2], np.nan), "direction_cos": rec["direction_cos"],
         "length_steps": rec["length"], "trigger_step": rec.get("trigger_step", np.full(len(contacted), -1)),   # Stage 3's kick trigger (-1: none)
         "ended_by": rec.get("ended_by", np.full(len(contacted), "", dtype=object)),   # the termination ("": none)
+        **end_effector_columns(rec, cfg.robot.ee_bodies),
     })
+
+
+def end_effector_columns(rec: dict[str, np.ndarray], ee_bodies: list[str]) -> dict[str, np.ndarray]:
+    """The reference frame each episode ended on, and its end effector farthest in height from the reference then
+    (``worst_ee``) with that z^relref - z (``worst_ee_dz``, m; > 0: below the reference); absent in records
+    from before they were kept."""
+    if "worst_ee" not in rec:
+        return {}
+    return {"end_frame": rec["end_frame"], "worst_ee": np.array(ee_bodies, dtype=object)[rec["worst_ee"]],
+            "worst_ee_dz": rec["worst_ee_dz"]}
 
 
 def summarize(df: pd.DataFrame) -> dict:
@@ -77,6 +88,20 @@ def summarize(df: pd.DataFrame) -> dict:
     out["failures"] = {k: int(v) for k, v in df.failure.value_counts().items()}
     if "ended_by" in df:   # which termination ended the episodes that did not live (the alive rule's terms)
         out["ended_by"] = {k: int(v) for k, v in df.ended_by[df.ended_by != ""].value_counts().items()}
+    if "worst_ee" in df and "ended_by" in df:
+        out["end_effector_ends"] = end_effector_ends(df)
     return out
+
+
+def end_effector_ends(df: pd.DataFrame) -> dict[str, dict]:
+    """Of the episodes the EEF Delta p_z termination ended: per end effector and side ("below" or "above" the
+    reference), how many, and the quartiles of the reference frame they ended on."""
+    ended = df[df.ended_by == "end_effector_height"]
+    side = np.where(ended.worst_ee_dz > 0, "below", "above")
+    out = {}
+    for (body, where), g in ended.groupby([ended.worst_ee.to_numpy(), side]):
+        out[f"{body} {where}"] = {"episodes": int(len(g)),
+                                  "end_frame_quartiles": np.percentile(g.end_frame, [25, 50, 75]).tolist()}
+    return dict(sorted(out.items(), key=lambda kv: -kv[1]["episodes"]))
 
 

@@ -188,3 +188,10 @@ class TaskContext(ObservationContext, Protocol):
     target_area: Any
     soccer: "SoccerState"
     contacts: Contacts
+
+
+def end_effector_dz(env: "TaskContext") -> torch.Tensor:
+    """[N, E] z^relref - z of each end effector (m), the quantity of the paper's EEF Delta p_z termination:
+    positive where the robot's end effector is below the reference's."""
+    ee = env.ee_idx
+    return env.ref.body_pos_rel_w[:, ee, 2] - env.robot.body_pos_w[:, ee, 2]

@@ -24,7 +24,7 @@ from robonaldo.sim.physics import check_device, make_backend, may_be_set
 from robonaldo.sim.scene import actuator_params, build_scene, default_joint_pos, joint_names
 from robonaldo.task.soccer_state import SoccerState
 from robonaldo.core.streams import WorldStreams
-from robonaldo.task.context import BallState, Contacts, Reference, RobotState
+from robonaldo.task.context import BallState, Contacts, Reference, RobotState, end_effector_dz
 
 
 def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,
@@ -103,6 +103,7 @@ class SoccerEnv:
         self.delay = torch.zeros(n, dtype=torch.long, device=self.device)
         self.target_hist = torch.zeros(max_delay_steps(cfg.dr.reset) + 1, n, na, **f32)
         self.frame = torch.zeros(n, dtype=torch.long, device=self.device)
+        self.compared_frame = self.frame
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=self.device)
         self.target_pos = torch.zeros(n, 3, **f32)
         self.soccer = SoccerState.zeros(n, self.device)
@@ -232,6 +233,7 @@ class SoccerEnv:
 
         # the policy observes the next frame; after the clip's last frame the reference holds it
         self.clock.record_failures(self.terminated & ~unstable)
+        self.compared_frame = self.frame   # the frame this step's terminations and rewards compared against
         self.frame = self.clock.advance(self)
         self.events.interval(self)
         dones = self.terminated | time_out
@@ -300,7 +302,15 @@ class SoccerEnv:
                 "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),
                 "target": self.target_pos[ids].clone(), "direction_cos": s.direction_cos[ids].clone(),
                 "length": self.episode_length_buf[ids].clone(), "ended_by": self.terminations.first_fired(ids),
-                "trigger_step": self.clock.trigger_steps(ids)}
+                "trigger_step": self.clock.trigger_steps(ids), "end_frame": self.compared_frame[ids].clone(),
+                **self._worst_end_effector(ids)}
+
+    def _worst_end_effector(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Of the worlds ``ids`` at their last step: the end effector farthest in height from the reference (its
+        index in ``robot.ee_bodies``) and its signed z^relref - z (m; > 0: below the reference)."""
+        dz = end_effector_dz(self).index_select(0, ids)
+        worst = dz.abs().argmax(1)
+        return {"worst_ee": worst, "worst_ee_dz": dz.gather(1, worst[:, None])[:, 0]}
 
     def _log_episodes(self, ids: torch.Tensor) -> None:
         log = self.extras["log"]

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from robonaldo.core.rotations import down_z_in_frame
+from robonaldo.task.context import end_effector_dz
 
 if TYPE_CHECKING:
     from robonaldo.task.context import TaskContext
@@ -26,9 +27,7 @@ def anchor_orientation(env: "TaskContext", threshold: float) -> torch.Tensor:
 
 def end_effector_height(env: "TaskContext", threshold: float) -> torch.Tensor:
     """Any end effector with |z^relref - z| > threshold (the paper's EEF Delta p_z)."""
-    ee = env.ee_idx
-    dz = (env.ref.body_pos_rel_w[:, ee, 2] - env.robot.body_pos_w[:, ee, 2]).abs()
-    return (dz > threshold).any(-1)
+    return (end_effector_dz(env).abs() > threshold).any(-1)
 
 
 def fall_height(env: "TaskContext", min_height: float) -> torch.Tensor:
