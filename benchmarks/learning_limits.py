@@ -66,8 +66,10 @@ def fall_frames(eval_dir: Path) -> dict:
     causes = fell.ended_by.fillna("").replace("", "unrecorded") if "ended_by" in fell else \
         pd.Series("unrecorded", index=fell.index)   # an eval from before episodes recorded their termination
     if "worst_ee" in fell:   # the EEF Delta p_z termination by end effector and side
+        from robonaldo.results.metrics import end_effector_side
+
         eef = causes == "end_effector_height"
-        side = np.where(fell.worst_ee_dz > 0, "below", "above")
+        side = end_effector_side(fell.worst_ee_dz)
         causes = causes.where(~eef, "end_effector_height: " + fell.worst_ee.astype(str).str.removesuffix("_link")
                               + " " + side)
     frames = fell.end_frame if "end_frame" in fell else fell.length_steps   # the reference frame (from frame 0)

@@ -69,15 +69,18 @@ def actuated_replay(name: str, window: int, lead: str) -> dict:
     follows the reference could do with these actuators. ``lead`` (``LEADS``): "none"; "damping": the targets lead
     by kd qd_ref / kp, the offset that cancels the damping at the reference's speed; "inverse": by
     (kd qd_ref + tau_ref) / kp, with tau_ref the joint torques of the reference's own motion (``reference_torques``),
-    so that the PD law gives them where the robot is on the reference. Returns the kick foot's speed at the strike, the kick leg's
-    peak joint speeds, the share of control steps with a kick-leg actuator at its effort limit, and how far below
-    the reference the kick foot falls (``eef_margin``) against stage 1's EEF Delta p_z termination."""
+    so that the PD law gives them where the robot is on the reference. Returns the kick foot's speed at the
+    strike, the kick leg's peak joint speeds, the share of control steps with a kick-leg actuator at its effort
+    limit, and how far below the reference the kick foot falls (``eef_margin``) against stage 1's EEF Delta p_z
+    termination."""
+    if lead not in LEADS:
+        raise ValueError(f"lead={lead!r}; valid: {LEADS}")
     import mujoco
 
     from robonaldo.cli.compose import compose_config
     from robonaldo.core.rotations import quat_apply_inverse
     from robonaldo.motion.paths import load_motion
-    from robonaldo.sim.scene import build_scene
+    from robonaldo.sim.scene import actuator_params, build_scene
 
     import torch
 
@@ -111,8 +114,6 @@ def actuated_replay(name: str, window: int, lead: str) -> dict:
     speeds, saturated, qd_peak, err, foot_dz = {}, 0, np.zeros(len(leg)), [], {}
     kick_body = m.body_names.index(m.kick_foot)
     vel = np.zeros(6)
-    if lead not in LEADS:
-        raise ValueError(f"lead={lead!r}; valid: {LEADS}")
     tau = reference_torques(model, m, root, nj, cfg.sim.decimation * model.opt.timestep) if lead == "inverse" else None
     for f in range(lo, hi):
         if tau is None:
@@ -130,15 +131,16 @@ def actuated_replay(name: str, window: int, lead: str) -> dict:
         qd_peak = np.maximum(qd_peak, np.abs(data.qvel[6 + np.array(leg)]))
         err.append(float(np.abs(data.qpos[7 + np.array(leg)] - m.joint_pos[f + 1, leg]).max()))
         foot_dz[f + 1] = float(m.body_pos_w[f + 1, kick_body, 2] - data.xpos[foot, 2])
-    ref_speed = float(np.linalg.norm(m.body_lin_vel_w[m.strike_frame, m.body_names.index(m.kick_foot)]))
+    ref_speed = float(np.linalg.norm(m.body_lin_vel_w[m.strike_frame, kick_body]))
     if tau is None:
         torque = {}
-    else:   # the lead in action units (q* = default + action_scale * action, action_scale = factor * effort / kp)
-        scale = cfg.robot.action_scale_factor * limit[leg] / kp[leg]
+    else:   # the lead in action units (q* = default + action_scale * action)
+        scale = actuator_params(cfg.robot).action_scale[leg]
         need = np.abs(kd[leg] * m.joint_vel[lo:hi + 1, leg] + tau[lo:hi + 1, leg]) / kp[leg] / scale
         torque = {"reference_torque_share": float((np.abs(tau[lo:hi + 1, leg]) / limit[leg]).max()),
                   "lead_action_peak": float(need.max())}
-    return {"lead": lead, **torque, "foot_speed_at_strike": speeds.get(m.strike_frame), "reference_foot_speed": ref_speed,
+    return {"lead": lead, **torque, "foot_speed_at_strike": speeds.get(m.strike_frame),
+            "reference_foot_speed": ref_speed,
             "peak_foot_speed": max(speeds.values()), "kick_leg_saturated_share": saturated / max(hi - lo, 1),
             "max_joint_error": max(err), "peak_joint_speed": {m.joint_names[j]: float(v) for j, v in zip(leg, qd_peak)},
             **eef_margin(foot_dz, cfg.stage.eef_dz_termination)}

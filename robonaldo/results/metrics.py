@@ -93,11 +93,16 @@ def summarize(df: pd.DataFrame) -> dict:
     return out
 
 
+def end_effector_side(dz) -> np.ndarray:
+    """"below" where z^relref - z > 0 (the end effector under the reference's), else "above"."""
+    return np.where(np.asarray(dz) > 0, "below", "above")
+
+
 def end_effector_ends(df: pd.DataFrame) -> dict[str, dict]:
     """Of the episodes the EEF Delta p_z termination ended: per end effector and side ("below" or "above" the
     reference), how many, and the quartiles of the reference frame they ended on."""
     ended = df[df.ended_by == "end_effector_height"]
-    side = np.where(ended.worst_ee_dz > 0, "below", "above")
+    side = end_effector_side(ended.worst_ee_dz)
     out = {}
     for (body, where), g in ended.groupby([ended.worst_ee.to_numpy(), side]):
         out[f"{body} {where}"] = {"episodes": int(len(g)),
