@@ -67,6 +67,9 @@ play:                         # robonaldo play: evaluation episodes rendered (or
   strip: null                 # out.png: frames of the first episode side by side, each labelled with its step
   strip_steps: []             # which control steps (those past the episode's end are left out); empty: evenly spaced
   strip_count: 6
+  # start: play.strip_steps are steps of the episode; contact: offsets from its first ball contact, so one command
+  # frames the strike of whichever episode is shown: play.strip_from=contact 'play.strip_steps=[-26,-8,0,8,24]'
+  strip_from: start
   worlds: 1                   # episodes run side by side (one per world); batch b is reset with seed + b
   # show only the episodes where all of these hold (alive, contact, success_05, success_10), for example a kick that
   # stays up: 'play.where=[alive,contact]' play.worlds=64. The printout and play.json say how many were tried.

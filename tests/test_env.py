@@ -204,7 +204,9 @@ def test_end_effector_termination_uses_stage_threshold(motion):
         # the episode record names that end effector, above the reference (z^relref - z < 0), and the frame
         ee = env.ee_idx[0]
         want = float(env.ref.body_pos_rel_w[0, ee, 2] - env.robot.body_pos_w[0, ee, 2])
+        env.soccer.contact_step[0] = 42   # and the step of the first ball contact (play.strip_from=contact)
         rec = env.episode_records(torch.tensor([0]))
+        assert int(rec["contact_step"][0]) == 42
         assert int(rec["worst_ee"][0]) == 0 and float(rec["worst_ee_dz"][0]) == pytest.approx(want, abs=1e-6)
         assert want < -0.25 and int(rec["end_frame"][0]) == int(env.compared_frame[0])
     finally:

@@ -36,6 +36,25 @@ def test_play_refuses_a_viewer_without_a_display_and_nothing_to_show(tmp_path, m
     assert r.exit_code == 1 and "say what to show" in r.output
 
 
+def test_a_strip_counts_its_steps_from_the_episode_start_or_from_its_first_contact(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from robonaldo.deploy.play import strip_steps
+
+    def cfg(**kw):
+        return SimpleNamespace(**{"strip_steps": [], "strip_count": 3, "strip_from": "start", **kw})
+
+    assert strip_steps(11, cfg()) == [0, 5, 10]
+    assert strip_steps(11, cfg(strip_steps=[2, 20])) == [2]
+    assert strip_steps(200, cfg(strip_steps=[-26, 0, 8, 60], strip_from="contact"), contact_step=176) == [150, 176, 184]
+    with pytest.raises(PlayError, match="never touches the ball"):
+        strip_steps(200, cfg(strip_steps=[0], strip_from="contact"), contact_step=-1)
+    monkeypatch.chdir(tmp_path)   # refused before any checkpoint is looked for
+    for bad, said in (("play.strip_from=kick", "valid: start, contact"), ("play.strip_from=contact", "give the offsets")):
+        r = runner.invoke(app, ["play", "checkpoint=x.pt", "--strip", "s.png", bad])
+        assert r.exit_code == 1 and said in r.output, r.output
+
+
 @pytest.fixture
 def ckpt(tmp_path, monkeypatch):
     """A tiny Stage-1 checkpoint, trained in ``tmp_path`` (the working directory); skips where nothing renders."""

@@ -432,6 +432,7 @@ class PlayCfg:
     strip: Optional[str] = MISSING     # .png: frames of the first episode side by side; null: none
     strip_steps: List[int] = MISSING   # its control steps; empty: strip_count evenly spaced over the episode
     strip_count: int = MISSING
+    strip_from: str = MISSING          # start: strip_steps count from the episode's start; contact: its first contact
     worlds: int = MISSING              # episodes run side by side, one per world (batch b reset with seed + b)
     where: List[str] = MISSING         # show only episodes where these hold (alive, contact, success_*); []: all
     max_tries: int = MISSING           # with where: give up after this many episodes

@@ -81,9 +81,27 @@ def video_frames(steps: list[dict], cfg: Config, only: list[int] | None = None) 
     return frames
 
 
-def strip_steps(length: int, p) -> list[int]:
-    """The control steps of the strip: ``play.strip_steps`` within the episode, else ``play.strip_count`` evenly
-    spaced from the first to the last."""
+# where play.strip_steps count from: the episode's first step, or its first ball contact (offsets such as -8)
+STRIP_FROM = ("start", "contact")
+
+
+def check_strip(p) -> None:
+    if p.strip_from not in STRIP_FROM:
+        raise PlayError(f"play.strip_from={p.strip_from}: valid: {', '.join(STRIP_FROM)}")
+    if p.strip_from == "contact" and not p.strip_steps:
+        raise PlayError("play.strip_from=contact counts play.strip_steps from the first ball contact: give the "
+                        "offsets, for example 'play.strip_steps=[-26,-8,0,8,24]'")
+
+
+def strip_steps(length: int, p, contact_step: int = -1) -> list[int]:
+    """The control steps of the strip: ``play.strip_steps`` within the episode (from its first ball contact
+    ``contact_step`` with ``play.strip_from=contact``), else ``play.strip_count`` evenly spaced from the first to
+    the last."""
+    if p.strip_from == "contact":
+        if contact_step < 0:
+            raise PlayError("play.strip_from=contact: the first episode shown never touches the ball; show only "
+                            "those that do: 'play.where=[contact]'")
+        return [contact_step + s for s in p.strip_steps if 0 <= contact_step + s < length]
     if p.strip_steps:
         return [s for s in p.strip_steps if 0 <= s < length]
     return sorted({int(round(x)) for x in np.linspace(0, length - 1, max(p.strip_count, 1))})
@@ -181,6 +199,7 @@ def play(cfg: Config, run_dir: Path) -> dict:
                         "headless machine) or --viewer")
     if p.strip is not None and Path(p.strip).suffix.lower() != ".png":
         raise PlayError(f"--strip {p.strip}: write .png")
+    check_strip(p)
     if p.video is not None:
         check_video_path(Path(p.video))
     logging.getLogger("OpenGL").setLevel(logging.WARNING)
@@ -209,7 +228,7 @@ def play(cfg: Config, run_dir: Path) -> dict:
                         continue
                     e = len(out["episodes"])
                     out["episodes"].append({"seed": cfg.seed + batch, "world": w, "tried": tried, "steps": len(steps),
-                                            **metrics})
+                                            "contact_step": int(rec["contact_step"][0]), **metrics})
                     print(f"episode {e + 1}/{p.episodes}" + (f" (episode {tried} tried)" if where else "")
                           + f": {len(steps)} steps | " + json.dumps(jsonio.finite_or_none(
                               {k: metrics[k] for k in ("success_05", "success_10", "shot_error", "peak_speed",
@@ -235,12 +254,15 @@ def play(cfg: Config, run_dir: Path) -> dict:
         out["video"] = str(path)
         print(f"video: {path} ({len(all_steps)} frames at {1.0 / step_dt:g} fps)")
     if p.strip is not None:
-        picked = strip_steps(len(first), p)
+        contact = out["episodes"][0]["contact_step"]
+        picked = strip_steps(len(first), p, contact)
         if not picked:
-            raise PlayError(f"play.strip_steps {list(p.strip_steps)}: the first episode has steps 0-{len(first) - 1}")
+            raise PlayError(f"play.strip_steps {list(p.strip_steps)}" + (f" from the contact at step {contact}"
+                            if p.strip_from == "contact" else "") + f": the first episode has steps 0-{len(first) - 1}")
+        labels = [f"step {s} (frame {first[s]['frame']}" + (f", contact {s - contact:+d})" if contact >= 0 else ")")
+                  for s in picked]
         strip = Path(p.strip)
-        path = write_strip(video_frames(first, cfg, picked), [f"step {s} (frame {first[s]['frame']})" for s in picked],
-                           strip if strip.is_absolute() else Path.cwd() / strip)
+        path = write_strip(video_frames(first, cfg, picked), labels, strip if strip.is_absolute() else Path.cwd() / strip)
         out["strip"] = {"path": str(path), "steps": picked}
         print(f"strip: {path} (steps {picked} of the first episode)")
     if p.viewer:

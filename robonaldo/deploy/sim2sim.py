@@ -124,13 +124,12 @@ def run_trial(policy: PolicyFile, cfg: Config, scene, motion, plan: dict, record
            "min_dist_all": s.min_dist_all.numpy(), "peak_speed": s.peak_speed_any.numpy(),
            "peak_speed_post": s.peak_speed.numpy(), "fell": np.array([fell]), "crossed": s.crossed.numpy(),
            "cross_point": s.cross_point.numpy(), "target": target[None], "direction_cos": s.direction_cos.numpy(),
-           "length": np.array([total]), "trigger_step": np.array([-1])}
+           "length": np.array([total]), "trigger_step": np.array([-1]), "contact_step": s.contact_step.numpy()}
     row = episode_table(rec, cfg).iloc[0].to_dict()
     row.update({"trial": plan["trial"], "regime": plan["regime"], "side": plan["side"],
                 "perception": cfg.deploy.perception.enabled, "pass_speed": speed,
                 "ball_invalid_pct": 100.0 * loop.invalid_steps / max(loop.policy_steps, 1),
-                "damping": any(st == "damping" for _, st in loop.log), "gate_opened": loop.triggered,
-                "contact_step": int(s.contact_step[0])})
+                "damping": any(st == "damping" for _, st in loop.log), "gate_opened": loop.triggered})
     return row, steps
 
 

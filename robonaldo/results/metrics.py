@@ -59,6 +59,7 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
         "crossed": crossed, "cross_y": np.where(crossed, cross[:, 1], np.nan),
         "cross_z": np.where(crossed, cross[:, 2], np.nan), "direction_cos": rec["direction_cos"],
         "length_steps": rec["length"], "trigger_step": rec.get("trigger_step", np.full(len(contacted), -1)),   # Stage 3's kick trigger (-1: none)
+        "contact_step": rec.get("contact_step", np.full(len(contacted), -1)),   # first ball contact (-1: none)
         "ended_by": rec.get("ended_by", np.full(len(contacted), "", dtype=object)),   # the termination ("": none)
         **end_effector_columns(rec, cfg.robot.ee_bodies),
     })

@@ -302,7 +302,8 @@ class SoccerEnv:
                 "crossed": s.crossed[ids].clone(), "cross_point": s.cross_point[ids].clone(),
                 "target": self.target_pos[ids].clone(), "direction_cos": s.direction_cos[ids].clone(),
                 "length": self.episode_length_buf[ids].clone(), "ended_by": self.terminations.first_fired(ids),
-                "trigger_step": self.clock.trigger_steps(ids), "end_frame": self.compared_frame[ids].clone(),
+                "trigger_step": self.clock.trigger_steps(ids), "contact_step": s.contact_step[ids].clone(),
+                "end_frame": self.compared_frame[ids].clone(),
                 **self._worst_end_effector(ids)}
 
     def _worst_end_effector(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
