@@ -108,6 +108,33 @@ def test_ship_refuses_an_eval_of_another_checkpoint(two_pieces, tmp_path, cfg):
     assert json.loads((shipped.parent / "model.json").read_text())["evals"][0]["regime"] == "free_kick"
 
 
+def fake_eval(where: Path, checkpoint: Path, alive: float) -> Path:
+    where.mkdir()
+    summary = {"checkpoint": str(checkpoint), "regime": "free_kick", **{k: 0.0 for k in models.EVAL_KEYS},
+               "episodes": 8, "alive": alive}
+    (where / "summary.json").write_text(json.dumps(summary))
+    return where
+
+
+def test_a_later_piece_keeps_the_evals_of_the_checkpoints_it_replaced(two_pieces, tmp_path, cfg):
+    run_dir, _ = two_pieces
+    root, paper = tmp_path / "models", models.paper_env_steps(cfg)
+    first = run_dir.parent / "piece1" / "model_1.pt"
+    models.ship(first, "stage1", root, paper, (fake_eval(tmp_path / "e1", first, 25.0),))
+    assert json.loads((root / "stage1" / "model.json").read_text())["eval_history"] == []
+    last = run_dir / "model_3.pt"
+    for _ in range(2):   # shipped again (say, with another eval): the history is not repeated
+        models.ship(last, "stage1", root, paper, (fake_eval(tmp_path / f"e{_ + 2}", last, 50.0),))
+    history = json.loads((root / "stage1" / "model.json").read_text())["eval_history"]
+    assert [(h["checkpoint"], h["iterations"], h["pieces"], h["alive"]) for h in history] == [("model_1.pt", 2, 1, 25.0)]
+    readme = (root / "README.md").read_text().split("## Evaluations over the pieces")[1]
+    assert re.findall(r"\| models:stage1 \| (\d) \| (\d) \| .*? \| ([\d.]+) %", readme) == [
+        ("1", "2", "25.0"), ("2", "4", "50.0")], readme
+    train("stage=1", "hydra.run.dir=outputs/train/other")   # another training under the same name
+    models.ship(run_dir.parent / "other" / "model_1.pt", "stage1", root, paper)
+    assert json.loads((root / "stage1" / "model.json").read_text())["eval_history"] == []
+
+
 def test_resume_refuses_a_checkpoint_of_another_stage(two_pieces):
     run_dir, _ = two_pieces
     r = cli.invoke(app, ["train", *TINY, "stage=2", "resume=true", f"checkpoint={run_dir / 'model_3.pt'}"])

@@ -110,6 +110,28 @@ def _eval_summary(eval_dir: Path) -> dict:
             "dir": str(eval_dir)}
 
 
+def history_entries(manifest: dict) -> list[dict]:
+    """A shipped manifest's evaluations as rows of a later piece's ``eval_history``: where its training stood
+    (iterations, env steps, hours, pieces) and what each eval measured."""
+    p = manifest["progress"]
+    at = {"checkpoint": manifest["checkpoint"], "iterations": p["iterations"], "env_steps": p["env_steps"],
+          "hours": p["hours"], "pieces": len(p["pieces"])}
+    return [{**at, "regime": e["regime"], **{k: e[k] for k in EVAL_KEYS}} for e in manifest.get("evals") or []]
+
+
+def eval_history(before: dict, checkpoint: str, progress: dict) -> list[dict]:
+    """The evaluations of the earlier pieces of a model re-shipped as ``checkpoint`` with ``progress``: the old
+    manifest's history and, when its checkpoint is replaced by a later piece of the same training, its evals. A
+    model shipped under the name of another training starts a history of its own."""
+    if not before:
+        return []
+    continues = before["lineage"]["run"] in {piece.get("run") for piece in progress["pieces"]} \
+        and before["progress"]["iterations"] <= progress["iterations"]
+    if not continues:
+        return []
+    return [*before.get("eval_history", []), *(history_entries(before) if before["checkpoint"] != checkpoint else [])]
+
+
 def _runs_root(checkpoint: Path, run: str) -> Optional[Path]:
     """The runs root that ``checkpoint`` of run id ``run`` lies in (None: not in its run dir, e.g. shipped)."""
     parts = Path(run).parts
@@ -202,7 +224,8 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
                 "lineage": lineage, "progress": progress,
                 "deviations": {"from_conf": deviations, "unrecorded_pieces": unrecorded},
                 "paper_scale": {"env_steps": paper, "fraction": progress["env_steps"] / paper},
-                "evals": evaluated, "onnx": onnx}   # an export of this same checkpoint stays
+                "evals": evaluated, "eval_history": eval_history(before, shipped.name, progress),
+                "onnx": onnx}   # an export of this same checkpoint stays
     jsonio.write(dest / MANIFEST, manifest)
     for d, e in zip(evals, evaluated):   # each eval's summary beside the model
         jsonio.write_bytes(dest / f"eval_{e['regime']}.json", (Path(d) / "summary.json").read_bytes())
@@ -278,6 +301,14 @@ def _deviation_cell(deviations: Optional[dict]) -> str:
     return cell + (f"; {pieces} {', '.join(map(str, unrecorded))} not recorded" if unrecorded else "")
 
 
+def _eval_cells(e: dict, success: bool = False) -> dict:
+    """An evaluation's cells of the tables of models/README.md (with its 1.0 m success rate if ``success``)."""
+    return {"eval": f"{e['regime']}, {e['episodes']} ep.", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
+            **({"1.0 m success": _pct(e["success_10"])} if success else {}),
+            "shot error": "--" if e["shot_error"] is None else f"{e['shot_error']:.2f} m",
+            "peak speed": "--" if e["peak_speed"] is None else f"{e['peak_speed']:.2f} m/s"}
+
+
 def model_rows(models_root: Path) -> list[dict]:
     """One row per shipped model and evaluation (``robonaldo models list``, ``models/README.md``)."""
     rows = []
@@ -290,11 +321,19 @@ def model_rows(models_root: Path) -> list[dict]:
                 "hours": "--" if p["hours"] is None else f"{p['hours']:.2f}", "pieces": len(p["pieces"]),
                 "CPU": "; ".join(machines), "other than conf/": _deviation_cell(m.get("deviations"))}
         for e in m["evals"] or [None]:
-            ev = {"eval": "--"} if e is None else {
-                "eval": f"{e['regime']}, {e['episodes']} ep.", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
-                "shot error": "--" if e["shot_error"] is None else f"{e['shot_error']:.2f} m",
-                "peak speed": "--" if e["peak_speed"] is None else f"{e['peak_speed']:.2f} m/s"}
-            rows.append({**base, **ev})
+            rows.append({**base, **({"eval": "--"} if e is None else _eval_cells(e))})
+    return rows
+
+
+def history_rows(models_root: Path) -> list[dict]:
+    """Each shipped model's evaluations over its pieces, the earlier ones (``eval_history``) and its own."""
+    rows = []
+    for m in manifests(models_root):
+        for e in [*m.get("eval_history", []), *history_entries(m)]:
+            rows.append({"name": f"models:{m['name']}", "pieces": e["pieces"], "iterations": e["iterations"],
+                         "env steps": f"{e['env_steps']:.3g}",
+                         "hours": "--" if e["hours"] is None else f"{e['hours']:.2f}",
+                         **_eval_cells(e, success=True)})
     return rows
 
 
@@ -325,10 +364,21 @@ them per piece. This file is written by `robonaldo models ship`.
 """
 
 
+HISTORY_HEAD = """
+
+## Evaluations over the pieces
+
+Each model's evaluations as its training went on: those of the checkpoints that later pieces replaced
+(`eval_history` in model.json), then its own.
+
+"""
+
+
 def write_readme(models_root: Path) -> Path:
-    rows = model_rows(models_root)
+    rows, history = model_rows(models_root), history_rows(models_root)
     return jsonio.write_text(Path(models_root) / README, README_HEAD + (markdown_table(rows) if rows else
-                                                                         "No model shipped yet.") + "\n")
+                             "No model shipped yet.") + (HISTORY_HEAD + markdown_table(history) if history else "")
+                             + "\n")
 
 
 def onnx_of(name: str, models_root: Path) -> Path:
