@@ -47,9 +47,20 @@ def test_a_resumed_training_logs_and_saves_the_totals_of_all_its_pieces(two_piec
     assert progress["iterations"] == 4 and progress["env_steps"] == 4 * steps
     assert [p["iterations"] for p in progress["pieces"]] == [2, 2]
     assert [p["first_iteration"] for p in progress["pieces"]] == [0, 2]
-    assert all(p["machine"] and "cores" in p["machine"] for p in progress["pieces"])
+    assert all(p["machine"] and "cores" in p["machine"] and p["device"] == "CPU" for p in progress["pieces"])
     assert progress["hours"] == pytest.approx(sum(p["hours"] for p in progress["pieces"]))
     assert f"training total over 2 pieces: 4 iterations, {4 * steps} env steps" in output
+
+
+def test_a_piece_on_a_gpu_names_it_and_a_training_over_both_says_so(monkeypatch):
+    import torch
+
+    monkeypatch.setattr(torch.cuda, "get_device_name", lambda device=None: "NVIDIA H100 80GB HBM3")
+    assert runs.machine("cuda:0", 4) == f"{runs.cpu_model()}; 4 x NVIDIA H100 80GB HBM3"
+    assert runs.machine("cpu") == runs.cpu_model() and "cores" in runs.cpu_model()
+    assert runs.pieces_device({"pieces": [{"device": "CPU"}, {}]}, "cuda:0") == "CPU and GPU"   # {}: not recorded
+    assert runs.pieces_device({"pieces": [{}, {}]}, "cpu") == "CPU"
+    assert runs.pieces_device({"pieces": []}, None) is None
 
 
 def test_ship_keeps_one_checkpoint_the_whole_curve_and_resolves_by_name(two_pieces, tmp_path, cfg):

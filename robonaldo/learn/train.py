@@ -152,7 +152,8 @@ class ProgressLogger(Logger):
 
     def piece(self, run: str | None) -> dict:
         """This piece of the training so far (``runs.with_piece``)."""
-        return {"run": run, "machine": runs.machine(), "started": self.started, "first_iteration": self.first,
+        return {"run": run, "machine": runs.machine(self.device, self.gpu_world_size),
+                "device": runs.device_kind(self.device), "started": self.started, "first_iteration": self.first,
                 "iterations": len(self.history), "env_steps": len(self.history) * self.steps_per_iteration,
                 "hours": (time.time() - self.start) / 3600, "deviations": self.deviations}
 

@@ -319,7 +319,7 @@ def model_rows(models_root: Path) -> list[dict]:
                 "worlds": m["num_envs"], "iterations": p["iterations"], "env steps": f"{p['env_steps']:.3g}",
                 "of paper": f"{100 * m['paper_scale']['fraction']:.2g} %",
                 "hours": "--" if p["hours"] is None else f"{p['hours']:.2f}", "pieces": len(p["pieces"]),
-                "CPU": "; ".join(machines), "other than conf/": _deviation_cell(m.get("deviations"))}
+                "machine": "; ".join(machines), "other than conf/": _deviation_cell(m.get("deviations"))}
         for e in m["evals"] or [None]:
             rows.append({**base, **({"eval": "--"} if e is None else _eval_cells(e))})
     return rows

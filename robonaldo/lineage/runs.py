@@ -485,9 +485,32 @@ def check_resumable(record: dict, cfg: Config, what: str) -> None:
 
 # --- training pieces: one training continued over several machines or sittings ------------------------------
 
+def device_kind(device: str | None) -> str | None:
+    """The kind of a torch device string: "CPU" or "GPU" (None: not recorded)."""
+    return None if not device else "GPU" if str(device).startswith("cuda") else "CPU"
+
+
+def pieces_device(progress: dict, last_device: str | None) -> str | None:
+    """What a training's pieces ran on: "CPU", "GPU" or "CPU and GPU" (a piece that did not record its device counts
+    as ``last_device``, the torch device of the checkpoint's config)."""
+    kinds = {p.get("device") or device_kind(last_device) for p in progress.get("pieces", [])} or {device_kind(last_device)}
+    kinds.discard(None)
+    return " and ".join(sorted(kinds)) if kinds else None
+
+
+def machine(device: str = "cpu", gpus: int = 1) -> str:
+    """This machine's CPU model and core count, and with a CUDA ``device`` the GPUs a piece trained on (``gpus``
+    ranks of that model): recorded with each training piece."""
+    if not str(device).startswith("cuda"):
+        return cpu_model()
+    import torch
+
+    return f"{cpu_model()}; {gpus} x {torch.cuda.get_device_name(torch.device(device))}"
+
+
 @functools.lru_cache(maxsize=1)
-def machine() -> str:
-    """This machine's CPU model and core count (recorded with each training piece; read once)."""
+def cpu_model() -> str:
+    """This machine's CPU model and core count (read once)."""
     import os
     import platform
 

@@ -133,13 +133,9 @@ def training_scale(infos: dict, ckpt: Path, cfg: Config) -> dict:
     deviations, unrecorded = runs.training_deviations(progress)
     return {"iterations": progress["iterations"], "env_steps": progress["env_steps"], "hours": progress["hours"],
             "num_envs": saved["env"]["num_envs"], "paper_env_steps": paper,
-            "fraction_of_paper": progress["env_steps"] / paper, "device": device_kind(saved.get("device")),
+            "fraction_of_paper": progress["env_steps"] / paper,
+            "device": runs.pieces_device(progress, saved.get("device")),
             "machines": machines, "deviations": deviations, "deviations_unrecorded_pieces": unrecorded}
-
-
-def device_kind(device: str | None) -> str | None:
-    """The kind of a torch device string: "CPU" or "GPU" (None: not recorded)."""
-    return None if not device else "GPU" if str(device).startswith("cuda") else "CPU"
 
 
 def part_name(batch: int) -> str:
