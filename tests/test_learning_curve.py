@@ -1,8 +1,10 @@
 """The scripts of benchmarks/: learning_curve.py finds its run without parsing the trainer's output (any checkout name);
 cold_after_physics.py times its situations; learning_limits.py, strike_demand.py and kl_vs_lr.py measure what limits a
-training; side_by_side.py compares trainings run side by side."""
+training; side_by_side.py compares trainings run side by side; gpu_piece.sh trains the next piece of a shipped model in a
+wall-clock budget and leaves it ready to ship."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -24,6 +26,32 @@ def test_learning_curve_script_end_to_end(tmp_path):
     summary = json.loads((out / "summary.json").read_text(), parse_constant=lambda c: pytest.fail(c))
     assert summary["iterations"] == 2 and (out / "learning_curve.png").exists()
     assert list((tmp_path / "outputs" / "train").glob("learning_curve-*/run.json"))
+
+
+@pytest.mark.slow
+def test_gpu_piece_script_leaves_the_next_piece_of_a_shipped_model_ready_to_ship(tmp_path):
+    """On the CPU here (DEVICE_ARGS): models:stage1 resumed for 30 s at 4 worlds; the newest checkpoint, its hash,
+    progress.jsonl and run.json land flat in OUT/piece and continue the shipped model's iterations."""
+    script = SCRIPT.parent / "gpu_piece.sh"
+    shipped = json.loads((SCRIPT.parents[1] / "models" / "stage1" / "model.json").read_text())
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+           "DEVICE_ARGS": "sim.nthread=1 logger=tensorboard", "WORLDS": "4"}
+    r = subprocess.run(["bash", str(script), str(tmp_path / "out"), "0.5", "stage1", "method.ppo.num_steps_per_env=4"],
+                       env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    piece = tmp_path / "out" / "piece"
+    ckpt = next(piece.glob("model_*.pt"))
+    assert {p.name for p in piece.iterdir()} == {ckpt.name, ckpt.name + ".sha256", "progress.jsonl", "run.json",
+                                                 "train.log"}
+    from robonaldo.lineage import runs
+
+    assert runs.checkpoint_iteration(ckpt) > shipped["iteration"]
+    progress = runs.load_infos(ckpt)["progress"]
+    assert progress["pieces"][-1]["first_iteration"] == shipped["iteration"] + 1
+    assert progress["pieces"][-1]["device"] == "CPU" and len(progress["pieces"]) == len(shipped["progress"]["pieces"]) + 1
+    r = subprocess.run(["bash", str(script), str(tmp_path / "out2"), "1", "stage9"], env=env, capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 2 and "no shipped model stage9" in r.stderr and "stage1" in r.stderr
 
 
 def test_cold_after_physics_script_times_each_situation(tmp_path):
