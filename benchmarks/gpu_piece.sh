@@ -4,7 +4,8 @@
 #   bash benchmarks/gpu_piece.sh OUT [MINUTES] [MODEL] [extra Hydra overrides ...]
 # Resumes checkpoint=models:MODEL (default stage1) at the paper's 4096 worlds with sim=warp device=cuda
 # (DEVICE_ARGS, WORLDS override these), stops it with SIGINT after MINUTES (default 4; the trainer checkpoints on
-# it), and copies the newest checkpoint, its hash, progress.jsonl and run.json flat into OUT/piece. The piece
+# it), and copies the newest checkpoint, its hash, progress.jsonl and run.json flat into OUT/piece (the run stays in
+# RUNS_ROOT, default a temporary folder, so that OUT holds nothing else). The piece
 # records its machine and GPU. Back on the CPU machine, evaluate it and ship it as the model's next piece:
 #   robonaldo eval checkpoint=OUT/piece/model_N.pt experiment=stage1_free_kick eval.episodes=1024
 #   robonaldo models ship OUT/piece/model_N.pt --name stage1 --eval <that eval's run dir>
@@ -20,12 +21,14 @@ MANIFEST=models/$MODEL/model.json
 [ -f "$MANIFEST" ] || { echo "gpu_piece: no shipped model $MODEL ($MANIFEST); shipped: $(ls models)" >&2; exit 2; }
 STAGE=$(python -c "import json, sys; print(json.load(open(sys.argv[1]))['stage'])" "$MANIFEST")
 SECONDS_BUDGET=$(python -c "import sys; print(max(1, int(float(sys.argv[1]) * 60)))" "$MINUTES")
-RUN=$OUT/train/gpu_piece
+# the run itself lives outside OUT (its periodic checkpoints and logs would crowd out the files that come back)
+RUNS=${RUNS_ROOT:-$(mktemp -d)}
+RUN=$RUNS/gpu_piece
 mkdir -p "$OUT/piece"
 rc=0
 # SIGINT at the budget: the trainer saves a checkpoint and exits 130 (timeout then returns 124)
 timeout -s INT -k 300 "$SECONDS_BUDGET" robonaldo train "stage=$STAGE" resume=true "checkpoint=models:$MODEL" \
-  "env.num_envs=$WORLDS" "${DEVICE[@]}" train.save_interval=50 "train.runs_root=$OUT/train" "hydra.run.dir=$RUN" \
+  "env.num_envs=$WORLDS" "${DEVICE[@]}" train.save_interval=50 "train.runs_root=$RUNS" "hydra.run.dir=$RUN" \
   "$@" > "$OUT/piece/train.log" 2>&1 || rc=$?
 if [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && [ "$rc" -ne 130 ]; then
   tail -30 "$OUT/piece/train.log"; exit "$rc"

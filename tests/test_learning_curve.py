@@ -35,10 +35,12 @@ def test_gpu_piece_script_leaves_the_next_piece_of_a_shipped_model_ready_to_ship
     script = SCRIPT.parent / "gpu_piece.sh"
     shipped = json.loads((SCRIPT.parents[1] / "models" / "stage1" / "model.json").read_text())
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
-           "DEVICE_ARGS": "sim.nthread=1 logger=tensorboard", "WORLDS": "4"}
+           "DEVICE_ARGS": "sim.nthread=1 logger=tensorboard", "WORLDS": "4", "RUNS_ROOT": str(tmp_path / "runs")}
     r = subprocess.run(["bash", str(script), str(tmp_path / "out"), "0.5", "stage1", "method.ppo.num_steps_per_env=4"],
                        env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["piece"]   # the run itself stays in RUNS_ROOT
+    assert list((tmp_path / "runs" / "gpu_piece").glob("model_*.pt"))
     piece = tmp_path / "out" / "piece"
     ckpt = next(piece.glob("model_*.pt"))
     assert {p.name for p in piece.iterdir()} == {ckpt.name, ckpt.name + ".sha256", "progress.jsonl", "run.json",
