@@ -5,8 +5,8 @@
 # Resumes checkpoint=models:MODEL (default stage1) at the paper's 4096 worlds with sim=warp device=cuda
 # (DEVICE_ARGS, WORLDS override these), stops it with SIGINT after MINUTES (default 4; the trainer checkpoints on
 # it), and copies the newest checkpoint, its hash, progress.jsonl and run.json flat into OUT/piece (the run stays in
-# RUNS_ROOT, default a temporary folder, so that OUT holds nothing else). The piece
-# records its machine and GPU. Back on the CPU machine, evaluate it and ship it as the model's next piece:
+# RUNS_ROOT, default a temporary folder, so that OUT holds nothing else). The piece records its machine and GPU.
+# Back on the CPU machine, evaluate it and ship it as the model's next piece:
 #   robonaldo eval checkpoint=OUT/piece/model_N.pt experiment=stage1_free_kick eval.episodes=1024
 #   robonaldo models ship OUT/piece/model_N.pt --name stage1 --eval <that eval's run dir>
 set -euo pipefail

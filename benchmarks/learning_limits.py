@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from robonaldo.core import jsonio
+from robonaldo.results.metrics import end_effector_side
 
 WINDOW = 50   # iterations averaged at the start and at the end of a run
 
@@ -66,8 +67,6 @@ def fall_frames(eval_dir: Path) -> dict:
     causes = fell.ended_by.fillna("").replace("", "unrecorded") if "ended_by" in fell else \
         pd.Series("unrecorded", index=fell.index)   # an eval from before episodes recorded their termination
     if "worst_ee" in fell:   # the EEF Delta p_z termination by end effector and side
-        from robonaldo.results.metrics import end_effector_side
-
         eef = causes == "end_effector_height"
         side = end_effector_side(fell.worst_ee_dz)
         causes = causes.where(~eef, "end_effector_height: " + fell.worst_ee.astype(str).str.removesuffix("_link")

@@ -134,8 +134,8 @@ def test_a_later_piece_keeps_the_evals_of_the_checkpoints_it_replaced(two_pieces
     models.ship(first, "stage1", root, paper, (fake_eval(tmp_path / "e1", first, 25.0),))
     assert json.loads((root / "stage1" / "model.json").read_text())["eval_history"] == []
     last = run_dir / "model_3.pt"
-    for _ in range(2):   # shipped again (say, with another eval): the history is not repeated
-        models.ship(last, "stage1", root, paper, (fake_eval(tmp_path / f"e{_ + 2}", last, 50.0),))
+    for i in range(2):   # shipped again (say, with another eval): the history is not repeated
+        models.ship(last, "stage1", root, paper, (fake_eval(tmp_path / f"e{i + 2}", last, 50.0),))
     history = json.loads((root / "stage1" / "model.json").read_text())["eval_history"]
     assert [(h["checkpoint"], h["iterations"], h["pieces"], h["alive"]) for h in history] == [("model_1.pt", 2, 1, 25.0)]
     readme = (root / "README.md").read_text().split("## Evaluations over the pieces")[1]

@@ -287,8 +287,13 @@ def manifests(models_root: Path) -> list[dict]:
     return found
 
 
+def _cell(x: Optional[float], spec: str, unit: str = "") -> str:
+    """A number of models/README.md's tables, formatted with ``spec`` and ``unit``; "--" where not recorded."""
+    return "--" if x is None else f"{x:{spec}}{unit}"
+
+
 def _pct(x: Optional[float]) -> str:
-    return "--" if x is None else f"{x:.1f} %"
+    return _cell(x, ".1f", " %")
 
 
 def _deviation_cell(deviations: Optional[dict]) -> str:
@@ -305,8 +310,8 @@ def _eval_cells(e: dict, success: bool = False) -> dict:
     """An evaluation's cells of the tables of models/README.md (with its 1.0 m success rate if ``success``)."""
     return {"eval": f"{e['regime']}, {e['episodes']} ep.", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
             **({"1.0 m success": _pct(e["success_10"])} if success else {}),
-            "shot error": "--" if e["shot_error"] is None else f"{e['shot_error']:.2f} m",
-            "peak speed": "--" if e["peak_speed"] is None else f"{e['peak_speed']:.2f} m/s"}
+            "shot error": _cell(e["shot_error"], ".2f", " m"),
+            "peak speed": _cell(e["peak_speed"], ".2f", " m/s")}
 
 
 def model_rows(models_root: Path) -> list[dict]:
@@ -318,7 +323,7 @@ def model_rows(models_root: Path) -> list[dict]:
         base = {"name": f"models:{m['name']}", "stage": m["stage"], "method": m["method"], "motion": m["motion"],
                 "worlds": m["num_envs"], "iterations": p["iterations"], "env steps": f"{p['env_steps']:.3g}",
                 "of paper": f"{100 * m['paper_scale']['fraction']:.2g} %",
-                "hours": "--" if p["hours"] is None else f"{p['hours']:.2f}", "pieces": len(p["pieces"]),
+                "hours": _cell(p["hours"], ".2f"), "pieces": len(p["pieces"]),
                 "machine": "; ".join(machines), "other than conf/": _deviation_cell(m.get("deviations"))}
         for e in m["evals"] or [None]:
             rows.append({**base, **({"eval": "--"} if e is None else _eval_cells(e))})
@@ -332,7 +337,7 @@ def history_rows(models_root: Path) -> list[dict]:
         for e in [*m.get("eval_history", []), *history_entries(m)]:
             rows.append({"name": f"models:{m['name']}", "pieces": e["pieces"], "iterations": e["iterations"],
                          "env steps": f"{e['env_steps']:.3g}",
-                         "hours": "--" if e["hours"] is None else f"{e['hours']:.2f}",
+                         "hours": _cell(e["hours"], ".2f"),
                          **_eval_cells(e, success=True)})
     return rows
 
