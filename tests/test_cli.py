@@ -138,6 +138,24 @@ def test_ctrl_c_before_a_command_handles_it_is_one_line_and_status_130(monkeypat
     assert e.value.code == 130 and capsys.readouterr().err == "interrupted (Ctrl-C)\n"
 
 
+def test_ctrl_c_inside_an_import_ends_at_once_and_elsewhere_raises(tmp_path):
+    """The console script's SIGINT handler: inside an import (where a KeyboardInterrupt can leave numpy half loaded)
+    the process ends at once with one line and 130; outside one it raises KeyboardInterrupt as Python does."""
+    import subprocess
+    import sys
+
+    (tmp_path / "cut.py").write_text("import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\ntime.sleep(5)\n"
+                                     "print('import went on')\n")
+    body = ("import os, signal, sys, time\nfrom robonaldo.cli.entry import on_ctrl_c\n"
+            "signal.signal(signal.SIGINT, on_ctrl_c)\n"
+            "try:\n    os.kill(os.getpid(), signal.SIGINT); time.sleep(5)\n"
+            "except KeyboardInterrupt:\n    print('raised')\n"
+            "sys.path.insert(0, sys.argv[1])\nimport cut\nprint('after the import')\n")
+    p = subprocess.run([sys.executable, "-c", body, str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 130, (p.stdout, p.stderr)
+    assert p.stdout == "raised\n" and p.stderr == "interrupted (Ctrl-C)\n"
+
+
 def test_ctrl_c_while_a_run_is_starting_leaves_no_traceback(tmp_path):
     """SIGINT a second into ``robonaldo train`` (importing, composing, building the worlds): one line, status 130."""
     import signal
