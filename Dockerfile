@@ -27,5 +27,5 @@ USER robonaldo
 WORKDIR /work
 VOLUME ["/work/outputs"]
 # Something useful by default: the README's bounded Stage-1 run; the tests: docker run robonaldo
-#   bash -c "cd /opt/robonaldo && python -m pytest -q"
+#   bash -c "cd /opt/robonaldo && python -m pytest -q -n auto"
 CMD ["robonaldo", "train", "stage=1", "train=quick"]

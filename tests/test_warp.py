@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -211,8 +212,9 @@ def test_gpu_check_table_reads_bench_and_curve(tmp_path):
 @pytest.mark.skipif(torch.cuda.is_available(), reason="a GPU is present")
 def test_gpu_check_without_a_gpu_says_so(tmp_path):
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "gpu_check.sh"
-    r = subprocess.run(["bash", str(script), str(tmp_path)], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 1 and "gpu_check: torch sees no CUDA GPU" in r.stderr
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}  # this venv's python
+    r = subprocess.run(["bash", str(script), str(tmp_path)], capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 1 and "gpu_check: torch sees no CUDA GPU" in r.stderr, r.stderr
 
 
 @pytest.mark.slow
