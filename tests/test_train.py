@@ -211,8 +211,13 @@ def test_two_process_gloo_training_has_one_writer(tmp_path):
     import subprocess
     import sys
 
+    import socket
+
+    with socket.socket() as s:   # a free port: another test run on this machine may hold any fixed one
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
     torchrun = Path(sys.executable).with_name("torchrun")
-    cmd = [str(torchrun), "--nproc_per_node=2", "--master_port=29531", "-m", "robonaldo.cli.commands", "train", "train=quick",
+    cmd = [str(torchrun), "--nproc_per_node=2", f"--master_port={port}", "-m", "robonaldo.cli.commands", "train", "train=quick",
            "train.max_iterations=2", "env.num_envs=4", "logger=none", f"train.runs_root={tmp_path}",
            f"hydra.run.dir={tmp_path}/ddp"]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
