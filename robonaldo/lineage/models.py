@@ -252,9 +252,10 @@ def plot_curve(rows: list[dict], path: Path, name: str) -> Path:
         a.set_xlabel("cumulative env steps")
         a.set_ylabel(label)
         starts = [r for prev, r in zip([None, *rows], rows) if prev is None or prev.get("piece") != r.get("piece")]
-        for r in starts:
+        for i, r in enumerate(starts):   # labels at two heights in turn: short pieces' labels do not overlap
             a.axvline(r.get("cumulative_env_steps"), color="k", ls=":", lw=0.8)
-            a.text(r.get("cumulative_env_steps"), a.get_ylim()[1], f" piece {r.get('piece')}", va="top", fontsize=7)
+            a.text(r.get("cumulative_env_steps"), 0.99 - 0.05 * (i % 2), f" piece {r.get('piece')}", va="top",
+                   fontsize=7, transform=a.get_xaxis_transform())
         hours = [r.get("cumulative_hours") for r in rows]
         if rows and all(h is not None for h in hours):
             top = a.secondary_xaxis("top", functions=(
