@@ -1,4 +1,5 @@
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -30,6 +31,12 @@ def scene(cfg):
     from robonaldo.sim.scene import build_scene
 
     return build_scene(cfg.robot, cfg.scene, cfg.sim)
+
+
+def venv_env(**extra: str) -> dict:
+    """The environment for a script run in a subprocess, with this interpreter's folder first on PATH (its
+    ``python`` and ``robonaldo``, whether or not the venv is activated), and ``extra``."""
+    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}", **extra}
 
 
 def require(path: Path) -> Path:

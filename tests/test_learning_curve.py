@@ -4,12 +4,13 @@ training; side_by_side.py compares trainings run side by side; gpu_piece.sh trai
 wall-clock budget and leaves it ready to ship."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from tests.conftest import venv_env
 
 SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "learning_curve.py"
 
@@ -34,8 +35,7 @@ def test_gpu_piece_script_leaves_the_next_piece_of_a_shipped_model_ready_to_ship
     progress.jsonl and run.json land flat in OUT/piece and continue the shipped model's iterations."""
     script = SCRIPT.parent / "gpu_piece.sh"
     shipped = json.loads((SCRIPT.parents[1] / "models" / "stage1" / "model.json").read_text())
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
-           "DEVICE_ARGS": "sim.nthread=1 logger=tensorboard", "WORLDS": "4", "RUNS_ROOT": str(tmp_path / "runs")}
+    env = venv_env(DEVICE_ARGS="sim.nthread=1 logger=tensorboard", WORLDS="4", RUNS_ROOT=str(tmp_path / "runs"))
     r = subprocess.run(["bash", str(script), str(tmp_path / "out"), "0.5", "stage1", "method.ppo.num_steps_per_env=4"],
                        env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr

@@ -208,10 +208,9 @@ def test_sigterm_saves_a_checkpoint_and_exits_143(tmp_path):
 @pytest.mark.slow
 def test_two_process_gloo_training_has_one_writer(tmp_path):
     """torchrun with 2 CPU processes (gloo): per-rank seeds, averaged updates, and rank 0 alone writes the run."""
+    import socket
     import subprocess
     import sys
-
-    import socket
 
     with socket.socket() as s:   # a free port: another test run on this machine may hold any fixed one
         s.bind(("127.0.0.1", 0))

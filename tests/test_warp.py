@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +15,7 @@ import torch
 
 from robonaldo.sim.physics import BackendUnavailable, check_device, make_backend
 from robonaldo.sim.scene import reset_qpos
+from tests.conftest import venv_env
 
 N, STEPS, RESET_AT, EARLY = 4, 50, 25, 10
 # Tolerances against the CPU backend (float64 C engine vs float32 Warp; Warp also keeps the solver's warm start
@@ -212,8 +212,8 @@ def test_gpu_check_table_reads_bench_and_curve(tmp_path):
 @pytest.mark.skipif(torch.cuda.is_available(), reason="a GPU is present")
 def test_gpu_check_without_a_gpu_says_so(tmp_path):
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "gpu_check.sh"
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}  # this venv's python
-    r = subprocess.run(["bash", str(script), str(tmp_path)], capture_output=True, text=True, timeout=60, env=env)
+    r = subprocess.run(["bash", str(script), str(tmp_path)], capture_output=True, text=True, timeout=60,
+                       env=venv_env())
     assert r.returncode == 1 and "gpu_check: torch sees no CUDA GPU" in r.stderr, r.stderr
 
 
