@@ -144,6 +144,10 @@ def test_learning_limits_script_reads_runs_and_an_eval(tmp_path, cfg):
     arms = json.loads((sbs / "side_by_side.json").read_text(), parse_constant=lambda c: None)["arms"]
     summary = json.loads((tmp_path / "ev" / "summary.json").read_text())
     rows = [json.loads(line) for line in (tmp_path / "run" / "progress.jsonl").read_text().splitlines()]
+    # the adaptive sampler's state is on the curve: its normalised entropy, top-1 probability and top-1 bin / B
+    ended = [r for r in rows if "reward/motion_body_pos" in r]   # iterations in which an episode ended
+    assert ended and all(0 < r["motion/sampling_entropy"] <= 1 and 0 < r["motion/sampling_top1_prob"] <= 1
+                         and 0 <= r["motion/sampling_top1_bin"] < 1 for r in ended)
     for a in arms:
         assert a["alive"] == summary["alive"] and a["curve"]["iteration"] == [0, 1, 2]
         assert a["curve"]["action_std"] == [r["action_std"] for r in rows]

@@ -135,11 +135,13 @@ class ProgressLogger(Logger):
         # episodes each termination ended in this iteration (instability included)
         ended = {k.removeprefix("Terminations/"): int(sum(float(e[k].sum()) for e in episodes if k in e))
                  for k in keys if k.startswith("Terminations/")}
+        # the adaptive start-frame sampler (motion.sampling): entropy / ln B, top-1 probability, top-1 bin / B
+        sampling = {f"motion/{k.removeprefix('Motion/')}": mean(k) for k in keys if k.startswith("Motion/")}
         row = {"iteration": it, "env_steps_per_s": self.steps_per_iteration / (kw["collect_time"] + kw["learn_time"]),
                "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("Metrics/contact_rate"),
                "action_std": float(kw["action_std"].detach().mean()), "learning_rate": float(kw["learning_rate"]),
                "mean_kl": kl, "elapsed_s": time.time() - self.start, **self.cumulative(), **losses, **{f"reward/{k}": v for k, v in terms.items()},
-               **{f"terminations/{k}": v for k, v in ended.items()}}
+               **{f"terminations/{k}": v for k, v in ended.items()}, **sampling}
         self.history.append(row)
         print(f"it {it + 1}/{total} | {row['env_steps_per_s']:,.0f} steps/s | ep len {_fmt(ep_len, '.0f')}"
               f"/{self.max_episode_length} | tracking {_fmt(tracking, '.3f')} | "
