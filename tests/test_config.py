@@ -77,6 +77,7 @@ def test_curriculum_weights_match_the_paper():
 @pytest.mark.parametrize("overrides, expected", [
     (["env.num_envs=256", "sim.nthread=1", "train=quick", "scale=paper", "logger=none", "seed=3"], {}),
     (["stage=3", "ablation=no_planner"], {}),   # an ablation's own values are its defaults
+    (["train=cpu_long"], {"motion.sampling": {"value": "uniform", "default": "adaptive"}}),  # a preset's are not
     (["stage=2", "method=amp"], {}),
     (["reward.motion.motion_anchor_pos.weight=0.5"],
      {"reward.motion.motion_anchor_pos.weight": {"value": 0.5, "default": 0.1}}),

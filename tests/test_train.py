@@ -169,6 +169,8 @@ def test_paper_scale_is_the_default_and_quick_is_bounded():
     paper, quick = compose_config([]).train, compose_config(["train=quick"]).train
     assert (paper.max_iterations, paper.save_interval) == (100000, 1000)
     assert (quick.max_iterations, quick.save_interval) == (200, 50) and quick.runs_root == paper.runs_root
+    long = compose_config(["train=cpu_long"])
+    assert long.train == paper and long.motion.sampling == "uniform" != compose_config([]).motion.sampling
 
 
 def test_a_stage3_ablation_continues_the_full_methods_stage2_run(in_tmp):
