@@ -106,6 +106,8 @@ def test_start_and_uniform_modes(motion):
     assert f.min() == 0 and f.max() == T - 1
     counts = torch.bincount(f // 50, minlength=10).float() / f.numel()  # 10 blocks of 50 frames
     assert torch.allclose(counts, torch.full((10,), 0.1), atol=0.005)
+    # the failure-binned distribution samples nothing here, so it is not logged as the sampler's
+    assert library(motion, sampling="uniform").metrics() == {} == library(motion, sampling="start").metrics()
 
 
 def test_adaptive_without_failures_is_uniform_over_bins(motion):

@@ -135,7 +135,7 @@ class ProgressLogger(Logger):
         # episodes each termination ended in this iteration (instability included)
         ended = {k.removeprefix("Terminations/"): int(sum(float(e[k].sum()) for e in episodes if k in e))
                  for k in keys if k.startswith("Terminations/")}
-        # the adaptive start-frame sampler (motion.sampling): entropy / ln B, top-1 probability, top-1 bin / B
+        # the adaptive start-frame sampler (motion.sampling=adaptive only): entropy / ln B, top-1 prob., top-1 bin / B
         sampling = {f"motion/{k.removeprefix('Motion/')}": mean(k) for k in keys if k.startswith("Motion/")}
         row = {"iteration": it, "env_steps_per_s": self.steps_per_iteration / (kw["collect_time"] + kw["learn_time"]),
                "mean_episode_length": ep_len, "tracking_reward": tracking, "contact_rate": mean("Metrics/contact_rate"),

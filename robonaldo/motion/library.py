@@ -178,7 +178,10 @@ class MotionLibrary:
 
     def metrics(self) -> dict[str, Tensor]:
         """Normalised entropy H / ln B, top-1 probability and top-1 bin / B of the sampling distribution, as 0-d
-        tensors on the library's device (no host sync), computed once per change of the distribution."""
+        tensors on the library's device (no host sync), computed once per change of the distribution. None under
+        ``sampling`` uniform or start: the failure bins are then kept but sample nothing."""
+        if self.cfg.sampling != "adaptive":
+            return {}
         p = self.sampling_probabilities()
         if getattr(self, "_metrics", (None, None))[0] is not p:
             h = -(p * torch.log(p.clamp_min(1e-12))).sum()
