@@ -355,3 +355,17 @@ def test_inspect_rejects_a_bad_file_and_a_bad_ball(tmp_path):
     assert r.exit_code == 1 and "missing keys" in r.output
     r = runner.invoke(app, ["motion", "inspect", str(bad), "--ball", "1,2"])
     assert r.exit_code == 2
+
+
+def test_inspect_takes_a_motion_name(tmp_path, monkeypatch):
+    """``motion inspect synth_kick`` finds the packaged motion and writes into the current directory; an unknown
+    name says where it looked and how to make it."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("ROBONALDO_CACHE", str(tmp_path / "cache"))
+    r = runner.invoke(app, ["motion", "inspect", "synth_kick", "--no-render"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads((tmp_path / "synth_kick_inspect.json").read_text())
+    assert summary["strike_frame"] == 265 and (tmp_path / "synth_kick_inspect.png").is_file()
+    r = runner.invoke(app, ["motion", "inspect", "no_such_kick"])
+    assert r.exit_code == 1 and "motion 'no_such_kick' not found; searched" in r.output
+    assert "robonaldo motion synth" in r.output and "motion.file" not in r.output

@@ -596,8 +596,10 @@ def motion_synth(
 
 @motion_app.command("inspect")
 def motion_inspect(
-    file: Annotated[Path, typer.Argument(help="A motion .npz (the project's format).")],
-    out: Annotated[Optional[Path], typer.Option(help="Output PNG (default: <file stem>_inspect.png beside it).")] = None,
+    file: Annotated[Path, typer.Argument(help="A motion .npz (the project's format), or the name of a packaged or "
+                                              "fetched motion (synth_kick, right_kick).")],
+    out: Annotated[Optional[Path], typer.Option(help="Output PNG (default: <file stem>_inspect.png beside the file; "
+                                                     "for a name, in the current directory).")] = None,
     ball: Annotated[Optional[str], typer.Option(help="Ball centre x,y,z in the motion's world frame "
                                                      "(default: the motion's own ball_nominal).")] = None,
     render: Annotated[bool, typer.Option(help="Render the filmstrip (needs OpenGL: EGL, OSMesa or GLFW).")] = True,
@@ -613,6 +615,10 @@ def motion_inspect(
     except ValueError:
         fail("motion inspect", f"--ball wants x,y,z, got {ball!r}", code=2)
     try:
+        if not file.exists() and file.suffix == "" and file.name == str(file):  # a bare name: synth_kick
+            from robonaldo.motion.paths import named_motion_path
+
+            file, out = named_motion_path(str(file)), out or Path(f"{file}_inspect.png")
         defaults = motion_defaults()
         summary, report = inspect_file(file, out, ball_pos, render, robot_cfg=defaults["robot"],
                                        scene_cfg=defaults["scene"], sim_cfg=defaults["sim"])

@@ -35,15 +35,20 @@ def resolve_motion_path(motion_cfg: MotionCfg) -> Path:
         if not path.is_file():
             raise MotionFormatError(f"motion.file={motion_cfg.file} does not exist")
         return path
-    candidates = [packaged_motion_path(motion_cfg.name), cached_motion_path(motion_cfg.name)]
+    return named_motion_path(motion_cfg.name, hint=", or set motion.file=PATH")
+
+
+def named_motion_path(name: str, hint: str = "") -> Path:
+    """The packaged ``robonaldo/motion/data/<name>.npz``, else the cached ``<cache>/motions/<name>.npz``."""
+    candidates = [packaged_motion_path(name), cached_motion_path(name)]
     for path in candidates:
         if path.is_file():
             return path
     how = ("fetch it: robonaldo motion fetch (offline: download right_kick.npz elsewhere and run robonaldo motion "
-           "import right_kick.npz --order isaaclab --name right_kick)" if motion_cfg.name in FETCHABLE
-           else "make it: robonaldo motion synth, or robonaldo motion import FILE --name " + motion_cfg.name)
-    raise MotionFormatError(f"motion {motion_cfg.name!r} not found; searched {', '.join(map(str, candidates))} "
-                            f"(motion.file is unset); {how}, or set motion.file=PATH")
+           "import right_kick.npz --order isaaclab --name right_kick)" if name in FETCHABLE
+           else "make it: robonaldo motion synth, or robonaldo motion import FILE --name " + name)
+    raise MotionFormatError(f"motion {name!r} not found; searched {', '.join(map(str, candidates))}"
+                            f"{' (motion.file is unset)' if hint else ''}; {how}{hint}")
 
 
 def read_motion(path: str | Path) -> Motion:
