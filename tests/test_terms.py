@@ -396,6 +396,14 @@ def test_anchor_height():
     assert terminations.anchor_height(env, threshold=0.35).tolist() == [False, False, False, False]
 
 
+def test_anchor_drift():
+    # horizontal distance 0, 0.4 (0.24, 0.32), 0.6, and a 1 m height error that must not count
+    env = NS(ref=NS(anchor_pos_w=t([[1.0, 2.0, 0.8]] * 4)),
+             robot=NS(anchor_pos_w=t([[1.0, 2.0, 0.8], [1.24, 2.32, 0.8], [0.4, 2.0, 0.8], [1.0, 2.0, 1.8]])))
+    assert terminations.anchor_drift(env, threshold=0.5).tolist() == [False, False, True, False]
+    assert terminations.anchor_drift(env, threshold=0.3).tolist() == [False, True, True, False]
+
+
 def test_anchor_orientation():
     # robot rolled by theta, reference upright: |g_z^ref - g_z^rob| = 1 - cos(theta).
     # 60 deg -> 0.5; 78 deg -> 0.792; 80 deg -> 0.826; reference rolled 90, robot upright -> 1; pure yaw -> 0
@@ -654,7 +662,7 @@ TESTED = {
                    "joint_vel", "last_action", "ball_pos_b", "target_pos_b", "body_pos_b", "body_ori_b",
                    "body_lin_vel_b", "body_ang_vel_b", "base_lin_vel", "projected_gravity", "ref_anchor_ang_vel_b"},
     terminations: {"anchor_height", "anchor_orientation", "end_effector_height", "instability", "nonfinite_state",
-                   "fall_height", "fall_tilt"},
+                   "fall_height", "fall_tilt", "anchor_drift"},
 }
 
 

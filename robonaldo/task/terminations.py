@@ -25,6 +25,12 @@ def anchor_orientation(env: "TaskContext", threshold: float) -> torch.Tensor:
     return (down_z_in_frame(env.ref.anchor_quat_w) - down_z_in_frame(env.robot.anchor_quat_w)).abs() > threshold
 
 
+def anchor_drift(env: "TaskContext", threshold: float) -> torch.Tensor:
+    """The anchor more than ``threshold`` (m) from the reference's in the horizontal plane (not in the paper, whose
+    BeyondMimic terminations look at heights only): a robot that does not walk the approach ends there."""
+    return (env.ref.anchor_pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]).norm(dim=-1) > threshold
+
+
 def end_effector_height(env: "TaskContext", threshold: float) -> torch.Tensor:
     """Any end effector with |z^relref - z| > threshold (the paper's EEF Delta p_z)."""
     return (end_effector_dz(env).abs() > threshold).any(-1)
