@@ -43,6 +43,27 @@ def test_a_plus_key_that_the_schema_lacks_fails_naming_the_valid_keys(tmp_path, 
     assert r.exit_code == 1 and "did you mean 'train'" in r.output
 
 
+def test_a_term_new_to_its_table_is_refused_naming_the_table_and_where_to_add_it(tmp_path, monkeypatch):
+    """Hydra would fail with OmegaConf's 'dict is not a subclass of TermCfg'; a new parameter of an existing term
+    passes."""
+    from robonaldo.cli.commands import added_term_problem, check_override_keys
+    from robonaldo.core.config import term_table_of
+
+    assert term_table_of("termination.anchor_drift.params.threshold") == ("termination", "anchor_drift")
+    assert term_table_of("reward.motion.foo") == ("reward.motion", "foo")
+    assert term_table_of("reward.motion") is None and term_table_of("train.max_iterations") is None
+    monkeypatch.chdir(tmp_path)
+    for o in ("+termination.anchor_drift.params.threshold=0.5", "+termination.anchor_drift={params:{threshold:0.5}}"):
+        r = runner.invoke(app, ["train", "stage=1", o])
+        assert r.exit_code == 1 and len(r.output.strip().splitlines()) == 1, r.output
+        assert "termination has no term 'anchor_drift' (it has anchor_height, anchor_orientation" in r.output
+        assert "termination: {anchor_drift: {params: {...}}}" in r.output and "Traceback" not in r.output
+    assert "reward.motion has no term 'foo'" in added_term_problem("+reward.motion.foo.weight=1",
+                                                                   "reward.motion.foo.weight", [])
+    assert added_term_problem("+termination.anchor_height.params.x=1", "termination.anchor_height.params.x", []) is None
+    check_override_keys("train", ["stage=1", "+termination.anchor_height.params.x=1"])   # no exit
+
+
 @pytest.mark.parametrize("command", ["eval", "play", "export"])
 def test_a_command_that_opens_a_checkpoint_refuses_a_key_of_what_the_policy_was_trained_on(command, tmp_path,
                                                                                             monkeypatch):

@@ -115,11 +115,35 @@ def check_override_keys(command: str, overrides: list[str]) -> None:
             fail(command, f"unknown config key {problem}")
         if problem := override_value_problem(bare, o.partition("=")[2]):
             fail(command, problem)
+        if key.startswith("+") and (problem := added_term_problem(o, bare, overrides)):
+            fail(command, problem)
         if command in OPENS_CHECKPOINT and bare.split(".")[0] in POLICY_GROUPS:
             fail(command, f"{bare}: {command} takes the policy's {', '.join(POLICY_GROUPS)} from its checkpoint (what "
                           "it was trained on), which would replace this override; the regime, eval, dr, sim, env and "
                           "seed keys are yours (to end episodes by falls, not the stage's terminations: "
                           "experiment.alive=fall)")
+
+
+def added_term_problem(override: str, bare: str, overrides: list[str]) -> Optional[str]:
+    """Why ``+<table>.<term>...`` is refused: OmegaConf builds no term config from an override, so a term new to the
+    composed table (``+termination.anchor_drift.params.threshold=0.5``) fails in Hydra with a type error. A new
+    parameter of an existing term is allowed."""
+    from robonaldo.cli.compose import compose_dict
+    from robonaldo.core.config import term_table_of
+
+    where = term_table_of(bare)
+    if where is None:
+        return None
+    table, term = where
+    choices = [o for o in overrides if o.partition("=")[0].lstrip("+~") in config_groups()]
+    node = compose_dict(choices)
+    for part in table.split("."):
+        node = node[part]
+    if term in node:
+        return None
+    return (f"{override!r}: {table} has no term {term!r} (it has {', '.join(node) or 'none'}), and a term cannot be "
+            f"added from the command line (OmegaConf builds no term config from an override); add it to a file of "
+            f"conf/ (conf/{table.split('.')[0]}/ holds the tables), as {table}: {{{term}: {{params: {{...}}}}}}")
 
 
 def row_train_step(args: list[str]) -> list[str]:

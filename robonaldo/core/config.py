@@ -808,6 +808,21 @@ def override_value_problem(key: str, value: str, schema: type = None) -> Optiona
     return None
 
 
+def term_table_of(key: str, schema: type = None) -> Optional[tuple[str, str]]:
+    """(the table, the term) where the dotted ``key`` goes into a term of a term table (a ``Dict`` of term configs:
+    ``termination.anchor_drift.params.threshold`` -> ``("termination", "anchor_drift")``); None elsewhere."""
+    t, done = (Config if schema is None else schema), []
+    parts = key.split(".")
+    for i, part in enumerate(parts):
+        if not dataclasses.is_dataclass(t) or part not in {f.name for f in dataclasses.fields(t)}:
+            return None
+        t = _unwrap_optional(_resolved_hints(t).get(part))
+        done.append(part)
+        if _dict_value_type(t) is not None:
+            return (".".join(done), parts[i + 1]) if i + 1 < len(parts) else None
+    return None
+
+
 def override_key_problem(key: str, schema: type = None) -> Optional[str]:
     """Why ``key`` (a dotted override path) names no config key, with the closest valid keys; None if it does.
     Below a Dict-typed field any key is allowed."""
