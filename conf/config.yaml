@@ -17,7 +17,7 @@ defaults:
   - scene: soccer
   - experiment: none
   - deploy: default           # robonaldo export / sim2sim (conf/deploy/default.yaml)
-  - train: default            # the paper's 1e5 iterations; train=quick: a bounded CPU run; train=cpu_long: a CPU preset
+  - train: default            # the paper's 1e5 iterations; train=quick: a bounded CPU run; train=cpu_long, cpu_long_drift: CPU presets
   - scale: cpu                # worlds: cpu (64) | paper (the paper's 4096, for a GPU); recorded in each run's lineage
   - _self_
 

@@ -78,6 +78,9 @@ def test_curriculum_weights_match_the_paper():
     (["env.num_envs=256", "sim.nthread=1", "train=quick", "scale=paper", "logger=none", "seed=3"], {}),
     (["stage=3", "ablation=no_planner"], {}),   # an ablation's own values are its defaults
     (["train=cpu_long"], {"motion.sampling": {"value": "uniform", "default": "adaptive"}}),  # a preset's are not
+    (["train=cpu_long_drift"], {"motion.sampling": {"value": "uniform", "default": "adaptive"},
+                                "termination.anchor_drift": {"value": {"fn": None, "params": {"threshold": 0.5}},
+                                                             "default": None}}),
     (["stage=2", "method=amp"], {}),
     (["reward.motion.motion_anchor_pos.weight=0.5"],
      {"reward.motion.motion_anchor_pos.weight": {"value": 0.5, "default": 0.1}}),

@@ -171,6 +171,10 @@ def test_paper_scale_is_the_default_and_quick_is_bounded():
     assert (quick.max_iterations, quick.save_interval) == (200, 50) and quick.runs_root == paper.runs_root
     long = compose_config(["train=cpu_long"])
     assert long.train == paper and long.motion.sampling == "uniform" != compose_config([]).motion.sampling
+    drift = compose_config(["train=cpu_long_drift"])
+    assert drift.train == paper and drift.motion == long.motion
+    assert set(drift.termination) - set(long.termination) == {"anchor_drift"}
+    assert drift.termination["anchor_drift"].params == {"threshold": 0.5}
 
 
 def test_a_stage3_ablation_continues_the_full_methods_stage2_run(in_tmp):

@@ -1,0 +1,18 @@
+# @package _global_
+# A CPU preset for long Stage-1 trainings in pieces (issue 22): train=cpu_long (uniform start frames) plus a
+# termination that is not in the paper, the anchor more than 0.5 m from the reference's in the horizontal plane
+# (robonaldo/task/terminations.py: anchor_drift):
+#   robonaldo train stage=1 train=cpu_long_drift env.num_envs=256 resume=true checkpoint=models:stage1
+# Why: the paper's (BeyondMimic's) terminations look at heights only, so a policy that kicks in place, 0.8-1.0 m
+# behind the reference at the strike, is never ended for it; at sigma 0.3 m the anchor-position reward has no
+# gradient left there. Measured side by side with train=cpu_long from models:stage1 piece 10 (docs/training_log.md,
+# piece 11), seed 1, 875 iterations each on one core each, 1,024 free kicks from frame 0 judged by the paper's
+# terminations: contact 17.4 % against 3.7 %, touches the ball and stays up 6.6 % against 1.7 %, 0.41 m behind the
+# reference at the strike against 0.98 m, but alive 32.7 % against 49.9 %. It trades alive for contact: one seed.
+# A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
+# such a checkpoint ends episodes by its terminations, this one included (stricter than the paper's).
+defaults:
+  - cpu_long@_global_
+  - _self_
+termination:
+  anchor_drift: {params: {threshold: 0.5}}
