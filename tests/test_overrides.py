@@ -45,7 +45,7 @@ def test_a_plus_key_that_the_schema_lacks_fails_naming_the_valid_keys(tmp_path, 
 
 def test_a_term_new_to_its_table_is_refused_naming_the_table_and_where_to_add_it(tmp_path, monkeypatch):
     """Hydra would fail with OmegaConf's 'dict is not a subclass of TermCfg'; a new parameter of an existing term
-    passes."""
+    passes, and so does a new event, which OmegaConf does build."""
     from robonaldo.cli.commands import added_term_problem, check_override_keys
     from robonaldo.core.config import term_table_of
 
@@ -62,6 +62,7 @@ def test_a_term_new_to_its_table_is_refused_naming_the_table_and_where_to_add_it
                                                                    "reward.motion.foo.weight", [])
     assert added_term_problem("+termination.anchor_height.params.x=1", "termination.anchor_height.params.x", []) is None
     check_override_keys("train", ["stage=1", "+termination.anchor_height.params.x=1"])   # no exit
+    assert added_term_problem("+events.reset.foo.params.x=1", "events.reset.foo.params.x", ["stage=1"]) is None
 
 
 @pytest.mark.parametrize("command", ["eval", "play", "export"])

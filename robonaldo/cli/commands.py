@@ -125,22 +125,29 @@ def check_override_keys(command: str, overrides: list[str]) -> None:
 
 
 def added_term_problem(override: str, bare: str, overrides: list[str]) -> Optional[str]:
-    """Why ``+<table>.<term>...`` is refused: OmegaConf builds no term config from an override, so a term new to the
-    composed table (``+termination.anchor_drift.params.threshold=0.5``) fails in Hydra with a type error. A new
-    parameter of an existing term is allowed."""
+    """Why ``+<table>.<term>...`` is refused: OmegaConf builds no term config of termination, reward or observation
+    from an override, so a term new to such a table (``+termination.anchor_drift.params.threshold=0.5``) fails in
+    Hydra with 'dict is not a subclass of TermCfg'. None where the override composes (a new parameter of an existing
+    term, a new event) or fails for another reason (Hydra reports that)."""
+    from omegaconf.errors import ValidationError
+
     from robonaldo.cli.compose import compose_dict
     from robonaldo.core.config import term_table_of
 
     where = term_table_of(bare)
     if where is None:
         return None
-    table, term = where
     choices = [o for o in overrides if o.partition("=")[0].lstrip("+~") in config_groups()]
+    try:
+        compose_dict([*choices, override])
+        return None
+    except Exception as e:  # noqa: BLE001 - only OmegaConf's type error is this function's to explain
+        if not isinstance(e.__cause__, ValidationError):
+            return None
+    table, term = where
     node = compose_dict(choices)
     for part in table.split("."):
         node = node[part]
-    if term in node:
-        return None
     return (f"{override!r}: {table} has no term {term!r} (it has {', '.join(node) or 'none'}), and a term cannot be "
             f"added from the command line (OmegaConf builds no term config from an override); add it to a file of "
             f"conf/ (conf/{table.split('.')[0]}/ holds the tables), as {table}: {{{term}: {{params: {{...}}}}}}")

@@ -35,11 +35,12 @@ def resolve_motion_path(motion_cfg: MotionCfg) -> Path:
         if not path.is_file():
             raise MotionFormatError(f"motion.file={motion_cfg.file} does not exist")
         return path
-    return named_motion_path(motion_cfg.name, hint=", or set motion.file=PATH")
+    return named_motion_path(motion_cfg.name, from_config=True)
 
 
-def named_motion_path(name: str, hint: str = "") -> Path:
-    """The packaged ``robonaldo/motion/data/<name>.npz``, else the cached ``<cache>/motions/<name>.npz``."""
+def named_motion_path(name: str, from_config: bool = False) -> Path:
+    """The packaged ``robonaldo/motion/data/<name>.npz``, else the cached ``<cache>/motions/<name>.npz``; the error
+    of a missing one also points at ``motion.file`` where the name came from the config."""
     candidates = [packaged_motion_path(name), cached_motion_path(name)]
     for path in candidates:
         if path.is_file():
@@ -47,8 +48,9 @@ def named_motion_path(name: str, hint: str = "") -> Path:
     how = ("fetch it: robonaldo motion fetch (offline: download right_kick.npz elsewhere and run robonaldo motion "
            "import right_kick.npz --order isaaclab --name right_kick)" if name in FETCHABLE
            else "make it: robonaldo motion synth, or robonaldo motion import FILE --name " + name)
-    raise MotionFormatError(f"motion {name!r} not found; searched {', '.join(map(str, candidates))}"
-                            f"{' (motion.file is unset)' if hint else ''}; {how}{hint}")
+    unset, or_file = (" (motion.file is unset)", ", or set motion.file=PATH") if from_config else ("", "")
+    raise MotionFormatError(f"motion {name!r} not found; searched {', '.join(map(str, candidates))}{unset}; "
+                            f"{how}{or_file}")
 
 
 def read_motion(path: str | Path) -> Motion:
