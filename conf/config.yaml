@@ -46,6 +46,10 @@ eval:
     fall_height: {params: {min_height: 0.4}}
     fall_tilt: {params: {max_tilt_deg: 60.0}}
     nonfinite_state: {}
+  # Whose terminations end an episode of a row with `experiment.alive: terminations`: checkpoint (those it was
+  # trained with) or conf (the stage's in conf/, the paper's, in their place: a policy trained with a termination not
+  # in the paper, e.g. train=cpu_long_drift, judged by the paper's). summary.json records the terms used.
+  terminations: checkpoint
 bench:
   num_envs: 256
   steps: 100                  # control steps per measurement

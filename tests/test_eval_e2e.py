@@ -94,7 +94,8 @@ def test_report_pools_eval_seeds_of_one_checkpoint(workdir, monkeypatch):
     # a row trained far below the paper's scale carries a dagger and its env steps in the caption
     # and TINY's rollout length, not the paper's, a double dagger and the value in the caption
     assert r"\quad Stage~1 motion tracking$^\dagger$$^\ddagger$ & Free-kick & {\boldmath $" in tex
-    assert r"Trained with values other than the packaged config's (the paper's): method.ppo.num\_steps\_per\_env=4 " \
+    assert r"Trained or evaluated with values other than the packaged config's (the paper's): " \
+           r"method.ppo.num\_steps\_per\_env=4 " \
            r"(conf: 24) (Stage 1 motion tracking)" in tex
     assert "Trained below the paper's scale, not comparable with its rows: " in tex and " env steps on a CPU, " in tex
     assert "(Stage 1 motion tracking)" in tex
@@ -230,6 +231,34 @@ def test_the_rows_alive_rule_picks_the_terminations_of_evaluation(workdir, check
     assert lengths["fall"].mean() > lengths["terminations"].mean()
     r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", "experiment.alive=sideways"])
     assert r.exit_code == 1 and "experiment.alive" in r.output and "fall" in r.output, r.output
+
+
+def test_eval_terminations_judge_a_drift_trained_checkpoint_by_its_own_or_conf_terminations(tmp_path, monkeypatch):
+    """A checkpoint trained with a termination not in the paper (train=cpu_long_drift: anchor_drift) ends its eval
+    episodes by it unless eval.terminations=conf; summary.json records the terms, and report footnotes the row."""
+    rec = _train(tmp_path, "stage=1", "train=cpu_long_drift", "termination.anchor_drift.params.threshold=0.05")
+    ckpt = next((tmp_path / "outputs" / "train" / rec["run"]).glob("model_*.pt"))
+    monkeypatch.chdir(tmp_path)
+    judged = {}
+    for how in ("checkpoint", "conf"):
+        r = runner.invoke(app, ["eval", f"checkpoint={ckpt}", f"eval.terminations={how}", "eval.episodes=4",
+                                "env.num_envs=4", "sim.nthread=2", f"hydra.run.dir=outputs/eval/{how}"])
+        assert r.exit_code == 0, r.output
+        summary = strict_json((tmp_path / "outputs" / "eval" / how / "summary.json").read_text())
+        df = pd.read_parquet(tmp_path / "outputs" / "eval" / how / "episodes.parquet")
+        judged[how] = summary["terminations"], set(df.ended_by[~df.alive])
+        assert ("other than conf/'s: anchor_drift" in r.output) == (how == "checkpoint"), r.output
+    (ckpt_terms, ckpt_ends), (conf_terms, conf_ends) = judged["checkpoint"], judged["conf"]
+    assert ckpt_terms["from"] == "checkpoint" and ckpt_terms["other_than_conf"] == ["anchor_drift"]
+    assert "anchor_drift" in ckpt_terms["terms"] and "anchor_drift" in ckpt_ends   # 5 cm: an untrained policy drifts
+    assert conf_terms == {"from": "conf", "terms": sorted(set(ckpt_terms["terms"]) - {"anchor_drift"}),
+                          "other_than_conf": []}
+    assert "anchor_drift" not in conf_ends
+    r = runner.invoke(app, ["eval", f"checkpoint={ckpt}", "eval.terminations=paper"])
+    assert r.exit_code == 1 and "eval.terminations" in r.output and "conf" in r.output, r.output
+    r = runner.invoke(app, ["report", str(tmp_path / "outputs" / "eval" / "checkpoint"), "--out", str(tmp_path / "rep")])
+    assert r.exit_code == 0, r.output
+    assert r"evaluated with terminations other than conf's: anchor\_drift" in (tmp_path / "rep" / "table1.tex").read_text()
 
 
 def test_eval_reads_and_hashes_the_checkpoint_once(workdir, checkpoint, monkeypatch):

@@ -10,7 +10,8 @@
 # terminations: contact 17.4 % against 3.7 %, touches the ball and stays up 6.6 % against 1.7 %, 0.41 m behind the
 # reference at the strike against 0.98 m, but alive 32.7 % against 49.9 %. It trades alive for contact: one seed.
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
-# such a checkpoint ends episodes by its terminations, this one included (stricter than the paper's).
+# such a checkpoint ends episodes by its terminations, this one included (stricter than the paper's), unless
+# eval.terminations=conf (the paper's).
 defaults:
   - cpu_long@_global_
   - _self_

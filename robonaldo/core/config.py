@@ -46,6 +46,15 @@ class AliveRule(str, Enum):
     fall = "fall"
 
 
+class EvalTerminations(str, Enum):
+    """Whose terminations an evaluation ends its episodes by (``eval.terminations``), where the row's alive rule is
+    the stage's: the checkpoint's own (what it was trained with), or conf/'s (the paper's) in their place, which
+    judges a policy trained with a termination not in the paper (``train=cpu_long_drift``) by the paper's rule."""
+
+    checkpoint = "checkpoint"
+    conf = "conf"
+
+
 # What a policy was trained on (its stage, motion, network, inputs and terminations; the reward and reset tables too,
 # so that a baseline's run is checked and built as what it is): a checkpoint records these groups, and eval, play and
 # export take them from it (robonaldo.learn.policy.checkpoint_config); the regime, episodes, seeds, randomization and
@@ -416,6 +425,7 @@ class EvalCfg:
     weak_shot_speed: float = MISSING  # m/s: a contact whose peak ball speed stays below is a "weak shot"
     direction_delay_steps: int = MISSING  # PAiD measures the ball direction this many control steps after contact
     fall_terminations: Dict[str, TermCfg] = field(default_factory=dict)  # the terminations of experiment.alive=fall
+    terminations: EvalTerminations = MISSING  # experiment.alive=terminations: the checkpoint's or conf/'s
 
 
 @dataclass

@@ -16,7 +16,7 @@ import torch
 
 from robonaldo.core import jsonio
 from robonaldo.lineage import runs
-from robonaldo.core.config import AliveRule, Config
+from robonaldo.core.config import AliveRule, Config, EvalTerminations
 from robonaldo.core.chain import describe_chain, unbuilt_steps
 from robonaldo.lineage.experiments import plain_label
 from robonaldo.results.metrics import episode_table, metrics_line, summarize, termination_names
@@ -25,12 +25,23 @@ class EvalError(RuntimeError):
     pass
 
 
-def alive_rule_config(cfg: Config) -> Config:
-    """The terminations of evaluation by the row's ``experiment.alive``: the stage's (the checkpoint's own), or the
-    fall rule ``eval.fall_terminations`` in their place."""
-    if AliveRule(cfg.experiment.alive) is AliveRule.terminations:
-        return cfg
-    return dataclasses.replace(cfg, termination=dict(cfg.eval.fall_terminations))
+def alive_rule_config(cfg: Config, conf_terminations: dict) -> Config:
+    """The terminations of evaluation by the row's ``experiment.alive``: the stage's, which are the checkpoint's own
+    or, with ``eval.terminations=conf``, ``conf_terminations`` (the composed config's, the paper's) in their place;
+    or the fall rule ``eval.fall_terminations``."""
+    if AliveRule(cfg.experiment.alive) is AliveRule.fall:
+        return dataclasses.replace(cfg, termination=dict(cfg.eval.fall_terminations))
+    if EvalTerminations(cfg.eval.terminations) is EvalTerminations.conf:
+        return dataclasses.replace(cfg, termination=dict(conf_terminations))
+    return cfg
+
+
+def terminations_other_than(used: dict, conf_terminations: dict, cfg: Config) -> list[str]:
+    """The terms by which a row with the stage's alive rule was judged otherwise than by the composed config's
+    (added, dropped or with other parameters); none under the fall rule, which is the row's own."""
+    if AliveRule(cfg.experiment.alive) is AliveRule.fall:
+        return []
+    return sorted(k for k in {*used, *conf_terminations} if used.get(k) != conf_terminations.get(k))
 
 
 def resolve_checkpoint(cfg: Config, train_root: Path, newest: bool = False) -> Path:
@@ -65,7 +76,7 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     world, and takes each world's first episode, so every episode is an independent draw from the regime (not the
     shortest ones first) and a batch gives the same episodes on any run. Each batch is written as it ends
     (``episodes/part-<batch>.parquet``); ``resume=true`` continues the newest unfinished eval of the same
-    checkpoint, regime, seed and size, losing at most the batch in progress."""
+    checkpoint, regime, seed, size and terminations, losing at most the batch in progress."""
     from rich.progress import Progress
 
     from robonaldo.learn.policy import open_policy
@@ -76,11 +87,17 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
           flush=True)
     target = cfg.eval.episodes
     n = min(cfg.env.num_envs, target)
+    conf_terms = dict(cfg.termination)
     trained = open_policy(cfg, ckpt, num_envs=n, adjust=lambda c: dataclasses.replace(
-        alive_rule_config(c), seed=c.seed + c.eval.seed_offset))
+        alive_rule_config(c, conf_terms), seed=c.seed + c.eval.seed_offset))
     cfg, env, lineage = trained.cfg, trained.env, trained.infos.get("lineage")
+    judged = {"from": EvalTerminations(cfg.eval.terminations).value, "terms": sorted(cfg.termination),
+              "other_than_conf": terminations_other_than(cfg.termination, conf_terms, cfg)}
+    if judged["other_than_conf"]:
+        print(f"episodes end by terminations other than conf/'s: {', '.join(judged['other_than_conf'])} (the "
+              f"checkpoint's; eval.terminations=conf judges by conf/'s)", flush=True)
     spec = {"checkpoint": str(ckpt.resolve()), "checkpoint_sha256": trained.sha256, "regime": cfg.regime.name,
-            "seed": cfg.seed, "episodes": target, "num_envs": n}
+            "seed": cfg.seed, "episodes": target, "num_envs": n, "terminations": judged["terms"]}
     try:
         parts = run_dir / "episodes"
         jsonio.make_dir(parts)
@@ -107,7 +124,8 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     from robonaldo.task.modes import planner_active
 
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
-               "experiment": cfg.experiment.row, "alive_rule": AliveRule(cfg.experiment.alive).value, "seed": cfg.seed,
+               "experiment": cfg.experiment.row, "alive_rule": AliveRule(cfg.experiment.alive).value, "terminations": judged,
+               "seed": cfg.seed,
                "lineage": lineage, "training": training_scale(trained.infos, ckpt, cfg),
                "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
@@ -194,7 +212,7 @@ def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:
             finished = state.get("finished", list(range(state.get("batches_done", 0))))
             candidates.append((state.get("updated", ""), state_file.parent, finished))
     if not candidates:
-        print("resume=true: no unfinished eval of this checkpoint, regime, seed and size; starting afresh")
+        print("resume=true: no unfinished eval of this checkpoint, regime, seed, size and terminations; starting afresh")
         return []
     _, prev, finished = max(candidates)
     kept = []

@@ -192,7 +192,8 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
                           "paper_env_steps": max((t.get("paper_env_steps", math.nan) for t in trained), default=math.nan),
                           "device": {t["device"] for t in trained if t.get("device")},
                           "deviations": {runs.deviation_text(k, d)
-                                         for t in trained for k, d in (t.get("deviations") or {}).items()},
+                                         for t in trained for k, d in (t.get("deviations") or {}).items()}
+                          | {judged_otherwise(r.summary) for r in sample} - {""},
                           "unrecorded": any(t.get("deviations") is None or t.get("deviations_unrecorded_pieces")
                                             for t in trained)})
     df = pd.DataFrame(recs)
@@ -209,9 +210,16 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
     return out
 
 
+def judged_otherwise(summary: dict) -> str:
+    """What an eval's episodes were ended by other than the composed config's terminations (the checkpoint's, as
+    ``eval.terminations=checkpoint`` takes them), or ""."""
+    other = (summary.get("terminations") or {}).get("other_than_conf")
+    return f"evaluated with terminations other than conf's: {', '.join(other)}" if other else ""
+
+
 def off_conf(agg: pd.DataFrame) -> dict[str, str]:
-    """Rows trained with values other than conf/'s (the paper's), each with them, or saying they were not recorded
-    (a piece trained by an older robonaldo, or not through the CLI)."""
+    """Rows trained or evaluated with values other than conf/'s (the paper's), each with them, or saying they were
+    not recorded (a piece trained by an older robonaldo, or not through the CLI)."""
     if ("deviations", "") not in agg.columns:
         return {}
     out = {}
@@ -291,7 +299,7 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                          f"eval.fall\\_terminations) for {', '.join(falls)}" if falls else "") + ".") + (
         "" if not grouped else " $^\\dagger$ Trained below the paper's scale, not comparable with "
                          "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".") + (
-        "" if not other else " $^\\ddagger$ Trained with values other than the packaged config's (the paper's): "
+        "" if not other else " $^\\ddagger$ Trained or evaluated with values other than the packaged config's (the paper's): "
                          + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in other.items()) + ".")
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=caption, label="tab:main")
