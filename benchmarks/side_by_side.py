@@ -67,7 +67,7 @@ def arm(label: str, run_dir: Path, eval_dir: Path, approach: bool, num_envs: int
     summary = json.loads((eval_dir / "summary.json").read_text())
     out = {"label": label, "run_dir": str(run_dir), "eval_dir": str(eval_dir), "checkpoint": summary["checkpoint"],
            "episodes": summary["episodes"], **{m: summary.get(m) for m, _ in METRICS},
-           "ended_by": summary.get("ended_by"), "deviations": (summary.get("training") or {}).get("deviations"),
+           "ended_by": summary.get("ended_by"), "terminations": summary.get("terminations"), "deviations": (summary.get("training") or {}).get("deviations"),
            "curve": arm_curve(run_dir)}
     if approach:   # the strike of the motion the checkpoint was trained on
         from robonaldo.cli.compose import compose_config
@@ -75,7 +75,8 @@ def arm(label: str, run_dir: Path, eval_dir: Path, approach: bool, num_envs: int
 
         strike = load_motion(compose_config([f"motion={summary['lineage']['motion']}"]).motion).strike_frame
         swing = policy_swing(summary["checkpoint"], num_envs, (0, strike),
-                             f"stage{summary['lineage']['stage']}_free_kick")
+                             f"stage{summary['lineage']['stage']}_free_kick",
+                             (summary.get("terminations") or {}).get("from", "checkpoint"))   # as the eval ended them
         out["approach"] = {k: swing[k] for k in ("frame", "alive", "anchor_x", "anchor_x_ref", "ball_x")}
         out["approach"]["strike_frame"] = strike
         at = swing["frame"].index(strike) if strike in swing["frame"] else -1

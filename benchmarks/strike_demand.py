@@ -186,21 +186,24 @@ def eef_margin(foot_dz: dict[int, float], threshold: float) -> dict:
 
 
 def policy_swing(checkpoint: str, num_envs: int, frames: tuple[int, int],
-                 experiment: str = "stage1_free_kick") -> dict:
+                 experiment: str = "stage1_free_kick", terminations: str = "checkpoint") -> dict:
     """Per reference frame up to ``frames[1]`` (the frame the robot's state after a step corresponds to), averaged
     over the worlds alive: the anchor's world x, the policy's against the reference's (the approach), and in
     ``frames`` the kick foot's x and z against the reference placed on the robot, its speed, and the knee target's
-    lead; with the count of worlds alive. Free kicks of ``experiment`` (its stage's terminations)."""
+    lead; with the count of worlds alive. Free kicks of ``experiment``, ended as its evaluation ends them
+    (``eval.terminations=terminations``: the checkpoint's or conf/'s)."""
     import torch
 
     from robonaldo.cli.compose import compose_config
     from robonaldo.learn.policy import open_policy
     from robonaldo.lineage import runs
+    from robonaldo.results.evaluation import alive_rule_config
 
-    cfg = compose_config([f"experiment={experiment}"])
+    cfg = compose_config([f"experiment={experiment}", f"eval.terminations={terminations}"])
     ckpt = runs.resolve_reference(checkpoint, Path(cfg.train.runs_root), cfg.train.models_root)["checkpoint"] \
         if checkpoint.startswith(runs.SHIPPED) else Path(checkpoint)
-    tp = open_policy(cfg, Path(ckpt), num_envs=num_envs)
+    conf_terms = dict(cfg.termination)
+    tp = open_policy(cfg, Path(ckpt), num_envs=num_envs, adjust=lambda c: alive_rule_config(c, conf_terms))
     env, act = tp.env, tp.inference()
     k = env.robot.kick_idx
     knee = next(iter(kick_leg(env.scene.joint_names, env.layout.kick_foot, ("knee",)).values()))
