@@ -117,6 +117,13 @@ def test_ship_refuses_an_eval_of_another_checkpoint(two_pieces, tmp_path, cfg):
     (ev / "summary.json").write_text(json.dumps(summary))
     shipped = models.ship(run_dir / "model_3.pt", "stage1", tmp_path / "models", 1, (ev,))
     assert json.loads((shipped.parent / "model.json").read_text())["evals"][0]["regime"] == "free_kick"
+    assert "(not conf's)" not in (tmp_path / "models" / "README.md").read_text()
+    # an eval that ended episodes by a term other than conf's says so in the table
+    summary["terminations"] = {"from": "checkpoint", "terms": ["anchor_drift"], "other_than_conf": ["anchor_drift"]}
+    (ev / "summary.json").write_text(json.dumps(summary))
+    shipped = models.ship(run_dir / "model_3.pt", "stage1", tmp_path / "models", 1, (ev,))
+    assert json.loads((shipped.parent / "model.json").read_text())["evals"][0]["terminations"] == summary["terminations"]
+    assert "| free_kick, 0.0 ep., ended also by anchor_drift (not conf's) |" in (tmp_path / "models" / "README.md").read_text()
 
 
 def fake_eval(where: Path, checkpoint: Path, alive: float) -> Path:

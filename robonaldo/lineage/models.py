@@ -107,7 +107,7 @@ def _eval_summary(eval_dir: Path) -> dict:
     if missing:
         raise ShipError(f"--eval {eval_dir}: summary.json lacks {', '.join(missing)}; is it robonaldo eval's?")
     return {"regime": summary["regime"], **{k: summary[k] for k in EVAL_KEYS}, "checkpoint": summary.get("checkpoint"),
-            "dir": str(eval_dir)}
+            "terminations": summary.get("terminations"), "dir": str(eval_dir)}
 
 
 def history_entries(manifest: dict) -> list[dict]:
@@ -116,7 +116,8 @@ def history_entries(manifest: dict) -> list[dict]:
     p = manifest["progress"]
     at = {"checkpoint": manifest["checkpoint"], "iterations": p["iterations"], "env_steps": p["env_steps"],
           "hours": p["hours"], "pieces": len(p["pieces"])}
-    return [{**at, "regime": e["regime"], **{k: e[k] for k in EVAL_KEYS}} for e in manifest.get("evals") or []]
+    return [{**at, "regime": e["regime"], **{k: e[k] for k in EVAL_KEYS}, "terminations": e.get("terminations")}
+            for e in manifest.get("evals") or []]
 
 
 def eval_history(before: dict, checkpoint: str, progress: dict) -> list[dict]:
@@ -309,7 +310,9 @@ def _deviation_cell(deviations: Optional[dict]) -> str:
 
 def _eval_cells(e: dict, success: bool = False) -> dict:
     """An evaluation's cells of the tables of models/README.md (with its 1.0 m success rate if ``success``)."""
-    return {"eval": f"{e['regime']}, {e['episodes']} ep.", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
+    other = (e.get("terminations") or {}).get("other_than_conf")
+    judged = f", ended also by {', '.join(other)} (not conf's)" if other else ""
+    return {"eval": f"{e['regime']}, {e['episodes']} ep.{judged}", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
             **({"1.0 m success": _pct(e["success_10"])} if success else {}),
             "shot error": _cell(e["shot_error"], ".2f", " m"),
             "peak speed": _cell(e["peak_speed"], ".2f", " m/s")}
