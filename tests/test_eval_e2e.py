@@ -47,15 +47,39 @@ def checkpoint(stage1):
     return stage1[1]
 
 
-def test_eval_both_regimes_writes_parquet_and_summary(workdir, stage1, checkpoint, monkeypatch):
-    monkeypatch.chdir(workdir)
+@pytest.fixture(scope="module")
+def regime_evals(workdir, checkpoint):
+    """The checkpoint evaluated in both regimes, once per worker: each test that reads them asks for them, so they
+    are there whichever xdist worker runs it."""
+    mp = pytest.MonkeyPatch()
+    mp.chdir(workdir)
     for regime in ("free_kick", "moving"):
         r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", f"regime={regime}", "eval.episodes=6",
-                                "env.num_envs=3", "sim.nthread=2"])
+                                "env.num_envs=3", "sim.nthread=2", f"hydra.run.dir=outputs/eval/regimes/{regime}"])
         assert r.exit_code == 0, r.output
-    summaries = sorted((workdir / "outputs" / "eval").glob("*/*/summary.json"))
-    assert len(summaries) == 2
-    for s in summaries:
+    mp.undo()
+    return sorted((workdir / "outputs" / "eval" / "regimes").glob("*/summary.json"))
+
+
+@pytest.fixture(scope="module")
+def sweep_evals(workdir, checkpoint):
+    """Four more free-kick evals of the checkpoint, swept over seeds by the basic and the joblib launcher."""
+    mp = pytest.MonkeyPatch()
+    mp.chdir(workdir)
+    r = runner.invoke(app, ["eval", "-m", "seed=0,1", f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2",
+                            "sim.nthread=2", "hydra.sweep.dir=outputs/eval/sweeps/basic"])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["eval", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=2,3",
+                            f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2", "sim.nthread=1",
+                            "hydra.sweep.dir=outputs/eval/sweeps/joblib"])
+    assert r.exit_code == 0, r.output
+    mp.undo()
+    return sorted((workdir / "outputs" / "eval" / "sweeps").glob("*"))
+
+
+def test_eval_both_regimes_writes_parquet_and_summary(stage1, regime_evals):
+    assert len(regime_evals) == 2
+    for s in regime_evals:
         summary = strict_json(s.read_text())  # NaN (no ball direction) is written as null
         assert summary["episodes"] == 6 and summary["stage"] == 1
         assert summary["lineage"]["chain"] == stage1[0]["chain"]  # what the checkpoint is, from the root
@@ -70,19 +94,11 @@ def test_eval_both_regimes_writes_parquet_and_summary(workdir, stage1, checkpoin
         assert 0 <= summary["contact"] <= 100 and summary["shot_error"] > 0
 
 
-def test_eval_sweeps(workdir, checkpoint, monkeypatch):
-    monkeypatch.chdir(workdir)
-    r = runner.invoke(app, ["eval", "-m", "seed=0,1", f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2",
-                            "sim.nthread=2"])
-    assert r.exit_code == 0, r.output
-    r = runner.invoke(app, ["eval", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=2,3",
-                            f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2", "sim.nthread=1"])
-    assert r.exit_code == 0, r.output
-    sweeps = sorted(p for p in (workdir / "outputs" / "eval").glob("*/*") if (p / "0").is_dir())
-    assert len(sweeps) == 2 and all(len(list(s.glob("*/summary.json"))) == 2 for s in sweeps)
+def test_eval_sweeps(sweep_evals):
+    assert len(sweep_evals) == 2 and all(len(list(s.glob("*/summary.json"))) == 2 for s in sweep_evals)
 
 
-def test_report_pools_eval_seeds_of_one_checkpoint(workdir, monkeypatch):
+def test_report_pools_eval_seeds_of_one_checkpoint(workdir, regime_evals, sweep_evals, monkeypatch):
     monkeypatch.chdir(workdir)
     r = runner.invoke(app, ["report", str(workdir / "outputs" / "eval"), "--out", str(workdir / "rep")])
     assert r.exit_code == 0, r.output

@@ -87,3 +87,19 @@ def test_run_rows_and_unrecorded_dirs(tmp_path):
     assert [(r["id"], r["iterations"], Path(r["checkpoint"]).name) for r in rows] == [("d/a", 8, "model_7.pt")]
     with pytest.raises(runs.LineageError, match="neither a checkpoint file nor the id"):
         runs.resolve_reference("d/legacy", tmp_path)
+
+
+def test_a_key_that_pieces_set_to_different_values_names_each_with_its_pieces():
+    """The lineage of models:stage1: piece 2 sets the drift threshold to 0.5, piece 3 none, piece 4 to 0.8, and
+    piece 1 recorded nothing; the first value alone would hide piece 4's."""
+    drift = "termination.anchor_drift"
+    progress = {"pieces": [{}, {"deviations": {drift: {"value": 0.5, "default": None}, "a": {"value": 1, "default": 2}}},
+                           {"deviations": {"a": {"value": 1, "default": 2}}},
+                           {"deviations": {drift: {"value": 0.8, "default": None}}}]}
+    merged, unrecorded = runs.training_deviations(progress)
+    assert unrecorded == [1]
+    assert merged["a"] == {"value": 1, "default": 2, "pieces": [2, 3]}
+    assert merged[drift]["pieces"] == [2, 4]
+    assert merged[drift]["values"] == [{"value": 0.5, "pieces": [2]}, {"value": 0.8, "pieces": [4]}]
+    assert runs.deviation_text(drift, merged[drift]) == f"{drift}=0.5 (piece 2); 0.8 (piece 4) (conf: null)"
+    assert runs.deviation_text("a", merged["a"]) == "a=1 (conf: 2)"

@@ -244,6 +244,7 @@ def plot_curve(rows: list[dict], path: Path, name: str) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     steps = [r.get("cumulative_env_steps") for r in rows]
     fig, ax = plt.subplots(1, 2, figsize=(12, 4))
@@ -262,6 +263,8 @@ def plot_curve(rows: list[dict], path: Path, name: str) -> Path:
             top = a.secondary_xaxis("top", functions=(
                 lambda x: np.interp(x, steps, hours), lambda h: np.interp(h, hours, steps)))
             top.set_xlabel("cumulative hours")
+            lo, hi = min(hours), max(hours)   # beyond them np.interp clamps, and the ticks pile up at the ends
+            top.set_xticks([t for t in MaxNLocator(6).tick_values(lo, hi) if lo <= t <= hi])
     fig.suptitle(f"models:{name}: {len(rows)} iterations in {len(starts) if rows else 0} pieces")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

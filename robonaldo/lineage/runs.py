@@ -550,10 +550,16 @@ def with_piece(prior: dict, piece: dict) -> dict:
 
 
 def deviation_text(key: str, deviation: dict) -> str:
-    """One value of ``paper_deviations``: ``key=value (conf: default)``, None written as YAML's null."""
+    """One value of ``paper_deviations``: ``key=value (conf: default)``, None written as YAML's null; where pieces
+    set the key to different values (``training_deviations``' ``values``), each with its pieces."""
     def text(v: object) -> str:
         return "null" if v is None else str(v)
 
+    values = deviation.get("values")
+    if values:
+        said = "; ".join(f"{text(v['value'])} (piece{'s' if len(v['pieces']) > 1 else ''} "
+                         f"{', '.join(map(str, v['pieces']))})" for v in values)
+        return f"{key}={said} (conf: {text(deviation['default'])})"
     return f"{key}={text(deviation['value'])} (conf: {text(deviation['default'])})"
 
 
@@ -565,7 +571,8 @@ def describe_deviations(deviations: dict, limit: int = 6) -> str:
 
 def training_deviations(progress: dict) -> tuple[dict, list[int]]:
     """What the pieces of a training set otherwise than conf/ (each key with the pieces, numbered from 1, that set
-    it) and the pieces that recorded nothing (trained by an older robonaldo, or not through the CLI)."""
+    it, its first value and, where pieces set different values, ``values``: each with its pieces) and the pieces
+    that recorded nothing (trained by an older robonaldo, or not through the CLI)."""
     merged: dict[str, dict] = {}
     unrecorded = []
     for n, piece in enumerate(progress.get("pieces", []), 1):
@@ -573,7 +580,15 @@ def training_deviations(progress: dict) -> tuple[dict, list[int]]:
             unrecorded.append(n)
             continue
         for k, d in piece["deviations"].items():
-            merged.setdefault(k, {**d, "pieces": []})["pieces"].append(n)
+            m = merged.setdefault(k, {**d, "pieces": [], "values": []})
+            m["pieces"].append(n)
+            same = next((v for v in m["values"] if v["value"] == d["value"]), None)
+            if same is None:
+                m["values"].append(same := {"value": d["value"], "pieces": []})
+            same["pieces"].append(n)
+    for m in merged.values():   # "values" only where pieces set the key to different values
+        if len(m["values"]) < 2:
+            del m["values"]
     return merged, unrecorded
 
 
