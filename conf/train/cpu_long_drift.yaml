@@ -9,6 +9,10 @@
 # piece 11), seed 1, 875 iterations each on one core each, 1,024 free kicks from frame 0 judged by the paper's
 # terminations: contact 17.4 % against 3.7 %, touches the ball and stays up 6.6 % against 1.7 %, 0.41 m behind the
 # reference at the strike against 0.98 m, but alive 32.7 % against 49.9 %. It trades alive for contact: one seed.
+# Piece 13, from piece 12, 2,031 iterations each, the same way: at threshold 0.8 (on the command line,
+# termination.anchor_drift.params.threshold=0.8) against train=cpu_long, contact 19.1 % against 6.3 %, touches and
+# stays up 11.5 % against 3.2 %, 0.40 m behind at the strike against 0.89 m, alive 42.9 % against 44.5 %. 0.5 and
+# 0.8 have not been measured against each other.
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
 # such a checkpoint ends episodes by its terminations, this one included (stricter than the paper's), unless
 # eval.terminations=conf (the paper's).
