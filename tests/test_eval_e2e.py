@@ -270,6 +270,13 @@ def test_eval_terminations_judge_a_drift_trained_checkpoint_by_its_own_or_conf_t
     assert conf_terms == {"from": "conf", "terms": sorted(set(ckpt_terms["terms"]) - {"anchor_drift"}),
                           "other_than_conf": []}
     assert "anchor_drift" not in conf_ends
+    for how in ("checkpoint", "conf"):   # play ends its episodes as eval does
+        r = runner.invoke(app, ["play", f"checkpoint={ckpt}", f"eval.terminations={how}", "play.size=[60,80]",
+                                "env.episode_length_s=0.2", "play.worlds=2", "--video", "ep.gif",
+                                f"hydra.run.dir=outputs/play/{how}"])
+        assert r.exit_code == 0, r.output
+        played = json.loads((tmp_path / "outputs" / "play" / how / "play.json").read_text())
+        assert played["terminations"] == judged[how][0]["terms"], (how, played["terminations"])
     r = runner.invoke(app, ["eval", f"checkpoint={ckpt}", "eval.terminations=paper"])
     assert r.exit_code == 1 and "eval.terminations" in r.output and "conf" in r.output, r.output
     r = runner.invoke(app, ["report", str(tmp_path / "outputs" / "eval" / "checkpoint"), "--out", str(tmp_path / "rep")])

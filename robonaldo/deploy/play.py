@@ -187,7 +187,7 @@ def show_in_viewer(steps: list[dict], cfg: Config, step_dt: float) -> None:
 
 def play(cfg: Config, run_dir: Path) -> dict:
     from robonaldo.learn.policy import open_policy
-    from robonaldo.results.evaluation import resolve_checkpoint
+    from robonaldo.results.evaluation import alive_rule_config, resolve_checkpoint
     from robonaldo.results.metrics import episode_table, summarize
 
     p = cfg.play
@@ -206,12 +206,13 @@ def play(cfg: Config, run_dir: Path) -> dict:
     ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root), newest=True)
     print(f"playing {ckpt} in regime {cfg.regime.name}", flush=True)
     check_where(p.where)
-    trained = open_policy(cfg, ckpt, num_envs=p.worlds,
-                          adjust=lambda c: dataclasses.replace(c, seed=c.seed + c.eval.seed_offset))
+    conf_terms = dict(cfg.termination)
+    trained = open_policy(cfg, ckpt, num_envs=p.worlds, adjust=lambda c: dataclasses.replace(   # ended as eval ends them
+        alive_rule_config(c, conf_terms), seed=c.seed + c.eval.seed_offset))
     cfg, env = trained.cfg, trained.env
     where = list(p.where)
     out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "worlds": p.worlds, "where": where,
-                 "episodes": []}
+                 "terminations": sorted(cfg.termination), "episodes": []}
     all_steps, first, tried, held = [], [], 0, 0
     try:
         policy = trained.inference()
