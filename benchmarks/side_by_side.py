@@ -67,7 +67,8 @@ def arm(label: str, run_dir: Path, eval_dir: Path, approach: bool, num_envs: int
     summary = json.loads((eval_dir / "summary.json").read_text())
     out = {"label": label, "run_dir": str(run_dir), "eval_dir": str(eval_dir), "checkpoint": summary["checkpoint"],
            "episodes": summary["episodes"], **{m: summary.get(m) for m, _ in METRICS},
-           "ended_by": summary.get("ended_by"), "terminations": summary.get("terminations"), "deviations": (summary.get("training") or {}).get("deviations"),
+           "ended_by": summary.get("ended_by"), "terminations": summary.get("terminations"),
+           "deviations": (summary.get("training") or {}).get("deviations"),
            "curve": arm_curve(run_dir)}
     if approach:   # the strike of the motion the checkpoint was trained on
         from robonaldo.cli.compose import compose_config

@@ -6,7 +6,6 @@ to ``play.json``.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import logging
 import os
@@ -187,7 +186,7 @@ def show_in_viewer(steps: list[dict], cfg: Config, step_dt: float) -> None:
 
 def play(cfg: Config, run_dir: Path) -> dict:
     from robonaldo.learn.policy import open_policy
-    from robonaldo.results.evaluation import alive_rule_config, resolve_checkpoint
+    from robonaldo.results.evaluation import as_evaluated, resolve_checkpoint
     from robonaldo.results.metrics import episode_table, summarize
 
     p = cfg.play
@@ -206,9 +205,7 @@ def play(cfg: Config, run_dir: Path) -> dict:
     ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root), newest=True)
     print(f"playing {ckpt} in regime {cfg.regime.name}", flush=True)
     check_where(p.where)
-    conf_terms = dict(cfg.termination)
-    trained = open_policy(cfg, ckpt, num_envs=p.worlds, adjust=lambda c: dataclasses.replace(   # ended as eval ends them
-        alive_rule_config(c, conf_terms), seed=c.seed + c.eval.seed_offset))
+    trained = open_policy(cfg, ckpt, num_envs=p.worlds, adjust=as_evaluated(cfg.termination))
     cfg, env = trained.cfg, trained.env
     where = list(p.where)
     out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "worlds": p.worlds, "where": where,

@@ -315,7 +315,8 @@ def _eval_cells(e: dict, success: bool = False) -> dict:
     """An evaluation's cells of the tables of models/README.md (with its 1.0 m success rate if ``success``)."""
     other = (e.get("terminations") or {}).get("other_than_conf")
     judged = f", ended also by {', '.join(other)} (not conf's)" if other else ""
-    return {"eval": f"{e['regime']}, {e['episodes']} ep.{judged}", "alive": _pct(e["alive"]), "contact": _pct(e["contact"]),
+    return {"eval": f"{e['regime']}, {e['episodes']} ep.{judged}", "alive": _pct(e["alive"]),
+            "contact": _pct(e["contact"]),
             **({"1.0 m success": _pct(e["success_10"])} if success else {}),
             "shot error": _cell(e["shot_error"], ".2f", " m"),
             "peak speed": _cell(e["peak_speed"], ".2f", " m/s")}

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 import pandas as pd
@@ -34,6 +34,16 @@ def alive_rule_config(cfg: Config, conf_terminations: dict) -> Config:
     if EvalTerminations(cfg.eval.terminations) is EvalTerminations.conf:
         return dataclasses.replace(cfg, termination=dict(conf_terminations))
     return cfg
+
+
+def as_evaluated(conf_terminations: dict) -> Callable[[Config], Config]:
+    """``open_policy``'s ``adjust`` of a policy run as eval runs it (eval, play): the terminations by the row's
+    alive rule and ``eval.terminations`` (``alive_rule_config``), the evaluation seeds."""
+    conf_terminations = dict(conf_terminations)
+
+    def adjust(c: Config) -> Config:
+        return dataclasses.replace(alive_rule_config(c, conf_terminations), seed=c.seed + c.eval.seed_offset)
+    return adjust
 
 
 def terminations_other_than(used: dict, conf_terminations: dict, cfg: Config) -> list[str]:
@@ -88,8 +98,7 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     target = cfg.eval.episodes
     n = min(cfg.env.num_envs, target)
     conf_terms = dict(cfg.termination)
-    trained = open_policy(cfg, ckpt, num_envs=n, adjust=lambda c: dataclasses.replace(
-        alive_rule_config(c, conf_terms), seed=c.seed + c.eval.seed_offset))
+    trained = open_policy(cfg, ckpt, num_envs=n, adjust=as_evaluated(conf_terms))
     cfg, env, lineage = trained.cfg, trained.env, trained.infos.get("lineage")
     judged = {"from": EvalTerminations(cfg.eval.terminations).value, "terms": sorted(cfg.termination),
               "other_than_conf": terminations_other_than(cfg.termination, conf_terms, cfg)}
@@ -124,8 +133,8 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
     from robonaldo.task.modes import planner_active
 
     summary = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "stage": cfg.stage.id,
-               "experiment": cfg.experiment.row, "alive_rule": AliveRule(cfg.experiment.alive).value, "terminations": judged,
-               "seed": cfg.seed,
+               "experiment": cfg.experiment.row, "alive_rule": AliveRule(cfg.experiment.alive).value,
+               "terminations": judged, "seed": cfg.seed,
                "lineage": lineage, "training": training_scale(trained.infos, ckpt, cfg),
                "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
@@ -212,7 +221,8 @@ def resume_batches(spec: dict, run_dir: Path, parts: Path) -> list[int]:
             finished = state.get("finished", list(range(state.get("batches_done", 0))))
             candidates.append((state.get("updated", ""), state_file.parent, finished))
     if not candidates:
-        print("resume=true: no unfinished eval of this checkpoint, regime, seed, size and terminations; starting afresh")
+        print("resume=true: no unfinished eval of this checkpoint, regime, seed, size and terminations; "
+              "starting afresh")
         return []
     _, prev, finished = max(candidates)
     kept = []

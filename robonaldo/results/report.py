@@ -299,7 +299,8 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                          f"eval.fall\\_terminations) for {', '.join(falls)}" if falls else "") + ".") + (
         "" if not grouped else " $^\\dagger$ Trained below the paper's scale, not comparable with "
                          "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".") + (
-        "" if not other else " $^\\ddagger$ Trained or evaluated with values other than the packaged config's (the paper's): "
+        "" if not other else " $^\\ddagger$ Trained or evaluated with values other than the packaged config's "
+                         "(the paper's): "
                          + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in other.items()) + ".")
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=caption, label="tab:main")
