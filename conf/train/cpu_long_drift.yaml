@@ -12,7 +12,10 @@
 # Piece 13, from piece 12, 2,031 iterations each, the same way: at threshold 0.8 (on the command line,
 # termination.anchor_drift.params.threshold=0.8) against train=cpu_long, contact 19.1 % against 6.3 %, touches and
 # stays up 11.5 % against 3.2 %, 0.40 m behind at the strike against 0.89 m, alive 42.9 % against 44.5 %. 0.5 and
-# 0.8 have not been measured against each other.
+# 0.8 have not been measured against each other over a full piece (400 iterations: indistinguishable). Piece 14
+# continued at 0.8 m (alive 51.1 %, contact 18.8 % at iteration 17,500).
+# Measured and not faster with it (piece 14): motion.sampling=adaptive motion.adaptive_uniform_ratio=0.5, alive
+# 36.9 % against 46.5 %, each the mean of three checkpoints.
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
 # such a checkpoint ends episodes by its terminations, this one included (stricter than the paper's), unless
 # eval.terminations=conf (the paper's).
