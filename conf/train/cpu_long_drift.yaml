@@ -15,7 +15,7 @@
 # 0.8 have not been measured against each other over a full piece (400 iterations: indistinguishable). Piece 14
 # continued at 0.8 m (alive 51.1 %, contact 18.8 % at iteration 17,500).
 # Measured and not faster with it (piece 14): motion.sampling=adaptive motion.adaptive_uniform_ratio=0.5, alive
-# 36.9 % against 46.5 %, each the mean of three checkpoints.
+# 34.6 % against 47.5 %, each the mean of eight checkpoints (16,250-18,000).
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
 # such a checkpoint ends episodes by its terminations, this one included (stricter than the paper's), unless
 # eval.terminations=conf (the paper's).
