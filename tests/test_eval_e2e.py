@@ -51,29 +51,27 @@ def checkpoint(stage1):
 def regime_evals(workdir, checkpoint):
     """The checkpoint evaluated in both regimes, once per worker: each test that reads them asks for them, so they
     are there whichever xdist worker runs it."""
-    mp = pytest.MonkeyPatch()
-    mp.chdir(workdir)
-    for regime in ("free_kick", "moving"):
-        r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", f"regime={regime}", "eval.episodes=6",
-                                "env.num_envs=3", "sim.nthread=2", f"hydra.run.dir=outputs/eval/regimes/{regime}"])
-        assert r.exit_code == 0, r.output
-    mp.undo()
+    with pytest.MonkeyPatch.context() as mp:   # undone even when an eval fails
+        mp.chdir(workdir)
+        for regime in ("free_kick", "moving"):
+            r = runner.invoke(app, ["eval", f"checkpoint={checkpoint}", f"regime={regime}", "eval.episodes=6",
+                                    "env.num_envs=3", "sim.nthread=2", f"hydra.run.dir=outputs/eval/regimes/{regime}"])
+            assert r.exit_code == 0, r.output
     return sorted((workdir / "outputs" / "eval" / "regimes").glob("*/summary.json"))
 
 
 @pytest.fixture(scope="module")
 def sweep_evals(workdir, checkpoint):
     """Four more free-kick evals of the checkpoint, swept over seeds by the basic and the joblib launcher."""
-    mp = pytest.MonkeyPatch()
-    mp.chdir(workdir)
-    r = runner.invoke(app, ["eval", "-m", "seed=0,1", f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2",
-                            "sim.nthread=2", "hydra.sweep.dir=outputs/eval/sweeps/basic"])
-    assert r.exit_code == 0, r.output
-    r = runner.invoke(app, ["eval", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=2,3",
-                            f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2", "sim.nthread=1",
-                            "hydra.sweep.dir=outputs/eval/sweeps/joblib"])
-    assert r.exit_code == 0, r.output
-    mp.undo()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(workdir)
+        r = runner.invoke(app, ["eval", "-m", "seed=0,1", f"checkpoint={checkpoint}", "eval.episodes=4",
+                                "env.num_envs=2", "sim.nthread=2", "hydra.sweep.dir=outputs/eval/sweeps/basic"])
+        assert r.exit_code == 0, r.output
+        r = runner.invoke(app, ["eval", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=2,3",
+                                f"checkpoint={checkpoint}", "eval.episodes=4", "env.num_envs=2", "sim.nthread=1",
+                                "hydra.sweep.dir=outputs/eval/sweeps/joblib"])
+        assert r.exit_code == 0, r.output
     return sorted((workdir / "outputs" / "eval" / "sweeps").glob("*"))
 
 
