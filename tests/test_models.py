@@ -241,3 +241,59 @@ def test_ship_fills_the_pieces_an_older_trainer_did_not_record_from_their_config
     manifest = json.loads((shipped.parent / "model.json").read_text())
     assert manifest["deviations"]["unrecorded_pieces"] == [1]   # its run is gone: not guessed
     assert "(conf: 24); piece 1 not recorded" in (tmp_path / "models" / "README.md").read_text()
+
+
+def test_average_is_the_mean_of_the_members_and_ship_and_resume_record_it(two_pieces, tmp_path, cfg):
+    """``robonaldo models average``: the mean of the floating tensors of the run's last checkpoints, the rest the
+    newest's; beside the run's checkpoints, not among them; shipped with its curve and recorded as trained
+    otherwise than conf/; a later piece resumes from it and keeps that record."""
+    import torch
+
+    from robonaldo.lineage import averaging
+
+    run_dir, _ = two_pieces
+    r = cli.invoke(app, ["models", "average", str(run_dir / "model_3.pt"), "--last", "2"])
+    assert r.exit_code == 0, r.output
+    out = run_dir / "averaged-2-3" / "model_3.pt"
+    assert str(out) in r.output and jsonio.hash_problem(out) is None
+    a, b, avg = (runs.load_checkpoint(p) for p in (run_dir / "model_2.pt", run_dir / "model_3.pt", out))
+    for sd in ("actor_state_dict", "critic_state_dict"):
+        for k, v in avg[sd].items():
+            if torch.is_floating_point(v):
+                assert torch.allclose(v, (a[sd][k] + b[sd][k]) / 2), (sd, k)
+            else:
+                assert torch.equal(v, b[sd][k]), (sd, k)   # the normalisers' counts: the newest's
+    assert any(not torch.equal(a["actor_state_dict"][k], b["actor_state_dict"][k]) for k in a["actor_state_dict"])
+    assert avg["iter"] == b["iter"] and avg["optimizer_state_dict"].keys() == b["optimizer_state_dict"].keys()
+    members = avg["infos"]["averaged"]["checkpoints"]
+    assert [(m["iteration"], m["sha256"]) for m in members] == [
+        (2, jsonio.sha256_of(run_dir / "model_2.pt")), (3, jsonio.sha256_of(run_dir / "model_3.pt"))]
+    assert runs.resolve_reference(str(run_dir), run_dir.parent)["checkpoint"] == str(run_dir / "model_3.pt")
+
+    shipped = models.ship(out, "stage1", tmp_path / "models", models.paper_env_steps(cfg))
+    curve = models._read_curve(shipped.parent / "progress.csv")
+    assert [r["iteration"] for r in curve] == [0, 1, 2, 3]   # this piece's rows from the run dir above the average
+    assert json.loads((shipped.parent / "model.json").read_text())["averaged"]["checkpoints"] == members
+    said = "weights=the mean of 2 checkpoints, iterations 2-3 (conf: one checkpoint)"
+    assert said in (tmp_path / "models" / "README.md").read_text()
+
+    train("stage=1", "resume=true", f"checkpoint={shipped}", "train.max_iterations=5", "hydra.run.dir=outputs/train/p3")
+    pieces = runs.load_infos(run_dir.parent / "p3" / "model_4.pt")["progress"]["pieces"]
+    assert averaging.WEIGHTS_KEY in pieces[1]["deviations"] and averaging.WEIGHTS_KEY not in pieces[2]["deviations"]
+    found, _ = runs.training_deviations({"pieces": pieces})
+    assert found[averaging.WEIGHTS_KEY]["pieces"] == [2]
+
+
+def test_average_refuses_too_few_checkpoints_and_those_of_two_configs(two_pieces):
+    from robonaldo.lineage import averaging
+
+    run_dir, _ = two_pieces
+    for args, said in ((["--last", "3"], "has 2 checkpoints on its save interval (1)"),
+                       (["--last", "1"], "at least 2 checkpoints")):
+        r = cli.invoke(app, ["models", "average", str(run_dir / "model_3.pt"), *args])
+        assert r.exit_code == 1 and said in r.output and "Traceback" not in r.output, r.output
+    other = runs.load_checkpoint(run_dir / "model_2.pt")
+    other["infos"]["config"]["reward"] = {"changed": True}
+    runs.save_checkpoint(other, run_dir / "model_2.pt")
+    with pytest.raises(averaging.AverageError, match="model_2.pt was trained with another config"):
+        averaging.average(averaging.members(run_dir, 2))

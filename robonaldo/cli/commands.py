@@ -491,6 +491,35 @@ def models_ship(source: Annotated[str, typer.Argument(help="A checkpoint path, r
     typer.echo(models.markdown_table(models.model_rows(root)))
 
 
+@models_app.command("average")
+def models_average(source: Annotated[str, typer.Argument(help="A run id or dir (its newest checkpoints), or a "
+                                                            "checkpoint of a run (the checkpoints up to it).")],
+                   last: Annotated[int, typer.Option(help="How many checkpoints, on the run's save interval.")] = 8):
+    """Average the weights of a run's last checkpoints into one (stochastic weight averaging; not in the paper),
+    recorded in its lineage as trained otherwise than conf/. Evaluate it, then ship it like any checkpoint."""
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.cli.hydra_jobs import user_error_types
+    from robonaldo.lineage import averaging
+    from robonaldo.lineage.runs import checkpoint_iteration, models_dir, resolve_reference
+
+    cfg = compose_config([])
+    try:
+        ref = resolve_reference(source, Path(cfg.train.runs_root), models_dir(cfg.train.models_root))
+        ckpt = Path(ref["checkpoint"])
+        upto = checkpoint_iteration(ckpt) if Path(source).is_file() else None
+        found = averaging.members(ckpt.parent, last, upto)
+        out = averaging.average(found)
+    except (averaging.AverageError, *user_error_types()) as e:
+        fail("models average", e)
+    except OSError as e:
+        from robonaldo.core import jsonio
+
+        fail("models average", jsonio.write_error_message(e, "the run dir"))
+    typer.echo(f"averaged {len(found)} checkpoints of {ckpt.parent} "
+               f"({', '.join(str(checkpoint_iteration(p)) for p in found)}) -> {out}\n"
+               f"next: robonaldo eval checkpoint={out} ..., then robonaldo models ship {out} --name NAME --eval ...")
+
+
 @app.command()
 def experiments(root: Annotated[Path, typer.Option(help="Where runs and results are (outputs/).")] = Path("outputs"),
                 as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False):

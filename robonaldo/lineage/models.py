@@ -18,7 +18,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from robonaldo.core import jsonio
-from robonaldo.lineage import runs
+from robonaldo.lineage import averaging, runs
 
 MANIFEST = "model.json"
 CURVE = "progress.csv"
@@ -190,7 +190,8 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
     resumed = lineage.get("resumed_from")
     prior = runs.prior_progress(resumed["checkpoint"], spi) if resumed and Path(resumed["checkpoint"]).is_file() \
         else runs.NO_PROGRESS
-    rows = _progress_rows(checkpoint.parent, iteration, prior, spi)
+    run_dir = averaging.run_dir_of(checkpoint, infos)   # an average lies in a folder of its run's
+    rows = _progress_rows(run_dir, iteration, prior, spi)
     progress = infos.get("progress")
     if progress is None:   # an older trainer: this piece from its progress.jsonl
         hours = rows[-1]["elapsed_s"] / 3600 if rows else None
@@ -199,7 +200,7 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
             "first_iteration": (resumed["iteration"] + 1) if resumed else 0, "iterations": len(rows),
             "env_steps": len(rows) * spi, "hours": hours, "machine_recorded_by": "robonaldo models ship"})
     if deviations_of is not None:
-        progress = fill_deviations(progress, checkpoint, config, lineage["run"], deviations_of)
+        progress = fill_deviations(progress, run_dir / checkpoint.name, config, lineage["run"], deviations_of)
     deviations, unrecorded = runs.training_deviations(progress)
     earlier = _earlier_rows(Path(resumed["checkpoint"]), resumed["iteration"], spi) if resumed else []
     evaluated = [_eval_summary(d) for d in evals]
@@ -225,6 +226,7 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
                 "lineage": lineage, "progress": progress,
                 "deviations": {"from_conf": deviations, "unrecorded_pieces": unrecorded},
                 "paper_scale": {"env_steps": paper, "fraction": progress["env_steps"] / paper},
+                "averaged": infos.get("averaged"),   # the checkpoints its weights are the mean of, if any
                 "evals": evaluated, "eval_history": eval_history(before, shipped.name, progress),
                 "onnx": onnx}   # an export of this same checkpoint stays
     jsonio.write(dest / MANIFEST, manifest)
