@@ -2,9 +2,9 @@
 checkpoints, stochastic weight averaging in the sense of Izmailov et al. (2018). Not in the paper.
 
 Why: on the CPU, one checkpoint's alive rate moves by up to 16 points from one save to the next (docs/training_log.md,
-piece 14); the mean of that piece's eight is above each of them, on fresh episodes too. The mean is taken over the saved state dicts
-(actor, critic, and any other network a method saves): every floating tensor, the observation normalisers' running
-mean and variance included; integer buffers (the normalisers' counts), the optimizer state and the iteration are the
+piece 14); the mean of that piece's eight is above each of them, on fresh episodes too. The mean is taken over the
+saved state dicts (actor, critic, and any other network a method saves): every floating tensor, the observation
+normalisers' running mean and variance included; integer buffers (the normalisers' counts), the optimizer state and the iteration are the
 newest member's, so a later piece resumes from the average like from any checkpoint.
 
 Recorded where every table reads what a training set otherwise than conf/: the last piece's ``deviations`` gain
@@ -80,7 +80,8 @@ def average(paths: list[Path]) -> Path:
         if i.get("config") != newest["config"] or i.get("signature") != newest.get("signature"):
             raise AverageError(f"{p} was trained with another config than {paths[-1]}: only checkpoints of one "
                                "training piece can be averaged")
-    networks = [k for k, v in loaded[-1].items() if k.endswith("_state_dict") and k != OPTIMIZER and isinstance(v, dict)]
+    networks = [k for k, v in loaded[-1].items()
+                if k.endswith("_state_dict") and k != OPTIMIZER and isinstance(v, dict)]
     for p, d in zip(paths, loaded):
         for k in networks:
             if set(d.get(k) or {}) != set(loaded[-1][k]):
