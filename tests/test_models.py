@@ -277,6 +277,10 @@ def test_average_is_the_mean_of_the_members_and_ship_and_resume_record_it(two_pi
     said = "weights=the mean of 2 checkpoints, iterations 2-3 (conf: one checkpoint)"
     assert said in (tmp_path / "models" / "README.md").read_text()
 
+    train("stage=1", "resume=true", f"checkpoint={out}", "train.max_iterations=5", "hydra.run.dir=outputs/train/p3b")
+    again = models.ship(run_dir.parent / "p3b" / "model_4.pt", "b", tmp_path / "models", models.paper_env_steps(cfg))
+    curve = models._read_curve(again.parent / "progress.csv")   # through the average's run, not a gap
+    assert [r["iteration"] for r in curve] == [0, 1, 2, 3, 4] and [r["piece"] for r in curve] == [1, 1, 2, 2, 3]
     train("stage=1", "resume=true", f"checkpoint={shipped}", "train.max_iterations=5", "hydra.run.dir=outputs/train/p3")
     pieces = runs.load_infos(run_dir.parent / "p3" / "model_4.pt")["progress"]["pieces"]
     assert averaging.WEIGHTS_KEY in pieces[1]["deviations"] and averaging.WEIGHTS_KEY not in pieces[2]["deviations"]

@@ -13,7 +13,8 @@
 # termination.anchor_drift.params.threshold=0.8) against train=cpu_long, contact 19.1 % against 6.3 %, touches and
 # stays up 11.5 % against 3.2 %, 0.40 m behind at the strike against 0.89 m, alive 42.9 % against 44.5 %. 0.5 and
 # 0.8 have not been measured against each other over a full piece (400 iterations: indistinguishable). Piece 14
-# continued at 0.8 m (alive 51.1 %, contact 18.8 % at iteration 17,500).
+# continued at 0.8 m (alive 51.1 %, contact 18.8 % at iteration 17,500); piece 15 too, resumed from the mean of
+# piece 14's checkpoints (robonaldo models average; alive 66.5 %, contact 20.0 % for the mean of its own five).
 # Measured and not faster with it (piece 14): motion.sampling=adaptive motion.adaptive_uniform_ratio=0.5, alive
 # 34.6 % against 47.5 %, each the mean of eight checkpoints (16,250-18,000).
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
