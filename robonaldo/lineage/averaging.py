@@ -2,7 +2,7 @@
 checkpoints, stochastic weight averaging in the sense of Izmailov et al. (2018). Not in the paper.
 
 Why: on the CPU, one checkpoint's alive rate moves by up to 16 points from one save to the next (docs/training_log.md,
-piece 14); the mean of that piece's eight is above each of them, on fresh episodes too. The mean is taken over the
+piece 14); the mean of that piece's eight is above each of them (pieces 14 and 15 there). The mean is taken over the
 saved state dicts (actor, critic, and any other network a method saves): every floating tensor, the observation
 normalisers' running mean and variance included; integer buffers (the normalisers' counts), the optimizer state and the iteration are the
 newest member's, so a later piece resumes from the average like from any checkpoint.
