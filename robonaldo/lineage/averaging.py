@@ -4,8 +4,8 @@ checkpoints, stochastic weight averaging in the sense of Izmailov et al. (2018).
 Why: on the CPU, one checkpoint's alive rate moves by up to 16 points from one save to the next (docs/training_log.md,
 piece 14); the mean of that piece's eight is above each of them (pieces 14 and 15 there). The mean is taken over the
 saved state dicts (actor, critic, and any other network a method saves): every floating tensor, the observation
-normalisers' running mean and variance included; integer buffers (the normalisers' counts), the optimizer state and the iteration are the
-newest member's, so a later piece resumes from the average like from any checkpoint.
+normalisers' running mean and variance included; integer buffers (the normalisers' counts), the optimizer state and
+the iteration are the newest member's, so a later piece resumes from the average like from any checkpoint.
 
 Recorded where every table reads what a training set otherwise than conf/: the last piece's ``deviations`` gain
 ``weights`` (the members' count and iterations; conf: one checkpoint), and ``infos["averaged"]`` lists each member
@@ -30,10 +30,6 @@ class AverageError(RuntimeError):
     """Checkpoints that cannot be averaged as asked (too few, from different configs, not of robonaldo train)."""
 
 
-def folder_name(first: int, last: int) -> str:
-    return f"averaged-{first}-{last}"
-
-
 def members(run_dir: Path, count: int, last: int | None = None) -> list[Path]:
     """The ``count`` newest checkpoints of ``run_dir`` up to iteration ``last`` (default: its newest) saved on the
     run's ``train.save_interval`` (a run's final save at its stop is a few iterations after the last of them and
@@ -47,11 +43,12 @@ def members(run_dir: Path, count: int, last: int | None = None) -> list[Path]:
     interval = (newest.get("train") or {}).get("save_interval")
     if not isinstance(interval, int) or interval < 1:
         raise AverageError(f"{good[-1]} records no train.save_interval: not a checkpoint of robonaldo train")
-    on_interval = [p for p in good if runs.checkpoint_iteration(p) % interval == 0
-                   and (last is None or runs.checkpoint_iteration(p) <= last)]
-    if last is not None and last not in {runs.checkpoint_iteration(p) for p in on_interval}:
+    saved = {runs.checkpoint_iteration(p): p for p in good}
+    on_interval = [it for it in saved if it % interval == 0]
+    if last is not None and last not in on_interval:
         raise AverageError(f"iteration {last} is not a checkpoint of {run_dir} on its save interval ({interval}); "
-                           f"those there: {', '.join(str(runs.checkpoint_iteration(p)) for p in on_interval[-12:])}")
+                           f"those there: {', '.join(map(str, on_interval[-12:]))}")
+    on_interval = [saved[it] for it in on_interval if last is None or it <= last]
     if len(on_interval) < count:
         raise AverageError(f"--last {count}: {run_dir} has {len(on_interval)} checkpoints on its save interval "
                            f"({interval}) up to there")
@@ -99,7 +96,7 @@ def average(paths: list[Path]) -> Path:
                               for p, it in zip(paths, iterations)]}
     out = {**loaded[-1], **{k: _mean_state([d[k] for d in loaded]) for k in networks},
            "infos": {**newest, "progress": progress, "averaged": record}}
-    dest = Path(paths[-1]).parent / folder_name(iterations[0], iterations[-1]) / Path(paths[-1]).name
+    dest = Path(paths[-1]).parent / f"averaged-{iterations[0]}-{iterations[-1]}" / Path(paths[-1]).name
     jsonio.make_dir(dest.parent)
     return runs.save_checkpoint(out, dest)
 
