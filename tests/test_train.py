@@ -361,3 +361,24 @@ def test_init_from_noise_std_sets_the_childs_noise_and_is_refused_without_a_pare
     resumed = newest(run_records(in_tmp), stage=2)
     assert resumed["resumed_from"]["run"] == s2["run"]
     assert torch.allclose(std(in_tmp / resumed["run"] / "model_2.pt"), torch.full((29,), 0.25), atol=3e-3)
+
+
+def test_a_resume_that_changes_the_learning_rate_starts_from_it_and_one_that_does_not_continues(in_tmp):
+    def lr(path: Path) -> float:
+        return torch.load(path, weights_only=False)["optimizer_state_dict"]["param_groups"][0]["lr"]
+
+    assert train("stage=1").exit_code == 0
+    s1 = newest(run_records(in_tmp), stage=1)
+    r = train("stage=1", "resume=true", "train.max_iterations=3")
+    assert r.exit_code == 0, r.output
+    assert "learning rate" not in r.output   # the same config: the adaptive schedule's state carries on
+    r = train("stage=1", "resume=true", "train.max_iterations=5", "method.ppo.schedule=fixed",
+              "method.ppo.learning_rate=3e-6")
+    assert r.exit_code == 0, r.output
+    assert "-> 3.0e-06, schedule fixed" in r.output and "(2e-05, adaptive)" in r.output
+    fixed = newest(run_records(in_tmp), stage=1)
+    assert fixed["resumed_from"] is not None and fixed["chain"] == s1["chain"]
+    assert fixed["deviations"]["method.ppo.learning_rate"]["value"] == 3e-6
+    assert lr(in_tmp / fixed["run"] / "model_4.pt") == pytest.approx(3e-6)
+    rows = [json.loads(x) for x in (in_tmp / fixed["run"] / "progress.jsonl").read_text().splitlines()]
+    assert [row["learning_rate"] for row in rows if row["iteration"] >= 3] == pytest.approx([3e-6, 3e-6])

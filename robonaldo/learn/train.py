@@ -349,6 +349,9 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
         runs.check_compatible(read.data.get("infos"), signature, resumed["checkpoint"])
         runner.load_data(read.data, resumed["checkpoint"])
         runner.current_learning_iteration += 1
+        changed = resumed_learning_rate(runner.alg, read.data.get("infos", {}).get("config", {}), cfg)
+        if changed:
+            print(changed, flush=True)
         if new_std is not None:
             print(f"method.ppo.init_from_noise_std={new_std} is not applied: a resumed run keeps its checkpoint's "
                   f"noise (std {noise_std(runner.alg.get_policy()):.3f})", flush=True)
@@ -414,6 +417,23 @@ def train(cfg: Config, run_dir: Path, deviations: Optional[dict] = None) -> Opti
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+
+
+def resumed_learning_rate(alg, saved_config: dict, cfg: Config) -> Optional[str]:
+    """A resumed run continues its checkpoint's learning rate (the adaptive schedule's state, in the optimizer);
+    a resume that sets ``method.ppo.learning_rate`` or ``schedule`` otherwise than the checkpoint's config starts
+    from the new ``learning_rate``. Returns the line that says so, or None when nothing changed."""
+    saved = saved_config.get("method", {}).get("ppo", {})
+    p = cfg.method.ppo
+    if saved.get("learning_rate") == p.learning_rate and saved.get("schedule") == p.schedule:
+        return None
+    was = alg.learning_rate
+    alg.learning_rate = p.learning_rate
+    for group in alg.optimizer.param_groups:
+        group["lr"] = p.learning_rate
+    return (f"learning rate {was:.1e} (the checkpoint's) -> {p.learning_rate:.1e}, schedule {p.schedule}: "
+            f"method.ppo.learning_rate/schedule differ from the checkpoint's config "
+            f"({saved.get('learning_rate')}, {saved.get('schedule')})")
 
 
 def noise_std(actor) -> float:
