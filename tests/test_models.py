@@ -215,9 +215,10 @@ def test_each_piece_records_what_it_sets_other_than_conf_and_ship_lists_it(in_tm
     assert pieces[1]["deviations"]["method.ppo.num_steps_per_env"] == {"value": 4, "default": 24}
     shipped = models.ship(in_tmp / "piece2" / "model_2.pt", "stage1", tmp_path / "models", 1)
     found = json.loads((shipped.parent / "model.json").read_text())["deviations"]
-    assert found["from_conf"][PAPER_KEY] == {"value": 0.5, "default": 0.1, "pieces": [2]}
+    assert found["from_conf"][PAPER_KEY] == {"value": 0.5, "default": 0.1, "pieces": [2],
+                                             "values": [{"value": 0.5, "pieces": [2]}]}
     assert found["unrecorded_pieces"] == []
-    assert f"{PAPER_KEY}=0.5 (conf: 0.1)" in (tmp_path / "models" / "README.md").read_text()
+    assert f"{PAPER_KEY}=0.5 (piece 2) (conf: 0.1)" in (tmp_path / "models" / "README.md").read_text()
 
 
 def test_ship_fills_the_pieces_an_older_trainer_did_not_record_from_their_configs(two_pieces, tmp_path):
@@ -274,7 +275,7 @@ def test_average_is_the_mean_of_the_members_and_ship_and_resume_record_it(two_pi
     curve = models._read_curve(shipped.parent / "progress.csv")
     assert [r["iteration"] for r in curve] == [0, 1, 2, 3]   # this piece's rows from the run dir above the average
     assert json.loads((shipped.parent / "model.json").read_text())["averaged"]["checkpoints"] == members
-    said = "weights=the mean of 2 checkpoints, iterations 2-3 (conf: one checkpoint)"
+    said = "weights=the mean of 2 checkpoints, iterations 2-3 (piece 2) (conf: one checkpoint)"
     assert said in (tmp_path / "models" / "README.md").read_text()
 
     train("stage=1", "resume=true", f"checkpoint={out}", "train.max_iterations=5", "hydra.run.dir=outputs/train/p3b")

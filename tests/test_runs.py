@@ -98,8 +98,11 @@ def test_a_key_that_pieces_set_to_different_values_names_each_with_its_pieces():
                            {"deviations": {drift: {"value": 0.8, "default": None}}}]}
     merged, unrecorded = runs.training_deviations(progress)
     assert unrecorded == [1]
-    assert merged["a"] == {"value": 1, "default": 2, "pieces": [2, 3]}
+    assert merged["a"] == {"value": 1, "default": 2, "pieces": [2, 3], "values": [{"value": 1, "pieces": [2, 3]}]}
     assert merged[drift]["pieces"] == [2, 4]
     assert merged[drift]["values"] == [{"value": 0.5, "pieces": [2]}, {"value": 0.8, "pieces": [4]}]
     assert runs.deviation_text(drift, merged[drift]) == f"{drift}=0.5 (piece 2); 0.8 (piece 4) (conf: null)"
-    assert runs.deviation_text("a", merged["a"]) == "a=1 (conf: 2)"
+    assert runs.deviation_text("a", merged["a"]) == "a=1 (pieces 2-3) (conf: 2)"   # piece 4 did not set it
+    everywhere = {"pieces": [{}, *({"deviations": {"a": {"value": 1, "default": 2}}} for _ in range(3))]}
+    assert runs.deviation_text("a", runs.training_deviations(everywhere)[0]["a"]) == "a=1 (conf: 2)"
+    assert runs.piece_numbers([10, 11, 12, 14, 16, 17]) == "pieces 10-12, 14, 16-17"

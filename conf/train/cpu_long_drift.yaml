@@ -15,6 +15,9 @@
 # 0.8 have not been measured against each other over a full piece (400 iterations: indistinguishable). Piece 14
 # continued at 0.8 m (alive 51.1 %, contact 18.8 % at iteration 17,500); piece 15 too, resumed from the mean of
 # piece 14's checkpoints (robonaldo models average; alive 66.5 %, contact 20.0 % for the mean of its own five).
+# Piece 16 continued at 0.8 m with method.ppo.schedule=fixed method.ppo.learning_rate=5e-6 on the command line
+# (half rsl-rl's adaptive floor; measured from piece 15's mean only, not from the start, so not in this preset):
+# alive 73.6 %, contact 20.1 % for the mean of its five, against 64.8 % and 21.7 % with the adaptive rate.
 # Measured and not faster with it (piece 14): motion.sampling=adaptive motion.adaptive_uniform_ratio=0.5, alive
 # 34.6 % against 47.5 %, each the mean of eight checkpoints (16,250-18,000).
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of

@@ -557,10 +557,21 @@ def deviation_text(key: str, deviation: dict) -> str:
 
     values = deviation.get("values")
     if values:
-        said = "; ".join(f"{text(v['value'])} (piece{'s' if len(v['pieces']) > 1 else ''} "
-                         f"{', '.join(map(str, v['pieces']))})" for v in values)
+        said = "; ".join(f"{text(v['value'])} ({piece_numbers(v['pieces'])})" for v in values)
         return f"{key}={said} (conf: {text(deviation['default'])})"
     return f"{key}={text(deviation['value'])} (conf: {text(deviation['default'])})"
+
+
+def piece_numbers(pieces: list[int]) -> str:
+    """``[2]`` -> "piece 2", ``[10, 11, 12, 14]`` -> "pieces 10-12, 14"."""
+    spans: list[list[int]] = []
+    for n in pieces:
+        if spans and n == spans[-1][1] + 1:
+            spans[-1][1] = n
+        else:
+            spans.append([n, n])
+    said = ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in spans)
+    return f"piece{'s' if len(pieces) > 1 else ''} {said}"
 
 
 def describe_deviations(deviations: dict, limit: int = 6) -> str:
@@ -571,8 +582,9 @@ def describe_deviations(deviations: dict, limit: int = 6) -> str:
 
 def training_deviations(progress: dict) -> tuple[dict, list[int]]:
     """What the pieces of a training set otherwise than conf/ (each key with the pieces, numbered from 1, that set
-    it, its first value and, where pieces set different values, ``values``: each with its pieces) and the pieces
-    that recorded nothing (trained by an older robonaldo, or not through the CLI)."""
+    it, its first value and, where pieces set different values or some recorded pieces did not set it, ``values``:
+    each with its pieces) and the pieces that recorded nothing (trained by an older robonaldo, or not through the
+    CLI)."""
     merged: dict[str, dict] = {}
     unrecorded = []
     for n, piece in enumerate(progress.get("pieces", []), 1):
@@ -586,8 +598,9 @@ def training_deviations(progress: dict) -> tuple[dict, list[int]]:
             if same is None:
                 m["values"].append(same := {"value": d["value"], "pieces": []})
             same["pieces"].append(n)
-    for m in merged.values():   # "values" only where pieces set the key to different values
-        if len(m["values"]) < 2:
+    recorded = [n for n in range(1, len(progress.get("pieces", [])) + 1) if n not in unrecorded]
+    for m in merged.values():   # "values" only where pieces differ: in the value, or in whether they set it
+        if len(m["values"]) < 2 and m["pieces"] == recorded:
             del m["values"]
     return merged, unrecorded
 
