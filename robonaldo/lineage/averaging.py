@@ -48,11 +48,11 @@ def members(run_dir: Path, count: int, last: int | None = None) -> list[Path]:
     if last is not None and last not in on_interval:
         raise AverageError(f"iteration {last} is not a checkpoint of {run_dir} on its save interval ({interval}); "
                            f"those there: {', '.join(map(str, on_interval[-12:]))}")
-    on_interval = [saved[it] for it in on_interval if last is None or it <= last]
-    if len(on_interval) < count:
-        raise AverageError(f"--last {count}: {run_dir} has {len(on_interval)} checkpoints on its save interval "
+    upto = [saved[it] for it in on_interval if last is None or it <= last]
+    if len(upto) < count:
+        raise AverageError(f"--last {count}: {run_dir} has {len(upto)} checkpoints on its save interval "
                            f"({interval}) up to there")
-    return on_interval[-count:]
+    return upto[-count:]
 
 
 def _mean_state(dicts: list[dict]) -> dict:

@@ -58,10 +58,10 @@ def _progress_rows(run_dir: Path, last_iteration: int, prior: dict, spi: int) ->
 def _earlier_rows(checkpoint: Path, last_iteration: int, spi: int) -> list[dict]:
     """The curve of the pieces up to ``checkpoint`` (the one this piece resumed): a shipped model's progress.csv
     (whole already), else its run's progress.jsonl after the curve of the pieces that run resumed, and so on back."""
-    infos = runs.load_infos(Path(checkpoint)) if Path(checkpoint).is_file() else {}
-    folder = averaging.run_dir_of(checkpoint, infos)   # an average: its run's curve
     if (Path(checkpoint).parent / CURVE).is_file():
         return [r for r in _read_curve(Path(checkpoint).parent / CURVE) if r["iteration"] <= last_iteration]
+    infos = runs.load_infos(Path(checkpoint)) if Path(checkpoint).is_file() else {}
+    folder = averaging.run_dir_of(checkpoint, infos)   # an average: its run's curve
     rows = _progress_rows(folder, last_iteration, runs.NO_PROGRESS, spi)
     resumed = (infos.get("lineage") or {}).get("resumed_from")
     before = _earlier_rows(Path(resumed["checkpoint"]), resumed["iteration"], spi) if resumed else []
