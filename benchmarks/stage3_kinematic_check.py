@@ -19,48 +19,50 @@ import sys
 import torch
 
 
+def pose_on_reference(env, ball_pos=None, ball_vel=None) -> None:
+    """Set every world's robot to the (robot-placed) reference at env.frame, joints and root with their velocities;
+    the ball is kept as the physics left it, or set to ``ball_pos``/``ball_vel``."""
+    from robonaldo.core.rotations import quat_apply_inverse
+
+    ref, r, ball_q, ball_v = env.ref, env.root_idx, env._ball_q, env._ball_v
+    quat = ref.body_quat_w[:, r]
+    q = env.backend.qpos.to(torch.float32).clone()
+    v = env.backend.qvel.to(torch.float32).clone()
+    q[:, 0:3], q[:, 3:7], q[:, 7:7 + env.num_actions] = ref.body_pos_w[:, r], quat, ref.joint_pos
+    v[:, 0:3] = ref.body_lin_vel_w[:, r]
+    v[:, 3:6] = quat_apply_inverse(quat, ref.body_ang_vel_w[:, r])
+    v[:, 6:6 + env.num_actions] = ref.joint_vel
+    if ball_pos is not None:
+        q[:, ball_q[0]:ball_q[1]], q[:, ball_q[1]:ball_q[1] + 4] = ball_pos, torch.tensor([1.0, 0, 0, 0])
+        v[:, ball_v[0]:ball_v[1]], v[:, ball_v[1]:ball_v[1] + 3] = ball_vel, 0.0
+    env.backend.reset(env.all_ids, q, v)
+    env._read_state()
+
+
 def kinematic_check(speed: float = 2.0, start_y: float = -2.5, motion: str = "synth_kick", steps: int = 200,
                     frames_out: list | None = None, overrides: tuple = ()) -> dict:
     from robonaldo.cli.compose import compose_config
     from robonaldo.task.env import SoccerEnv
     from robonaldo.task.modes import KICK, MODE_NAMES, STAB
-    from robonaldo.core.rotations import quat_apply, quat_apply_inverse, quat_conj, quat_mul, yaw_quat
+    from robonaldo.core.rotations import quat_apply, quat_conj, quat_mul, yaw_quat
 
     cfg = compose_config(["stage=3", "dr=none", "regime=free_kick", f"motion={motion}", "env.num_envs=1",
                           *overrides])
     env = SoccerEnv(cfg, evaluation=True)
     lib, p, modes = env.motion, cfg.stage.planner, env.modes
-    ids = env.all_ids
-    ball_q, ball_v = env._ball_q, env._ball_v
-
-    def pose_robot(ball_pos=None, ball_vel=None):
-        """qpos/qvel of the robot-placed reference at env.frame, the ball's kept (or set)."""
-        ref, r = env.ref, env.root_idx
-        quat = ref.body_quat_w[:, r]
-        q = env.backend.qpos.to(torch.float32).clone()
-        v = env.backend.qvel.to(torch.float32).clone()
-        q[:, 0:3], q[:, 3:7], q[:, 7:7 + env.num_actions] = ref.body_pos_w[:, r], quat, ref.joint_pos
-        v[:, 0:3] = ref.body_lin_vel_w[:, r]
-        v[:, 3:6] = quat_apply_inverse(quat, ref.body_ang_vel_w[:, r])
-        v[:, 6:6 + env.num_actions] = ref.joint_vel
-        if ball_pos is not None:
-            q[:, ball_q[0]:ball_q[1]], q[:, ball_q[1]:ball_q[1] + 4] = ball_pos, torch.tensor([1.0, 0, 0, 0])
-            v[:, ball_v[0]:ball_v[1]], v[:, ball_v[1]:ball_v[1] + 3] = ball_vel, 0.0
-        env.backend.reset(ids, q, v)
-        env._read_state()
 
     # where the strike point will be: the nominal ball relative to the reference anchor at tau_kick, placed on
     # the robot's anchor now (the robot stands still while the ball comes)
-    pose_robot()
+    pose_on_reference(env)
     env._plan()
-    pose_robot()
+    pose_on_reference(env)
     a_pos, a_quat = lib.anchor_pos_w(torch.tensor([p.tau_kick])), lib.anchor_quat_w(torch.tensor([p.tau_kick]))
     dq = yaw_quat(quat_mul(env.robot.anchor_quat_w, quat_conj(a_quat)))
     strike_point = env.robot.anchor_pos_w + quat_apply(dq, lib.ball_nominal[None] - a_pos)
     strike_point[:, 2] = env.ball.radius
     ball0 = strike_point.clone()
     ball0[:, 1] = start_y + strike_point[:, 1]
-    pose_robot(ball0, torch.tensor([[0.0, speed, 0.0]]))
+    pose_on_reference(env, ball0, torch.tensor([[0.0, speed, 0.0]]))
     env._plan()
 
     kick_foot = env.robot.kick_idx
@@ -87,7 +89,7 @@ def kinematic_check(speed: float = 2.0, start_y: float = -2.5, motion: str = "sy
             if int(modes.mode[0]) != STAB:
                 break  # stabilization over: the clock was reset to locomotion
             stab_steps += 1
-        pose_robot()  # back onto the reference, the ball as the physics left it
+        pose_on_reference(env)  # back onto the reference, the ball as the physics left it
     strike = lib.strike_frame
     window = (p.tau_kick, strike + p.window)
     ok = (trigger_step is not None and contact_step is not None and window[0] <= contact_frame <= window[1]

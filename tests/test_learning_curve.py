@@ -178,3 +178,47 @@ def test_kl_vs_lr_script_separates_the_updates_from_the_inputs(tmp_path, monkeyp
     rows = {row["lr"]: row for row in mod.kl_vs_lr(str(ckpt), [1e-3, 0.0], worlds=4, overrides=[])}
     assert rows[0.0]["kl_before"] == 0.0 and set(rows[0.0]["kl_after_steps"].values()) == {0.0}
     assert rows[1e-3]["kl_before"] == 0.0 and max(rows[1e-3]["kl_after_steps"].values()) > 0.0
+
+
+def contact_ceiling():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("contact_ceiling",
+                                                  Path(__file__).parents[1] / "benchmarks" / "contact_ceiling.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_contact_ceiling_replay_touches_the_nominal_ball_at_the_strike_and_meets_the_evals_balls():
+    """benchmarks/contact_ceiling.py: with every ball on the motion's nominal ball (the one that touches the kick
+    foot at the strike frame) the replayed reference touches each near the strike and never ends early; its
+    episodes have the balls an eval's loop gives another policy on the same seed (episodes.parquet's ball_x/y)."""
+    import torch
+
+    from robonaldo.results.evaluation import first_episodes
+    from robonaldo.results.metrics import episode_table
+    from robonaldo.task.env import SoccerEnv
+
+    mod = contact_ceiling()
+    on_nominal, cfg = mod.replay_episodes(4, 4, ("regime.events.ball.params.half_width=0.0", "sim.nthread=1"))
+    probe = SoccerEnv(cfg, num_envs=1, evaluation=True)
+    strike = int(probe.motion.strike_frame)
+    probe.close()
+    assert on_nominal.contact.all() and on_nominal.alive.all()
+    assert (on_nominal.contact_step - strike).abs().max() <= 3
+    assert on_nominal.ball_dx.abs().max() < 1e-6 and on_nominal.ball_dy.abs().max() < 1e-6
+
+    replay, cfg = mod.replay_episodes(6, 3, ("sim.nthread=1",))
+    assert replay.ball_dx.abs().max() > 0.01 and replay.ball_dx.abs().max() <= 0.5
+    env = SoccerEnv(cfg, num_envs=3, evaluation=True)
+    zero = type("Zero", (), {"reset": lambda self, dones=None: None,
+                             "__call__": lambda self, obs: torch.zeros(3, env.num_actions)})()
+    try:
+        other = [episode_table(first_episodes(env, zero, cfg.seed + b, 3), cfg) for b in range(2)]
+    finally:
+        env.close()
+    balls = torch.tensor([[x, y] for t in other for x, y in zip(t.ball_x, t.ball_y)])
+    assert torch.allclose(balls, torch.tensor(replay[["ball_x", "ball_y"]].values), atol=1e-6)
+    cmp = mod.compare(replay, replay.assign(contact=False, alive=True))
+    assert cmp["replay_only"] == int(replay.contact.sum()) and cmp["policy_contact"] == 0.0

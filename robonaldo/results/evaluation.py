@@ -118,7 +118,7 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None) -> d
                                 completed=sum(min(n, target - b * n) for b in done))
             for b in [b for b in range(batches) if b not in done]:
                 want = min(n, target - b * n)
-                rec = _batch(env, policy, cfg.seed + b, want)
+                rec = first_episodes(env, policy, cfg.seed + b, want)
                 done = sorted([*done, b])
                 with jsonio.signals_deferred():  # a part, its hash and the state that counts it, or none of them
                     jsonio.write_hashed(parts / part_name(b), episode_table(rec, cfg).to_parquet(index=False))
@@ -176,7 +176,7 @@ def read_part(path: Path) -> pd.DataFrame:
     return pd.read_parquet(path)
 
 
-def _batch(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
+def first_episodes(env, policy, seed: int, want: int) -> dict[str, np.ndarray]:
     """The first episode of each of the first ``want`` worlds after a reseeded reset of all worlds."""
     obs = env.reset_all(seed)
     policy.reset()   # a recurrent policy (PAiD's LSTM) starts every batch from a blank hidden state

@@ -61,8 +61,16 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
         "length_steps": rec["length"], "trigger_step": rec.get("trigger_step", np.full(len(contacted), -1)),   # Stage 3's kick trigger (-1: none)
         "contact_step": rec.get("contact_step", np.full(len(contacted), -1)),   # first ball contact (-1: none)
         "ended_by": rec.get("ended_by", np.full(len(contacted), "", dtype=object)),   # the termination ("": none)
-        **end_effector_columns(rec, cfg.robot.ee_bodies),
+        **end_effector_columns(rec, cfg.robot.ee_bodies), **ball_start_columns(rec),
     })
+
+
+def ball_start_columns(rec: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Where each episode's ball was at its start (world frame, m; the free kick's square around the nominal
+    ball); absent in records from before they were kept."""
+    if "ball_start" not in rec:
+        return {}
+    return {"ball_x": rec["ball_start"][:, 0], "ball_y": rec["ball_start"][:, 1]}
 
 
 def end_effector_columns(rec: dict[str, np.ndarray], ee_bodies: list[str]) -> dict[str, np.ndarray]:

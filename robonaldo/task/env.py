@@ -106,6 +106,7 @@ class SoccerEnv:
         self.compared_frame = self.frame
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=self.device)
         self.target_pos = torch.zeros(n, 3, **f32)
+        self.ball_start = torch.zeros(n, 3, **f32)   # each episode's ball at its reset (the evaluator's ball_x/y)
         self.soccer = SoccerState.zeros(n, self.device)
         self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
         self.stalled = torch.zeros(n, dtype=torch.bool, device=self.device)
@@ -266,6 +267,7 @@ class SoccerEnv:
         full_v = torch.zeros(n, self.backend.nv, dtype=torch.float32, device=self.device)
         full_q[:, :qpos.shape[1]], full_v[:, :qvel.shape[1]] = qpos, qvel
         full_q[:, self._ball_q[0]:self._ball_q[1]] = ball
+        self.ball_start[ids] = ball
         full_q[:, self._ball_q[1]] = 1.0
         full_v[:, self._ball_v[0]:self._ball_v[1]] = ball_vel
         self.events.randomize(self, ids)  # per-episode model variations, before the state is set
@@ -303,7 +305,7 @@ class SoccerEnv:
                 "target": self.target_pos[ids].clone(), "direction_cos": s.direction_cos[ids].clone(),
                 "length": self.episode_length_buf[ids].clone(), "ended_by": self.terminations.first_fired(ids),
                 "trigger_step": self.clock.trigger_steps(ids), "contact_step": s.contact_step[ids].clone(),
-                "end_frame": self.compared_frame[ids].clone(),
+                "end_frame": self.compared_frame[ids].clone(), "ball_start": self.ball_start[ids].clone(),
                 **self._worst_end_effector(ids)}
 
     def _worst_end_effector(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
