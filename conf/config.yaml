@@ -94,6 +94,8 @@ report:
     RoboNaldo (ours): [true, true, true, true, true]
   related_concurrent: [HumanX, PAiD]
   related_ours: RoboNaldo (ours)
+  # The paper's rows were trained on the official kick; a row trained on another motion says so (its own footnote)
+  paper_motion: right_kick
   # Paper Table "Perception modules" (appendix "Deployment Details"): range, latency (ms), fast ball, onboard; the
   # report adds the simulated perception that sim2sim runs (deploy.perception)
   perception_modules:

@@ -107,7 +107,8 @@ def test_report_pools_eval_seeds_of_one_checkpoint(workdir, regime_evals, sweep_
     # 5 free-kick evals of one checkpoint: pooled into one sample, one training seed
     # a row trained far below the paper's scale carries a dagger and its env steps in the caption
     # and TINY's rollout length, not the paper's, a double dagger and the value in the caption
-    assert r"\quad Stage~1 motion tracking$^\dagger$$^\ddagger$ & Free-kick & {\boldmath $" in tex
+    assert r"\quad Stage~1 motion tracking$^\dagger$$^\ddagger$$^\S$ & Free-kick & {\boldmath $" in tex
+    assert r"$^\S$ Trained on a reference motion other than the paper's (right\_kick): synth\_kick (" in tex
     assert r"Trained or evaluated with values other than the packaged config's (the paper's): " \
            r"method.ppo.num\_steps\_per\_env=4 " \
            r"(conf: 24) (Stage 1 motion tracking)" in tex
@@ -176,7 +177,7 @@ def test_a_killed_eval_resumes_and_gives_the_uninterrupted_summary(tmp_path, mon
     assert r.exit_code == 0, r.output
     full = sorted((tmp_path / "outputs" / "eval").glob("*/*/summary.json"))[-1]
 
-    batch = ev._batch
+    batch = ev.first_episodes
     calls = []
 
     def killed_after_one(*a, **kw):
@@ -185,10 +186,10 @@ def test_a_killed_eval_resumes_and_gives_the_uninterrupted_summary(tmp_path, mon
         calls.append(1)
         return batch(*a, **kw)
 
-    monkeypatch.setattr(ev, "_batch", killed_after_one)
+    monkeypatch.setattr(ev, "first_episodes", killed_after_one)
     r = runner.invoke(app, args)
     assert r.exit_code != 0
-    monkeypatch.setattr(ev, "_batch", batch)
+    monkeypatch.setattr(ev, "first_episodes", batch)
     r = runner.invoke(app, [*args, "resume=true"])
     assert r.exit_code == 0, r.output
     assert "after 1 finished batches" in r.output

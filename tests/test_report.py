@@ -398,3 +398,21 @@ def test_figure_captions_name_the_row_in_words():
     assert figure_caption("heatmaps_stage2_free_kick", []) == "Target-conditioned heatmaps: RoboNaldo stage 2 (free-kick)."
     assert "Stage 2 zero-shot (moving)" in figure_caption("heatmaps_paper", ["stage2_zero_shot_moving"])
     assert figure_caption("heatmaps_unmatched_S1_moving", []).endswith(r"fit no Table 1 row: S1\_moving.")
+
+
+def test_rows_trained_on_another_motion_than_the_papers_say_which(tmp_path):
+    rng = np.random.default_rng(8)
+    for name, row, motion in (("a0", (1,), "synth_kick"), ("b0", (1, 2), "right_kick"), ("c0", (1, 2, 3), None)):
+        d = fake_result(tmp_path, name, row, "free_kick", rng)
+        summary = json.loads((d / "summary.json").read_text())
+        if motion:
+            summary["lineage"]["motion"] = motion
+        (d / "summary.json").write_text(json.dumps(summary))
+    agg = aggregate(place(find_results([str(tmp_path)])).rows)
+    tex, _ = table1(agg, paper_motion="right_kick")
+    marked = [line.split(" & ")[0] for line in tex.splitlines() if line.startswith(r"\quad ") and r"$^\S$" in line]
+    assert len(marked) == 1 and marked[0].startswith(r"\quad Stage~1"), marked
+    assert r"$^\S$ Trained on a reference motion other than the paper's (right\_kick): synth\_kick (" in tex
+    assert r"$^\S$" not in table1(agg)[0]   # no paper motion given: nothing to compare with
+    moved = comparison(agg, "right_kick").groupby("row").motion_other_than_paper.first()
+    assert moved["stage1_free_kick"] == "synth_kick" and moved["stage2_free_kick"] == ""

@@ -500,6 +500,7 @@ class ReportCfg:
     related_work: Dict[str, List[bool]] = MISSING  # paper Table "Comparison ..." rows
     related_concurrent: List[str] = MISSING        # rows marked as concurrent work (dagger)
     related_ours: str = MISSING                    # the row in bold
+    paper_motion: str = MISSING                    # the reference motion the paper's rows were trained on
     # paper Table "Perception modules": module -> [range, latency (ms), fast ball, onboard]
     perception_modules: Dict[str, List[Any]] = MISSING
 

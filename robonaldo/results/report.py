@@ -195,7 +195,8 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
                                          for t in trained for k, d in (t.get("deviations") or {}).items()}
                           | {judged_otherwise(r.summary) for r in sample} - {""},
                           "unrecorded": any(t.get("deviations") is None or t.get("deviations_unrecorded_pieces")
-                                            for t in trained)})
+                                            for t in trained),
+                          "motion": {(r.summary.get("lineage") or {}).get("motion") for r in sample} - {None}})
     df = pd.DataFrame(recs)
     g = df.groupby("row", sort=False)
     mean, std = g.mean(), g.std(ddof=0).fillna(0.0)
@@ -207,7 +208,17 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
     out[("device", "")] = trained.device.agg(lambda sets: "/".join(sorted(set().union(*sets))))
     out[("deviations", "")] = trained.deviations.agg(lambda sets: "; ".join(sorted(set().union(*sets))))
     out[("deviations_unrecorded", "")] = trained.unrecorded.any()
+    out[("motion", "")] = trained.motion.agg(lambda sets: "/".join(sorted(set().union(*sets))))
     return out
+
+
+def other_motion(agg: pd.DataFrame, paper_motion: str | None) -> dict[str, str]:
+    """Rows whose checkpoints were trained on a reference motion other than the paper's (``report.paper_motion``),
+    each with it. The motion decides much of a row: Stage 1's contact is bounded by where its kick foot sweeps
+    (``benchmarks/contact_ceiling.py``)."""
+    if paper_motion is None or ("motion", "") not in agg.columns:
+        return {}
+    return {row: m for row, m in agg[("motion", "")].items() if m and m != paper_motion}
 
 
 def judged_otherwise(summary: dict) -> str:
@@ -260,7 +271,7 @@ def _labels_by_text(found: dict[str, str], labels: dict[str, str]) -> dict[str, 
     return out
 
 
-def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[str, list[str]]:
+def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None, paper_motion: str | None = None) -> tuple[str, list[str]]:
     """LaTeX Table 1 in the paper's layout, with n training seeds per row; returns the .tex and the rows
     without results."""
     reg = table_rows() if reg is None else reg
@@ -292,7 +303,9 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
     small = below_scale(agg)
     labels = {r.row: tex.escape(plain_label(r.label)) for r in reg}
     marked = off_conf(agg)
+    moved = other_motion(agg, paper_motion)
     grouped, other = _labels_by_text(small, labels), _labels_by_text(marked, labels)
+    motions = _labels_by_text(moved, labels)
     falls = [labels[r.row] for r in reg if AliveRule(r.alive) is AliveRule.fall]
     caption = CAPTION + (" Alive: the episode is not ended by its stage's terminations (anchor and end-effector "
                          "height against the reference)" + (f"; by the fall rule (anchor height and tilt, "
@@ -301,7 +314,10 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                          "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".") + (
         "" if not other else " $^\\ddagger$ Trained or evaluated with values other than the packaged config's "
                          "(the paper's): "
-                         + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in other.items()) + ".")
+                         + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in other.items()) + ".") + (
+        "" if not motions else f" $^\\S$ Trained on a reference motion other than the paper's "
+                         f"({tex.escape(str(paper_motion))}): "
+                         + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in motions.items()) + ".")
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=caption, label="tab:main")
     latex = latex.replace(r"\boldmath{", r"{\boldmath").replace("\\centering\n", "\\centering\\small\n", 1)
@@ -316,7 +332,7 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
                     out.append(f"\\multicolumn{{9}}{{l}}{{\\emph{{{SECTIONS[r.section]}}}}} \\\\")
                     seen.add(r.section)
                 label = (f"\\textbf{{{r.label}}}" if r.nominal else r.label) + ("$^\\dagger$" if r.row in small else "") \
-                    + ("$^\\ddagger$" if r.row in marked else "")
+                    + ("$^\\ddagger$" if r.row in marked else "") + ("$^\\S$" if r.row in moved else "")
                 line = f"\\quad {label}" + line[len(r.row):]
         out.append(line)
     latex = "\n".join(out).replace(r"\begin{tabular}", r"\resizebox{\linewidth}{!}{%" + "\n" + r"\begin{tabular}")
@@ -325,14 +341,14 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None) -> tuple[s
     return latex + "\n", missing
 
 
-def comparison(agg: pd.DataFrame) -> pd.DataFrame:
+def comparison(agg: pd.DataFrame, paper_motion: str | None = None) -> pd.DataFrame:
     """Ours next to the paper's figures, and the difference, per row and metric."""
-    out, other = [], off_conf(agg)
+    out, other, moved = [], off_conf(agg), other_motion(agg, paper_motion)
     for r in table_rows():
         if r.row not in agg.index:
             continue
         scale = {"env_steps": agg.loc[r.row, ("env_steps", "")], "paper_env_steps": agg.loc[r.row, ("paper_env_steps", "")],
-                 "other_than_conf": other.get(r.row, "")}
+                 "other_than_conf": other.get(r.row, ""), "motion_other_than_paper": moved.get(r.row, "")}
         for m in (*METRICS, *EXTRA_METRICS):
             ours = float(agg.loc[r.row, ("mean", m)])
             paper = float(r.paper[m]) if m in r.paper else math.nan
@@ -538,10 +554,10 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
     results = find_results(patterns)
     placement = place(results)
     agg = aggregate(placement.groups)
-    tex_table, missing = table1(agg)
+    tex_table, missing = table1(agg, paper_motion=settings.paper_motion)
     jsonio.write_text(out / "table1.tex", tex_table)
     jsonio.write_text(out / "table1.csv", agg.to_csv())
-    comp = comparison(agg)
+    comp = comparison(agg, settings.paper_motion)
     jsonio.write_text(out / "paper_comparison.csv", comp.to_csv(index=False))
     figures, by_row = [], {}
     for name, group in placement.groups.items():
