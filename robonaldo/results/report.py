@@ -271,9 +271,10 @@ def _labels_by_text(found: dict[str, str], labels: dict[str, str]) -> dict[str, 
     return out
 
 
-def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None, paper_motion: str | None = None) -> tuple[str, list[str]]:
+def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None,
+           paper_motion: str | None = None) -> tuple[str, list[str]]:
     """LaTeX Table 1 in the paper's layout, with n training seeds per row; returns the .tex and the rows
-    without results."""
+    without results. ``paper_motion`` (conf's report.paper_motion): rows trained on another motion are marked."""
     reg = table_rows() if reg is None else reg
     missing, cells = [], []
     for r in reg:
