@@ -13,6 +13,7 @@ With ``--eval DIR`` (an eval of experiment=stage1_free_kick whose episodes.parqu
 checks that the balls are the same and splits the policy's contact by the replay's.
 
     python benchmarks/contact_ceiling.py [--episodes 1024] [--num-envs 256] [--eval DIR] [--json OUT] [--plot PNG]
+        [--replay replay.parquet]
 """
 
 from __future__ import annotations
@@ -73,6 +74,24 @@ def replay_episodes(episodes: int = 1024, num_envs: int = 256, overrides: tuple 
     df = pd.concat(tables, ignore_index=True)
     df["ball_dx"], df["ball_dy"] = df.ball_x - nominal[0], df.ball_y - nominal[1]
     return df, cfg
+
+
+def cached_replay(path: str | None, episodes: int, num_envs: int, overrides: tuple):
+    """``replay_episodes``, kept in ``path`` (with what made it) so that a second policy compares without the replay."""
+    import pandas as pd
+
+    from robonaldo.cli.compose import compose_config
+
+    made = {"episodes": episodes, "num_envs": num_envs, "overrides": list(overrides)}
+    meta = Path(f"{path}.json") if path else None
+    if path and Path(path).is_file() and meta.is_file() and json.loads(meta.read_text()) == made:
+        cfg = compose_config(["stage=1", "experiment=stage1_free_kick", *overrides])
+        return pd.read_parquet(path), dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
+    replay, cfg = replay_episodes(episodes, num_envs, overrides)
+    if path:
+        replay.to_parquet(path, index=False)
+        meta.write_text(json.dumps(made) + "\n")
+    return replay, cfg
 
 
 def pct(x) -> float:
@@ -148,11 +167,13 @@ def main(argv=None) -> int:
     ap.add_argument("--eval", default=None, help="an eval run directory of experiment=stage1_free_kick to compare")
     ap.add_argument("--json", default=None, help="write the numbers here")
     ap.add_argument("--plot", default=None, help="write the ball map here (PNG)")
+    ap.add_argument("--replay", default=None, help="the replay's episodes (Parquet): read if it exists and was made "
+                    "with these episodes, worlds and overrides, else written there")
     ap.add_argument("overrides", nargs="*", help="config overrides (motion=..., sim.nthread=...)")
     a = ap.parse_args(argv)
     import pandas as pd
 
-    replay, cfg = replay_episodes(a.episodes, a.num_envs, tuple(a.overrides))
+    replay, cfg = cached_replay(a.replay, a.episodes, a.num_envs, tuple(a.overrides))
     touched = replay[replay.contact]
     out = {"motion": cfg.motion.name, "episodes": len(replay), "seed": cfg.seed,
            "replay_contact": pct(replay.contact), "replay_alive": pct(replay.alive),

@@ -190,7 +190,7 @@ def contact_ceiling():
     return mod
 
 
-def test_contact_ceiling_replay_touches_the_nominal_ball_at_the_strike_and_meets_the_evals_balls():
+def test_contact_ceiling_replay_touches_the_nominal_ball_at_the_strike_and_meets_the_evals_balls(tmp_path, monkeypatch):
     """benchmarks/contact_ceiling.py: with every ball on the motion's nominal ball (the one that touches the kick
     foot at the strike frame) the replayed reference touches each near the strike and never ends early; its
     episodes have the balls an eval's loop gives another policy on the same seed (episodes.parquet's ball_x/y)."""
@@ -222,3 +222,11 @@ def test_contact_ceiling_replay_touches_the_nominal_ball_at_the_strike_and_meets
     assert torch.allclose(balls, torch.tensor(replay[["ball_x", "ball_y"]].values), atol=1e-6)
     cmp = mod.compare(replay, replay.assign(contact=False, alive=True))
     assert cmp["replay_only"] == int(replay.contact.sum()) and cmp["policy_contact"] == 0.0
+
+    kept = tmp_path / "replay.parquet"
+    first, _ = mod.cached_replay(str(kept), 2, 2, ("sim.nthread=1",))
+    monkeypatch.setattr(mod, "replay_episodes", lambda *a: pytest.fail("the kept replay was not read"))
+    again, again_cfg = mod.cached_replay(str(kept), 2, 2, ("sim.nthread=1",))
+    assert again.equals(first) and again_cfg.seed == cfg.seed
+    with pytest.raises(pytest.fail.Exception):   # other episodes: replayed again, not read
+        mod.cached_replay(str(kept), 3, 3, ("sim.nthread=1",))
