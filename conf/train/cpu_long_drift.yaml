@@ -18,6 +18,7 @@
 # Piece 16 continued at 0.8 m with method.ppo.schedule=fixed method.ppo.learning_rate=5e-6 on the command line
 # (half rsl-rl's adaptive floor; measured from piece 15's mean only, not from the start, so not in this preset):
 # alive 73.6 %, contact 20.1 % for the mean of its five, against 64.8 % and 21.7 % with the adaptive rate.
+# Piece 17 the same (5e-6): 75.3 % and 21.4 %, against 73.1 % and 22.6 % at 2.5e-6.
 # Measured and not faster with it (piece 14): motion.sampling=adaptive motion.adaptive_uniform_ratio=0.5, alive
 # 34.6 % against 47.5 %, each the mean of eight checkpoints (16,250-18,000).
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
