@@ -46,20 +46,26 @@ class ReferenceReplay:
         return (env.ref.joint_pos - env.default_joint_pos) / env.action_scale
 
 
+def replay_config(overrides: tuple):
+    """Stage 1's free-kick evaluation config, with the evaluation's seeds (seed + eval.seed_offset)."""
+    from robonaldo.cli.compose import compose_config
+
+    cfg = compose_config(["stage=1", "experiment=stage1_free_kick", *overrides])
+    return dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
+
+
 def replay_episodes(episodes: int = 1024, num_envs: int = 256, overrides: tuple = ()):
     """The evaluation's Stage-1 free-kick episodes with the reference replayed: the eval's per-episode table
     (``contact``, ``contact_step``, ``ball_x``/``ball_y``, ...)."""
     import pandas as pd
     import torch
 
-    from robonaldo.cli.compose import compose_config
     from robonaldo.results.evaluation import first_episodes
     from robonaldo.results.metrics import episode_table
     from robonaldo.task.env import SoccerEnv
 
     n = min(num_envs, episodes)
-    cfg = compose_config(["stage=1", "experiment=stage1_free_kick", f"env.num_envs={n}", *overrides])
-    cfg = dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
+    cfg = replay_config((f"env.num_envs={n}", *overrides))
     env = SoccerEnv(cfg, num_envs=n, evaluation=True)
     try:
         replay = ReferenceReplay(env)
@@ -80,13 +86,10 @@ def cached_replay(path: str | None, episodes: int, num_envs: int, overrides: tup
     """``replay_episodes``, kept in ``path`` (with what made it) so that a second policy compares without the replay."""
     import pandas as pd
 
-    from robonaldo.cli.compose import compose_config
-
     made = {"episodes": episodes, "num_envs": num_envs, "overrides": list(overrides)}
     meta = Path(f"{path}.json") if path else None
     if path and Path(path).is_file() and meta.is_file() and json.loads(meta.read_text()) == made:
-        cfg = compose_config(["stage=1", "experiment=stage1_free_kick", *overrides])
-        return pd.read_parquet(path), dataclasses.replace(cfg, seed=cfg.seed + cfg.eval.seed_offset)
+        return pd.read_parquet(path), replay_config(overrides)
     replay, cfg = replay_episodes(episodes, num_envs, overrides)
     if path:
         replay.to_parquet(path, index=False)
