@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from stage3_kinematic_check import pose_on_reference  # noqa: E402
+from stage3_kinematic_check import pose_on_reference, reference_action  # noqa: E402
 
 
 class ReferenceReplay:
@@ -41,9 +41,8 @@ class ReferenceReplay:
         pass
 
     def __call__(self, obs):
-        env = self.env
-        pose_on_reference(env)
-        return (env.ref.joint_pos - env.default_joint_pos) / env.action_scale
+        pose_on_reference(self.env)
+        return reference_action(self.env)
 
 
 def replay_config(overrides: tuple):

@@ -39,6 +39,11 @@ def pose_on_reference(env, ball_pos=None, ball_vel=None) -> None:
     env._read_state()
 
 
+def reference_action(env):
+    """The action whose PD targets are the reference's joints at env.frame."""
+    return (env.ref.joint_pos - env.default_joint_pos) / env.action_scale
+
+
 def kinematic_check(speed: float = 2.0, start_y: float = -2.5, motion: str = "synth_kick", steps: int = 200,
                     frames_out: list | None = None, overrides: tuple = ()) -> dict:
     from robonaldo.cli.compose import compose_config
@@ -73,8 +78,7 @@ def kinematic_check(speed: float = 2.0, start_y: float = -2.5, motion: str = "sy
         if frames_out is not None:
             frames_out.append({"step": step, "mode": MODE_NAMES[mode], "frame": frame,
                                "ball_speed": float(env.ball.vel[0].norm())})
-        q_target = (env.ref.joint_pos - env.default_joint_pos) / env.action_scale
-        env.step(q_target)
+        env.step(reference_action(env))
         if trigger_step is None and int(modes.trigger_step[0]) >= 0:
             trigger_step = int(modes.trigger_step[0])
         gap = float((env.robot.body_pos_w[0, kick_foot] - env.ball.pos[0]).norm()) - env.ball.radius

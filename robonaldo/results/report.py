@@ -271,6 +271,15 @@ def _labels_by_text(found: dict[str, str], labels: dict[str, str]) -> dict[str, 
     return out
 
 
+def _footnote(mark: str, lead: str, found: dict[str, str], labels: dict[str, str], escape: bool = True) -> str:
+    """`` $^mark$ lead: what (rows); ...`` for the rows of ``found`` that the table shows, or "" without any."""
+    grouped = _labels_by_text(found, labels)
+    if not grouped:
+        return ""
+    said = "; ".join(f"{tex.escape(what) if escape else what} ({', '.join(rows)})" for what, rows in grouped.items())
+    return f" $^{mark}$ {lead}: {said}."
+
+
 def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None,
            paper_motion: str | None = None) -> tuple[str, list[str]]:
     """LaTeX Table 1 in the paper's layout, with n training seeds per row; returns the .tex and the rows
@@ -305,20 +314,16 @@ def table1(agg: pd.DataFrame, reg: list[ExperimentCfg] | None = None,
     labels = {r.row: tex.escape(plain_label(r.label)) for r in reg}
     marked = off_conf(agg)
     moved = other_motion(agg, paper_motion)
-    grouped, other = _labels_by_text(small, labels), _labels_by_text(marked, labels)
-    motions = _labels_by_text(moved, labels)
     falls = [labels[r.row] for r in reg if AliveRule(r.alive) is AliveRule.fall]
     caption = CAPTION + (" Alive: the episode is not ended by its stage's terminations (anchor and end-effector "
                          "height against the reference)" + (f"; by the fall rule (anchor height and tilt, "
-                         f"eval.fall\\_terminations) for {', '.join(falls)}" if falls else "") + ".") + (
-        "" if not grouped else " $^\\dagger$ Trained below the paper's scale, not comparable with "
-                         "its rows: " + "; ".join(f"{what} ({', '.join(rows)})" for what, rows in grouped.items()) + ".") + (
-        "" if not other else " $^\\ddagger$ Trained or evaluated with values other than the packaged config's "
-                         "(the paper's): "
-                         + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in other.items()) + ".") + (
-        "" if not motions else f" $^\\S$ Trained on a reference motion other than the paper's "
-                         f"({tex.escape(str(paper_motion))}): "
-                         + "; ".join(f"{tex.escape(what)} ({', '.join(rows)})" for what, rows in motions.items()) + ".")
+                         f"eval.fall\\_terminations) for {', '.join(falls)}" if falls else "") + ".") \
+        + _footnote("\\dagger", "Trained below the paper's scale, not comparable with its rows", small, labels,
+                    escape=False) \
+        + _footnote("\\ddagger", "Trained or evaluated with values other than the packaged config's (the paper's)",
+                    marked, labels) \
+        + _footnote("\\S", f"Trained on a reference motion other than the paper's ({tex.escape(str(paper_motion))})",
+                    moved, labels)
     latex = styler.to_latex(hrules=True, column_format="llccccccc", position="!t", position_float="centering",
                             caption=caption, label="tab:main")
     latex = latex.replace(r"\boldmath{", r"{\boldmath").replace("\\centering\n", "\\centering\\small\n", 1)
