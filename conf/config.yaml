@@ -48,7 +48,8 @@ eval:
     nonfinite_state: {}
   # Whose terminations end an episode of a row with `experiment.alive: terminations`: checkpoint (those it was
   # trained with) or conf (the stage's in conf/, the paper's, in their place: a policy trained with a termination not
-  # in the paper, e.g. train=cpu_long_drift, judged by the paper's). summary.json records the terms used.
+  # in the paper, e.g. train=cpu_long_drift, judged by the paper's). The stage is the checkpoint's unless the command
+  # names one (stage=2 judges a Stage-1 policy by Stage 2's). summary.json records the terms used.
   terminations: checkpoint
 bench:
   num_envs: 256

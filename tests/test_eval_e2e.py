@@ -138,6 +138,9 @@ def test_stage2_from_scratch_lands_in_stage0_to_2(workdir, monkeypatch):
     assert r.exit_code == 0, r.output
     summary = strict_json((workdir / "outputs" / "eval_scratch" / "run" / "summary.json").read_text())
     assert [c["stage"] for c in summary["lineage"]["chain"]] == [2]
+    # no stage= given: conf/'s terminations to compare with are Stage 2's, the checkpoint's own
+    assert summary["stage"] == 2 and summary["terminations"]["other_than_conf"] == [], summary["terminations"]
+    assert "other than conf" not in r.output
     r = runner.invoke(app, ["report", str(workdir / "outputs" / "eval_scratch"), "--out", str(workdir / "rep0")])
     assert r.exit_code == 0, r.output
     rep = strict_json((workdir / "rep0" / "report.json").read_text())

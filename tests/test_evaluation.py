@@ -116,6 +116,25 @@ def test_eval_takes_the_policy_groups_from_the_checkpoint(tmp_path, cfg):
     assert got.seed == 5 and got.regime == cfg.regime
 
 
+def test_conf_terminations_are_the_checkpoints_stage_unless_the_command_names_one():
+    """eval.terminations=conf and other_than_conf judge a Stage-2 checkpoint by Stage 2's conf/ terminations
+    (0.5 m) when the command gives no stage=, and by the named stage's when it does; other overrides still apply."""
+    from robonaldo.cli.compose import compose_config, stage_terminations
+
+    thresholds = lambda terms: {k: v.params.get("threshold") for k, v in terms.items()}
+    stage1, stage2 = (compose_config([f"stage={s}"]).termination for s in (1, 2))
+    assert thresholds(stage1) != thresholds(stage2)
+    assert thresholds(stage2)["anchor_height"] == 0.5 and thresholds(stage1)["anchor_height"] == 0.25
+    by_ckpt = stage_terminations([], compose_config([]))
+    assert by_ckpt(1) == stage1 and by_ckpt(2) == stage2
+    named = stage_terminations(["stage=2"], compose_config(["stage=2"]))
+    assert named(1) == stage2 and named(2) == stage2
+    drift = ["train=cpu_long_drift", "termination.anchor_drift.params.threshold=0.3"]
+    with_drift = stage_terminations(drift, compose_config(drift))(2)
+    assert with_drift["anchor_drift"].params["threshold"] == 0.3
+    assert thresholds(with_drift)["anchor_height"] == 0.5
+
+
 def test_end_effector_ends_count_each_body_and_side_with_their_frames(cfg):
     """summarize's end_effector_ends: the EEF Delta p_z ends by end effector and side (below: z^relref - z > 0),
     with the quartiles of their end frames; other endings are not counted."""

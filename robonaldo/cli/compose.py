@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from importlib import resources
+from typing import Callable
 
 from omegaconf import DictConfig
 
@@ -70,6 +71,21 @@ def compose_dict(overrides: list[str]) -> DictConfig:
 def compose_config(overrides: list[str]) -> Config:
     """The typed config of ``overrides`` (for commands that only read the config)."""
     return validate(compose_dict(overrides))
+
+
+def stage_terminations(overrides: list[str], composed: Config) -> Callable[[int], dict]:
+    """conf/'s terminations by which eval and play judge a checkpoint of stage N (``eval.terminations``): those of
+    the stage the command names (``stage=2`` judges a Stage-1 policy by Stage 2's), else those of the checkpoint's
+    own stage, composed with the command's other ``overrides`` (``composed`` is their config)."""
+    if any(o.partition("=")[0].lstrip("+~") == "stage" for o in overrides):
+        return lambda _stage: dict(composed.termination)
+    by_stage = {composed.stage.id: dict(composed.termination)}
+
+    def for_stage(stage: int) -> dict:
+        if stage not in by_stage:
+            by_stage[stage] = dict(compose_config([*overrides, f"stage={stage}"]).termination)
+        return dict(by_stage[stage])
+    return for_stage
 
 
 # How and where a run computes, not what it learns: left out of ``paper_deviations`` (the number of worlds is the

@@ -76,6 +76,16 @@ def launcher_jobs() -> int:
     return threads.launcher_jobs(OmegaConf.to_container(hc.launcher, resolve=True))
 
 
+def conf_terminations(config: Config):
+    """conf/'s terminations for eval and play, by the checkpoint's stage unless the command names one
+    (``robonaldo.cli.compose.stage_terminations``)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from robonaldo.cli.compose import stage_terminations
+
+    return stage_terminations(list(HydraConfig.get().overrides.task), config)
+
+
 def run_dir() -> Path:
     from hydra.core.hydra_config import HydraConfig
 
@@ -152,7 +162,7 @@ def play_job(cfg: DictConfig) -> None:
     from robonaldo.deploy.play import play
 
     with job("play", cfg) as config:
-        play(config, run_dir())
+        play(config, run_dir(), conf_terminations(config))
 
 
 def eval_job(cfg: DictConfig) -> None:
@@ -160,7 +170,7 @@ def eval_job(cfg: DictConfig) -> None:
 
     with job("eval", cfg) as config:
         try:
-            run_eval(config, run_dir())
+            run_eval(config, run_dir(), conf_terminations=conf_terminations(config))
         except KeyboardInterrupt:
             print("robonaldo eval: interrupted; the finished batches are kept: continue with resume=true",
                   file=sys.stderr, flush=True)

@@ -267,7 +267,8 @@ def plot_curve(rows: list[dict], path: Path, name: str) -> Path:
             top.set_xlabel("cumulative hours")
             lo, hi = min(hours), max(hours)   # beyond them np.interp clamps, and the ticks pile up at the ends
             top.set_xticks([t for t in MaxNLocator(6).tick_values(lo, hi) if lo <= t <= hi])
-    fig.suptitle(f"models:{name}: {len(rows)} iterations in {len(starts) if rows else 0} pieces")
+    n = len(starts) if rows else 0
+    fig.suptitle(f"models:{name}: {len(rows)} iterations in {n} piece{'' if n == 1 else 's'}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
