@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import sys
 from pathlib import Path
+from typing import Callable
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
@@ -76,7 +77,7 @@ def launcher_jobs() -> int:
     return threads.launcher_jobs(OmegaConf.to_container(hc.launcher, resolve=True))
 
 
-def conf_terminations(config: Config):
+def conf_terminations(config: Config) -> Callable[[int], dict]:
     """conf/'s terminations for eval and play, by the checkpoint's stage unless the command names one
     (``robonaldo.cli.compose.stage_terminations``)."""
     from hydra.core.hydra_config import HydraConfig

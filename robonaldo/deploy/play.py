@@ -210,7 +210,8 @@ def play(cfg: Config, run_dir: Path, conf_terminations: Optional[ConfTermination
     ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root), newest=True)
     print(f"playing {ckpt} in regime {cfg.regime.name}", flush=True)
     check_where(p.where)
-    trained = open_policy(cfg, ckpt, num_envs=p.worlds, adjust=as_evaluated(conf_terminations or composed_terminations(cfg)))
+    ended_as_eval = as_evaluated(conf_terminations or composed_terminations(cfg))
+    trained = open_policy(cfg, ckpt, num_envs=p.worlds, adjust=ended_as_eval)
     cfg, env = trained.cfg, trained.env
     where = list(p.where)
     out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "worlds": p.worlds, "where": where,
