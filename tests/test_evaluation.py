@@ -118,13 +118,16 @@ def test_eval_takes_the_policy_groups_from_the_checkpoint(tmp_path, cfg):
 
 def test_conf_terminations_are_the_checkpoints_stage_unless_the_command_names_one():
     """eval.terminations=conf and other_than_conf judge a Stage-2 checkpoint by Stage 2's conf/ terminations
-    (0.5 m) when the command gives no stage=, and by the named stage's when it does; other overrides still apply."""
+    (its stage/ thresholds) when the command gives no stage=, and by the named stage's when it does; other
+    overrides still apply."""
     from robonaldo.cli.compose import compose_config, stage_terminations
 
     thresholds = lambda terms: {k: v.params.get("threshold") for k, v in terms.items()}
-    stage1, stage2 = (compose_config([f"stage={s}"]).termination for s in (1, 2))
+    cfg1, cfg2 = compose_config(["stage=1"]), compose_config(["stage=2"])
+    (conf1, stage1), (conf2, stage2) = (cfg1.stage, cfg1.termination), (cfg2.stage, cfg2.termination)
     assert thresholds(stage1) != thresholds(stage2)
-    assert thresholds(stage2)["anchor_height"] == 0.5 and thresholds(stage1)["anchor_height"] == 0.25
+    assert thresholds(stage2)["anchor_height"] == conf2.anchor_dz_termination
+    assert thresholds(stage1)["anchor_height"] == conf1.anchor_dz_termination != conf2.anchor_dz_termination
     by_ckpt = stage_terminations([], compose_config([]))
     assert by_ckpt(1) == stage1 and by_ckpt(2) == stage2
     named = stage_terminations(["stage=2"], compose_config(["stage=2"]))
@@ -132,7 +135,7 @@ def test_conf_terminations_are_the_checkpoints_stage_unless_the_command_names_on
     drift = ["train=cpu_long_drift", "termination.anchor_drift.params.threshold=0.3"]
     with_drift = stage_terminations(drift, compose_config(drift))(2)
     assert with_drift["anchor_drift"].params["threshold"] == 0.3
-    assert thresholds(with_drift)["anchor_height"] == 0.5
+    assert thresholds(with_drift)["anchor_height"] == conf2.anchor_dz_termination
 
 
 def test_end_effector_ends_count_each_body_and_side_with_their_frames(cfg):

@@ -171,7 +171,7 @@ def eval_job(cfg: DictConfig) -> None:
 
     with job("eval", cfg) as config:
         try:
-            run_eval(config, run_dir(), conf_terminations=conf_terminations(config))
+            run_eval(config, run_dir(), conf_terminations(config))
         except KeyboardInterrupt:
             print("robonaldo eval: interrupted; the finished batches are kept: continue with resume=true",
                   file=sys.stderr, flush=True)

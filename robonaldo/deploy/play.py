@@ -12,7 +12,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -188,10 +188,10 @@ def show_in_viewer(steps: list[dict], cfg: Config, step_dt: float) -> None:
             time.sleep(step_dt)
 
 
-def play(cfg: Config, run_dir: Path, conf_terminations: Optional[ConfTerminations] = None) -> dict:
+def play(cfg: Config, run_dir: Path, conf_terminations: ConfTerminations) -> dict:
     """Episodes of a checkpoint ended as eval ends them (``conf_terminations``: as ``run_eval``'s), shown."""
     from robonaldo.learn.policy import open_policy
-    from robonaldo.results.evaluation import as_evaluated, composed_terminations, resolve_checkpoint
+    from robonaldo.results.evaluation import as_evaluated, resolve_checkpoint
     from robonaldo.results.metrics import episode_table, summarize
 
     p = cfg.play
@@ -210,8 +210,7 @@ def play(cfg: Config, run_dir: Path, conf_terminations: Optional[ConfTermination
     ckpt = resolve_checkpoint(cfg, Path(cfg.train.runs_root), newest=True)
     print(f"playing {ckpt} in regime {cfg.regime.name}", flush=True)
     check_where(p.where)
-    ended_as_eval = as_evaluated(conf_terminations or composed_terminations(cfg))
-    trained = open_policy(cfg, ckpt, num_envs=p.worlds, adjust=ended_as_eval)
+    trained = open_policy(cfg, ckpt, num_envs=p.worlds, adjust=as_evaluated(conf_terminations))
     cfg, env = trained.cfg, trained.env
     where = list(p.where)
     out: dict = {"checkpoint": str(ckpt), "regime": cfg.regime.name, "worlds": p.worlds, "where": where,

@@ -29,14 +29,9 @@ ConfTerminations = Callable[[int], dict]
 """conf/'s terminations to judge a checkpoint of stage N by (``robonaldo.cli.compose.stage_terminations``)."""
 
 
-def composed_terminations(cfg: Config) -> ConfTerminations:
-    """The composed config's terminations, whatever the checkpoint's stage."""
-    return lambda _stage: dict(cfg.termination)
-
-
 def alive_rule_config(cfg: Config, conf_terminations: dict) -> Config:
     """The terminations of evaluation by the row's ``experiment.alive``: the stage's, which are the checkpoint's own
-    or, with ``eval.terminations=conf``, ``conf_terminations`` (the composed config's, the paper's) in their place;
+    or, with ``eval.terminations=conf``, ``conf_terminations`` (conf/'s for the stage, the paper's) in their place;
     or the fall rule ``eval.fall_terminations``."""
     if AliveRule(cfg.experiment.alive) is AliveRule.fall:
         return dataclasses.replace(cfg, termination=dict(cfg.eval.fall_terminations))
@@ -90,15 +85,15 @@ def resolve_checkpoint(cfg: Config, train_root: Path, newest: bool = False) -> P
                     f"and robonaldo models list) or experiment=<row>{'; no run under ' + str(train_root) if newest else ''}")
 
 
-def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None,
-             conf_terminations: Optional[ConfTerminations] = None) -> dict:
+def run_eval(cfg: Config, run_dir: Path, conf_terminations: ConfTerminations,
+             train_root: Optional[Path] = None) -> dict:
     """Evaluate in batches of one episode per world: each batch reseeds (``seed`` + batch index) and resets every
     world, and takes each world's first episode, so every episode is an independent draw from the regime (not the
     shortest ones first) and a batch gives the same episodes on any run. Each batch is written as it ends
     (``episodes/part-<batch>.parquet``); ``resume=true`` continues the newest unfinished eval of the same
     checkpoint, regime, seed, size and terminations, losing at most the batch in progress. ``conf_terminations``:
     conf/'s terminations by the checkpoint's stage, which ``eval.terminations=conf`` uses and ``other_than_conf``
-    compares with (default: the composed config's)."""
+    compares with."""
     from rich.progress import Progress
 
     from robonaldo.learn.policy import open_policy
@@ -109,10 +104,9 @@ def run_eval(cfg: Config, run_dir: Path, train_root: Optional[Path] = None,
           flush=True)
     target = cfg.eval.episodes
     n = min(cfg.env.num_envs, target)
-    conf_for = conf_terminations or composed_terminations(cfg)
-    trained = open_policy(cfg, ckpt, num_envs=n, adjust=as_evaluated(conf_for))
+    trained = open_policy(cfg, ckpt, num_envs=n, adjust=as_evaluated(conf_terminations))
     cfg, env, lineage = trained.cfg, trained.env, trained.infos.get("lineage")
-    conf_terms = conf_for(cfg.stage.id)
+    conf_terms = conf_terminations(cfg.stage.id)
     judged = {"from": EvalTerminations(cfg.eval.terminations).value, "terms": sorted(cfg.termination),
               "other_than_conf": terminations_other_than(cfg.termination, conf_terms, cfg)}
     if judged["other_than_conf"]:
