@@ -228,3 +228,26 @@ def test_resetting_one_world_leaves_the_others_contact_timers(motion):
         assert not c.feet[1].any() and (c.contact_time[1] == 0).all()
     finally:
         env.close()
+
+
+def test_episode_records_carry_the_mean_action_rate(motion):
+    """A constant action after a reset changes the action once (from 0): |c|^2 spread over the episode's steps;
+    a reset world starts its sum afresh."""
+    env = make_env(motion, ["stage=1", "dr=none"], n=2)
+    try:
+        c = torch.full((2, env.num_actions), 0.1)
+        c[1] = 0.2
+        for _ in range(4):
+            env.step(c)
+        ids = torch.tensor([0, 1])
+        steps = env.episode_length_buf[ids].float()
+        assert (steps == 4).all()
+        want = (c.square().sum(-1) / steps).tolist()
+        assert env.episode_records(ids)["action_rate"].tolist() == pytest.approx(want, rel=1e-5)
+        env._reset(torch.tensor([1]))
+        env.step(-c)   # world 0: one change of 2c; world 1: one of c, its first step
+        rec = env.episode_records(ids)["action_rate"].tolist()
+        c2 = c.square().sum(-1)
+        assert rec == pytest.approx([((c2[0] + 4 * c2[0]) / 5).item(), c2[1].item()], rel=1e-5)
+    finally:
+        env.close()

@@ -93,6 +93,9 @@ def test_summary_is_in_percent_and_means():
     assert s["success_05"] == 50.0 and s["success_10"] == 100.0 and s["alive"] == 50.0
     assert s["shot_error"] == pytest.approx(0.6) and s["peak_speed"] == 11.0
     assert s["direction_cos"] == pytest.approx(0.9) and s["failures"] == {"ok": 1, "fell": 1}
+    assert "action_rate" not in s   # older records have none
+    s = summarize(df.assign(action_rate=[3.0, 5.0]))
+    assert s["action_rate"] == 4.0
 
 
 def test_eval_takes_the_policy_groups_from_the_checkpoint(tmp_path, cfg):

@@ -10,6 +10,8 @@ Per episode:
 - ``peak_speed``: the peak ball speed over the episode (the paper's PPO rows report ball speed without
   foot contact, so it is not gated on contact; ``peak_speed_post`` is the post-contact one);
 - ``alive``: the episode ended by time-out, not by a termination (fall);
+- ``action_rate``: the episode's mean |a_t - a_{t-1}|^2 per step (Table "Reward terms", unweighted; how jerky
+  the policy is, whether or not its stage penalises it);
 - the target, the goal-plane crossing point, a failure label and PAiD's ball-direction cosine.
 """
 
@@ -22,7 +24,7 @@ from robonaldo.core.config import Config
 
 METRICS = ("success_05", "success_10", "shot_error", "peak_speed", "contact", "alive")
 UNITS = {"success_05": "%", "success_10": "%", "contact": "%", "alive": "%", "shot_error": "m", "peak_speed": "m/s",
-         "peak_speed_post": "m/s"}
+         "peak_speed_post": "m/s", "action_rate": "per step"}
 
 
 def metrics_line(summary: dict) -> str:
@@ -62,6 +64,7 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
         "contact_step": rec.get("contact_step", np.full(len(contacted), -1)),   # first ball contact (-1: none)
         "ended_by": rec.get("ended_by", np.full(len(contacted), "", dtype=object)),   # the termination ("": none)
         **end_effector_columns(rec, cfg.robot.ee_bodies), **ball_start_columns(rec),
+        **({"action_rate": rec["action_rate"]} if "action_rate" in rec else {}),   # absent in older records
     })
 
 
@@ -93,6 +96,8 @@ def summarize(df: pd.DataFrame) -> dict:
     out["peak_speed"] = float(df.peak_speed.mean())
     if "peak_speed_post" in df:   # the peak after the first kick-foot contact (0 without contact)
         out["peak_speed_post"] = float(df.peak_speed_post.mean())
+    if "action_rate" in df:
+        out["action_rate"] = float(df.action_rate.mean())
     out["direction_cos"] = float(np.nanmean(df.direction_cos)) if df.direction_cos.notna().any() else float("nan")
     out["failures"] = {k: int(v) for k, v in df.failure.value_counts().items()}
     if "ended_by" in df:   # which termination ended the episodes that did not live (the alive rule's terms)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict
 
-from robonaldo.task import terminations
+from robonaldo.task import rewards, terminations
 from robonaldo.core.config import Config
 from robonaldo.core.threads import resolve as thread_count
 from robonaldo.task.events import max_delay_steps
@@ -99,6 +99,7 @@ class SoccerEnv:
         self.actions = torch.zeros(n, na, **f32)
         self.prev_actions = torch.zeros_like(self.actions)
         self.prev_prev_actions = torch.zeros_like(self.actions)
+        self.action_rate_sum = torch.zeros(n, **f32)   # the episode's sum of |a_t - a_{t-1}|^2 (eval records)
         self.encoder_bias = torch.zeros(n, na, **f32)
         self.delay = torch.zeros(n, dtype=torch.long, device=self.device)
         self.target_hist = torch.zeros(max_delay_steps(cfg.dr.reset) + 1, n, na, **f32)
@@ -206,6 +207,7 @@ class SoccerEnv:
         self.prev_prev_actions = self.prev_actions
         self.prev_actions = self.actions
         self.actions = actions.to(self.device, torch.float32).clone()
+        self.action_rate_sum += rewards.action_rate(self)
         target = self.default_joint_pos + self.action_scale * self.actions - self.encoder_bias
         self.target_hist = torch.cat([target[None], self.target_hist[:-1]], dim=0)
         self.ctrl = self.target_hist[self.delay, self.all_ids]
@@ -278,6 +280,7 @@ class SoccerEnv:
         self.soccer.reset(ids)
         for buf in (self.actions, self.prev_actions, self.prev_prev_actions):
             buf[ids] = 0.0
+        self.action_rate_sum[ids] = 0.0
         self.target_hist[:, ids] = qpos[None, :, 7:]
         self.contacts.reset(ids)
         self.clock.reset(self, ids)
@@ -306,6 +309,7 @@ class SoccerEnv:
                 "length": self.episode_length_buf[ids].clone(), "ended_by": self.terminations.first_fired(ids),
                 "trigger_step": self.clock.trigger_steps(ids), "contact_step": s.contact_step[ids].clone(),
                 "end_frame": self.compared_frame[ids].clone(), "ball_start": self.ball_start[ids].clone(),
+                "action_rate": self.action_rate_sum[ids] / self.episode_length_buf[ids].clamp(min=1),
                 **self._worst_end_effector(ids)}
 
     def _worst_end_effector(self, ids: torch.Tensor) -> dict[str, torch.Tensor]:
