@@ -124,6 +124,12 @@ def test_ship_refuses_an_eval_of_another_checkpoint(two_pieces, tmp_path, cfg):
     shipped = models.ship(run_dir / "model_3.pt", "stage1", tmp_path / "models", 1, (ev,))
     assert json.loads((shipped.parent / "model.json").read_text())["evals"][0]["terminations"] == summary["terminations"]
     assert "| free_kick, 0.0 ep., ended also by anchor_drift (not conf's) |" in (tmp_path / "models" / "README.md").read_text()
+    assert (tmp_path / "models" / "README.md").read_text().splitlines()[-1].endswith("| 0.00 m/s | -- |")
+    summary["action_rate"] = 12.34   # an eval that recorded how jerky the policy is
+    (ev / "summary.json").write_text(json.dumps(summary))
+    shipped = models.ship(run_dir / "model_3.pt", "stage1", tmp_path / "models", 1, (ev,))
+    assert json.loads((shipped.parent / "model.json").read_text())["evals"][0]["action_rate"] == 12.34
+    assert (tmp_path / "models" / "README.md").read_text().splitlines()[-1].endswith("| 0.00 m/s | 12.3 |")
 
 
 def fake_eval(where: Path, checkpoint: Path, alive: float) -> Path:

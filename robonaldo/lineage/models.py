@@ -26,6 +26,7 @@ FIGURE = "curve.png"
 ONNX = "policy.onnx"
 README = "README.md"
 EVAL_KEYS = ("episodes", "alive", "contact", "shot_error", "peak_speed", "success_05", "success_10")
+OPTIONAL_EVAL_KEYS = ("action_rate",)   # absent in evals from before robonaldo recorded it
 
 
 class ShipError(RuntimeError):
@@ -106,7 +107,8 @@ def _eval_summary(eval_dir: Path) -> dict:
     missing = [k for k in ("regime", *EVAL_KEYS) if k not in summary]
     if missing:
         raise ShipError(f"--eval {eval_dir}: summary.json lacks {', '.join(missing)}; is it robonaldo eval's?")
-    return {"regime": summary["regime"], **{k: summary[k] for k in EVAL_KEYS}, "checkpoint": summary.get("checkpoint"),
+    return {"regime": summary["regime"], **{k: summary[k] for k in EVAL_KEYS},
+            **{k: summary.get(k) for k in OPTIONAL_EVAL_KEYS}, "checkpoint": summary.get("checkpoint"),
             "terminations": summary.get("terminations"), "dir": str(eval_dir)}
 
 
@@ -116,7 +118,8 @@ def history_entries(manifest: dict) -> list[dict]:
     p = manifest["progress"]
     at = {"checkpoint": manifest["checkpoint"], "iterations": p["iterations"], "env_steps": p["env_steps"],
           "hours": p["hours"], "pieces": len(p["pieces"])}
-    return [{**at, "regime": e["regime"], **{k: e[k] for k in EVAL_KEYS}, "terminations": e.get("terminations")}
+    return [{**at, "regime": e["regime"], **{k: e[k] for k in EVAL_KEYS}, **{k: e.get(k) for k in OPTIONAL_EVAL_KEYS},
+             "terminations": e.get("terminations")}
             for e in manifest.get("evals") or []]
 
 
@@ -322,7 +325,8 @@ def _eval_cells(e: dict, success: bool = False) -> dict:
             "contact": _pct(e["contact"]),
             **({"1.0 m success": _pct(e["success_10"])} if success else {}),
             "shot error": _cell(e["shot_error"], ".2f", " m"),
-            "peak speed": _cell(e["peak_speed"], ".2f", " m/s")}
+            "peak speed": _cell(e["peak_speed"], ".2f", " m/s"),
+            "action rate": _cell(e.get("action_rate"), ".1f")}
 
 
 def model_rows(models_root: Path) -> list[dict]:
@@ -375,7 +379,8 @@ robonaldo train stage=1 resume=true checkpoint=models:stage1 ...   # the next pi
 train.paper_iterations x env.paper_num_envs x train.paper_steps_per_env). "other than conf/" lists the values a
 model was trained with that differ from the packaged config of its stage, method and ablation, which holds the
 paper's values; compute settings (worlds, threads, iterations) are not counted. `deviations` in model.json gives
-them per piece. This file is written by `robonaldo models ship`.
+them per piece. "action rate" is the mean |a_t - a_{t-1}|^2 per step of the evaluated episodes (how jerky the
+policy is; "--" for an eval from before robonaldo recorded it). This file is written by `robonaldo models ship`.
 
 """
 
