@@ -51,6 +51,8 @@ def test_free_cores_sees_another_busy_process():
         pytest.skip("needs /proc/stat and a process of normal priority")
     threads.free_cores.cache_clear()
     alone = threads.free_cores()
+    if alone < 0.75:
+        pytest.skip(f"only {alone:.2f} cores free before the spinner: its 0.5-core drop cannot be measured here")
     spin = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
         time.sleep(0.3)
