@@ -3,7 +3,7 @@ import re
 import pytest
 from hydra import compose, initialize_config_module
 from hydra.errors import ConfigCompositionException, MissingConfigException
-from omegaconf.errors import ConfigKeyError, ValidationError
+from omegaconf.errors import ValidationError
 
 from robonaldo.cli.compose import config_groups, quote_numeric_group_choices
 from robonaldo.core.config import Config, UnknownConfigKeyError, to_object

@@ -160,7 +160,7 @@ def test_a_wrong_joint_order_fails_loudly(exported, tmp_path):
     import mujoco
 
     from robonaldo.cli.compose import compose_config
-    from robonaldo.deploy.loop import DeployLoop, ObservationBuilder, SimRobot
+    from robonaldo.deploy.loop import DeployLoop, SimRobot
     from robonaldo.motion.paths import load_motion
     from robonaldo.sim.scene import build_scene
 
@@ -189,7 +189,7 @@ def test_kalman_filter_tracks_a_rolling_ball_and_flags_stale_estimates():
     p = Perception(d.perception, d.kalman, dt, rng)
     v_true = np.array([-2.0, 0.5, 0.0])
     ident = lambda x: x  # noqa: E731 - the pelvis frame is the world frame here
-    valid_steps, measured = [], 0
+    valid_steps = []
     for k in range(100):
         t = k * dt
         ball = np.array([3.0, 0.0, 0.115]) + v_true * t

@@ -157,7 +157,7 @@ def test_a_reset_rereads_only_its_worlds_and_matches_a_full_read(cfg, motion):
 
     env = make_env(compose_config([]), motion, n=6)
     try:
-        done = step_until_some_reset(env)
+        step_until_some_reset(env)
         names = ("qpos_full", "qvel_full", "ball.pos", "ball.vel", "robot.imu_ang_vel", "robot.imu_lin_vel",
                  "robot.joint_pos", "robot.joint_vel", "contacts.feet_now", "contacts.undesired", "contacts.kick_found",
                  "contacts.kick_force", "state_finite")

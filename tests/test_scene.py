@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from robonaldo.sim.scene import actuator_params, body_names, build_scene, joint_names, reset_qpos
+from robonaldo.sim.scene import actuator_params, body_names, joint_names, reset_qpos
 from robonaldo.sim.scene.soccer import add_ball
 from tests.conftest import MJ_FROM_IL, MJB_FROM_ILB, REFERENCE, require
 

@@ -369,7 +369,7 @@ class DeployLoop:
 
     def step(self, ball_true_w: np.ndarray, target_true_w: np.ndarray) -> tuple[bool, float]:
         """One control step: sense, decide the state, command, and step the robot."""
-        d, fsm = self.d, self.d.fsm
+        fsm = self.d.fsm
         r = self.robot.read()
         if self.state != "damping" and self.tilt_deg(r.imu_quat) > fsm.damping_tilt_deg:
             self._enter("damping")

@@ -23,7 +23,7 @@ import numpy as np
 from robonaldo.core.config import default_robot, default_scene
 from robonaldo.motion.checks import joint_range_excess, peak_kick_foot_speed, set_ball_nominal
 from robonaldo.motion.format import ARRAYS, FPS, Motion, MotionFormatError, readable_npz, validate_arrays
-from robonaldo.motion.kinematics import motion_from_trajectory, quat_conj, quat_mul
+from robonaldo.motion.kinematics import motion_from_trajectory, quat_mul
 from robonaldo.sim.scene.g1 import body_names, g1_table, joint_names
 
 ORDERS = ("isaaclab", "mujoco")
