@@ -87,6 +87,7 @@ def test_eval_both_regimes_writes_parquet_and_summary(stage1, regime_evals):
                                                                                     "pieces": [1]}
         assert "env.num_envs" not in summary["training"]["deviations"]
         assert summary["training"]["deviations_unrecorded_pieces"] == []
+        assert summary["training"]["earlier_stages"] == []   # Stage 1: no stage before it
         df = pd.read_parquet(s.parent / "episodes.parquet")
         assert len(df) == 6 and {"shot_error", "failure", "target_y", "cross_y", "direction_cos"} <= set(df)
         assert 0 <= summary["contact"] <= 100 and summary["shot_error"] > 0

@@ -308,3 +308,23 @@ def test_average_refuses_too_few_checkpoints_and_those_of_two_configs(two_pieces
     runs.save_checkpoint(other, run_dir / "model_2.pt")
     with pytest.raises(averaging.AverageError, match="model_2.pt was trained with another config"):
         averaging.average(averaging.members(run_dir, 2))
+
+
+def test_a_later_stage_names_what_its_earlier_stages_set_other_than_conf(in_tmp, tmp_path):  # noqa: F811
+    """Stage 1 trained with the anchor weight changed, shipped; Stage 2 from it: its rows name the Stage-1 value,
+    found through the parent's recorded file, else through the shipped model of the same run and iteration, and an
+    ancestor found nowhere is said so."""
+    root = tmp_path / "models"
+    train("stage=1", f"{PAPER_KEY}=0.5", "hydra.run.dir=outputs/train/s1")
+    models.ship(in_tmp / "s1" / "model_1.pt", "stage1", root, 1)
+    train("stage=2", f"init_from={in_tmp / 's1' / 'model_1.pt'}", "hydra.run.dir=outputs/train/s2")
+    lineage = runs.checkpoint_lineage(in_tmp / "s2" / "model_1.pt")
+    said = f"stage 1: {PAPER_KEY}=0.5 (conf: 0.1)"
+    assert said in models.ancestor_deviations(lineage, root)
+    (in_tmp / "s1" / "model_1.pt").unlink()   # the recorded path is gone, as on another machine
+    assert said in models.ancestor_deviations(lineage, root)
+    gone = models.ancestor_deviations(lineage, tmp_path / "elsewhere")
+    assert gone == ["the parent s1 at iteration 1: not found, its values unknown"]
+    models.ship(in_tmp / "s2" / "model_1.pt", "stage2", root, 1)
+    row = next(r for r in (root / "README.md").read_text().splitlines() if r.startswith("| models:stage2 |"))
+    assert "earlier stages: stage 1: " in row and f"{PAPER_KEY}=0.5 (conf: 0.1)" in row

@@ -358,6 +358,21 @@ def test_rows_trained_with_values_other_than_conf_say_which_or_that_it_was_not_r
     assert other["stage3_free_kick"] == ""
 
 
+def test_a_row_names_what_its_earlier_stages_were_trained_with_other_than_conf(tmp_path):
+    """A Stage 2 row whose own stage has the paper's values but whose Stage 1 parent did not (eval's
+    ``training.earlier_stages``) is marked, and its footnote names the Stage-1 value."""
+    d = fake_result(tmp_path, "s2", (1, 2), "free_kick", np.random.default_rng(7))
+    summary = json.loads((d / "summary.json").read_text())
+    summary["training"] = {"env_steps": 1e10, "paper_env_steps": 9.8304e9, "device": "GPU", "deviations": {},
+                           "deviations_unrecorded_pieces": [],
+                           "earlier_stages": ["stage 1: motion.sampling=uniform (conf: adaptive)"]}
+    (d / "summary.json").write_text(json.dumps(summary))
+    tex, _ = table1(aggregate(place(find_results([str(tmp_path)])).rows))
+    marked = [line.split(" & ")[0] for line in tex.splitlines() if line.startswith(r"\quad ") and "ddagger" in line]
+    assert len(marked) == 1, marked
+    assert "stage 1: motion.sampling=uniform (conf: adaptive)" in tex[tex.index("ddagger"):]
+
+
 def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_path):
     import dataclasses
 

@@ -47,22 +47,32 @@ def test_launcher_jobs_reads_joblibs_n_jobs():
 
 
 def test_free_cores_sees_another_busy_process():
+    """A spinning process lowers the free cores by at least half a core. Tried up to 3 times: beside other tests
+    (pytest -n) the load moves between the two readings; a free_cores that ignores other processes fails all 3."""
     if not os.path.exists("/proc/stat") or os.nice(0) > 0:
         pytest.skip("needs /proc/stat and a process of normal priority")
-    threads.free_cores.cache_clear()
-    alone = threads.free_cores()
-    if alone < 0.75:
-        pytest.skip(f"only {alone:.2f} cores free before the spinner: its 0.5-core drop cannot be measured here")
-    spin = subprocess.Popen([sys.executable, "-c", "while True: pass"])
-    try:
-        time.sleep(0.3)
+    seen = []
+    for _ in range(3):
         threads.free_cores.cache_clear()
-        beside = threads.free_cores()
-    finally:
-        spin.kill()
-        spin.wait()
-        threads.free_cores.cache_clear()
-    assert beside <= alone - 0.5, (alone, beside)
+        alone = threads.free_cores()
+        if alone < 0.75:   # a loaded machine cannot show the 0.5-core drop
+            seen.append((alone, None))
+            continue
+        spin = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        try:
+            time.sleep(0.3)
+            threads.free_cores.cache_clear()
+            beside = threads.free_cores()
+        finally:
+            spin.kill()
+            spin.wait()
+            threads.free_cores.cache_clear()
+        if beside <= alone - 0.5:
+            return
+        seen.append((alone, beside))
+    if all(b is None for _, b in seen):
+        pytest.skip(f"fewer than 0.75 cores free before each try ({seen}): the drop cannot be measured here")
+    pytest.fail(f"free cores (alone, beside a spinner) in 3 tries: {seen}; expected a drop of 0.5 or more")
 
 
 def test_robonaldo_sets_a_short_openmp_spin_before_torch():

@@ -173,6 +173,47 @@ def fill_deviations(progress: dict, checkpoint: Path, config: dict, run: str,
     return {**progress, "pieces": pieces}
 
 
+def parent_file(parent: dict, models_root: Path) -> Optional[Path]:
+    """The checkpoint a training started from (lineage ``parent``): its recorded file, or where that is gone (a path
+    of another machine), the shipped model of ``models_root`` of the same run and iteration; None if neither."""
+    recorded = Path(parent["checkpoint"])
+    if recorded.is_file():
+        return recorded
+    for path in sorted(Path(models_root).glob(f"*/{MANIFEST}")):
+        try:
+            m = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        if (m.get("lineage") or {}).get("run") == parent.get("run") and m.get("iteration") == parent.get("iteration"):
+            return path.parent / m["checkpoint"]
+    return None
+
+
+def ancestor_deviations(lineage: dict, models_root: Path) -> list[str]:
+    """What the earlier stages of a training (its lineage ``parent``, and theirs) were trained with otherwise than
+    conf/, each ``stage N: key=value (conf: default)``: a Table 1 row stands for its whole chain. An ancestor whose
+    checkpoint is found nowhere is said so, not skipped."""
+    out: list[str] = []
+    parent, seen = lineage.get("parent"), set()
+    while parent and parent.get("checkpoint") and parent["checkpoint"] not in seen:
+        seen.add(parent["checkpoint"])
+        found = parent_file(parent, models_root)
+        if found is None:
+            out.append(f"the parent {parent.get('run')} at iteration {parent.get('iteration')}: not found, "
+                       "its values unknown")
+            break
+        infos = runs.load_infos(found)
+        mine = infos.get("lineage") or {}
+        progress = runs.progress_of(infos, runs.checkpoint_iteration(found), steps_per_iteration(infos["config"]))
+        found_devs, unrecorded = runs.training_deviations(progress)
+        stage = f"stage {mine.get('stage', '?')}"
+        out += [f"{stage}: {runs.deviation_text(k, d)}" for k, d in found_devs.items()]
+        if unrecorded:
+            out.append(f"{stage}: {runs.piece_numbers(unrecorded)} not recorded")
+        parent = mine.get("parent")
+    return out
+
+
 def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tuple[Path, ...] = (),
          deviations_of: Optional[Callable[[dict], dict]] = None) -> Path:
     """Copy ``checkpoint`` to ``models_root/<name>/`` with its progress over every piece of its training (written
@@ -227,7 +268,8 @@ def ship(checkpoint: Path, name: str, models_root: Path, paper: int, evals: tupl
                 "stage": lineage["stage"], "method": lineage["method"], "ablation": lineage["ablation"],
                 "motion": lineage["motion"], "seed": lineage["seed"], "num_envs": config["env"]["num_envs"],
                 "lineage": lineage, "progress": progress,
-                "deviations": {"from_conf": deviations, "unrecorded_pieces": unrecorded},
+                "deviations": {"from_conf": deviations, "unrecorded_pieces": unrecorded,
+                               "earlier_stages": ancestor_deviations(lineage, Path(models_root))},
                 "paper_scale": {"env_steps": paper, "fraction": progress["env_steps"] / paper},
                 "averaged": infos.get("averaged"),   # the checkpoints its weights are the mean of, if any
                 "evals": evaluated, "eval_history": eval_history(before, shipped.name, progress),
@@ -314,7 +356,12 @@ def _deviation_cell(deviations: Optional[dict]) -> str:
     found, unrecorded = deviations["from_conf"], deviations["unrecorded_pieces"]
     cell = runs.describe_deviations(found) if found else "none"
     pieces = "piece" if len(unrecorded) == 1 else "pieces"
-    return cell + (f"; {pieces} {', '.join(map(str, unrecorded))} not recorded" if unrecorded else "")
+    cell += f"; {pieces} {', '.join(map(str, unrecorded))} not recorded" if unrecorded else ""
+    earlier = deviations.get("earlier_stages") or []   # absent in manifests from before they were recorded
+    if earlier:
+        more = f"; and {len(earlier) - 6} more" if len(earlier) > 6 else ""
+        cell += f"; earlier stages: {'; '.join(earlier[:6])}{more}"
+    return cell
 
 
 def _eval_cells(e: dict, success: bool = False) -> dict:
@@ -378,9 +425,10 @@ robonaldo train stage=1 resume=true checkpoint=models:stage1 ...   # the next pi
 "of paper" is the share of the paper's env steps for one stage (`paper_scale` in model.json: conf's
 train.paper_iterations x env.paper_num_envs x train.paper_steps_per_env). "other than conf/" lists the values a
 model was trained with that differ from the packaged config of its stage, method and ablation, which holds the
-paper's values; compute settings (worlds, threads, iterations) are not counted. `deviations` in model.json gives
-them per piece. "action rate" is the mean |a_t - a_{t-1}|^2 per step of the evaluated episodes (how jerky the
-policy is; "--" for an eval from before robonaldo recorded it). This file is written by `robonaldo models ship`.
+paper's values; compute settings (worlds, threads, iterations) are not counted; "earlier stages" are those of the
+stages it was initialised from. `deviations` in model.json gives them per piece. "action rate" is the mean
+|a_t - a_{t-1}|^2 per step of the evaluated episodes (how jerky the policy is; "--" for an eval from before
+robonaldo recorded it). This file is written by `robonaldo models ship`.
 
 """
 

@@ -157,8 +157,9 @@ def training_scale(infos: dict, ckpt: Path, cfg: Config) -> dict:
     """What the checkpoint's stage was trained with (its ``infos``, as read once) against the paper's scale
     (appendix "PPO" and "Simulation": ``train.paper_iterations`` x ``env.paper_num_envs`` x steps per rollout):
     iterations, env steps, hours (None where not recorded) and the fraction; the values its pieces set otherwise
-    than conf/ (``runs.training_deviations``) and the pieces that recorded none."""
-    from robonaldo.lineage.models import paper_env_steps, steps_per_iteration
+    than conf/ (``runs.training_deviations``), the pieces that recorded none, and those of its earlier stages
+    (``ancestor_deviations``)."""
+    from robonaldo.lineage.models import ancestor_deviations, paper_env_steps, steps_per_iteration
 
     saved = infos["config"]   # checkpoint_config has refused a checkpoint without one
     progress = runs.progress_of(infos, runs.checkpoint_iteration(ckpt), steps_per_iteration(saved))
@@ -169,7 +170,8 @@ def training_scale(infos: dict, ckpt: Path, cfg: Config) -> dict:
             "num_envs": saved["env"]["num_envs"], "paper_env_steps": paper,
             "fraction_of_paper": progress["env_steps"] / paper,
             "device": runs.pieces_device(progress, saved.get("device")),
-            "machines": machines, "deviations": deviations, "deviations_unrecorded_pieces": unrecorded}
+            "machines": machines, "deviations": deviations, "deviations_unrecorded_pieces": unrecorded,
+            "earlier_stages": ancestor_deviations(infos.get("lineage") or {}, runs.models_dir(cfg.train.models_root))}
 
 
 def part_name(batch: int) -> str:

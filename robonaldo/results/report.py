@@ -193,6 +193,7 @@ def aggregate(groups: dict[str, list[Result]]) -> pd.DataFrame:
                           "device": {t["device"] for t in trained if t.get("device")},
                           "deviations": {runs.deviation_text(k, d)
                                          for t in trained for k, d in (t.get("deviations") or {}).items()}
+                          | {e for t in trained for e in t.get("earlier_stages", [])}
                           | {judged_otherwise(r.summary) for r in sample} - {""},
                           "unrecorded": any(t.get("deviations") is None or t.get("deviations_unrecorded_pieces")
                                             for t in trained),
