@@ -328,3 +328,7 @@ def test_a_later_stage_names_what_its_earlier_stages_set_other_than_conf(in_tmp,
     models.ship(in_tmp / "s2" / "model_1.pt", "stage2", root, 1)
     row = next(r for r in (root / "README.md").read_text().splitlines() if r.startswith("| models:stage2 |"))
     assert "earlier stages: stage 1: " in row and f"{PAPER_KEY}=0.5 (conf: 0.1)" in row
+    (root / "stage1" / "model_1.pt").write_bytes(b"not a checkpoint")
+    assert models.ancestor_deviations(lineage, root) == [
+        f"the parent s1 at iteration 1: {root / 'stage1' / 'model_1.pt'} unreadable or of an older trainer, "
+        "its values unknown"]

@@ -198,11 +198,15 @@ def ancestor_deviations(lineage: dict, models_root: Path) -> list[str]:
     while parent and parent.get("checkpoint") and parent["checkpoint"] not in seen:
         seen.add(parent["checkpoint"])
         found = parent_file(parent, models_root)
-        if found is None:
-            out.append(f"the parent {parent.get('run')} at iteration {parent.get('iteration')}: not found, "
+        try:
+            infos = runs.load_infos(found) if found is not None else {}
+        except Exception:  # noqa: BLE001 - unreadable: its values are unknown, said below
+            infos = {}
+        if "config" not in infos:
+            why = "not found" if found is None else f"{found} unreadable or of an older trainer"
+            out.append(f"the parent {parent.get('run')} at iteration {parent.get('iteration')}: {why}, "
                        "its values unknown")
             break
-        infos = runs.load_infos(found)
         mine = infos.get("lineage") or {}
         progress = runs.progress_of(infos, runs.checkpoint_iteration(found), steps_per_iteration(infos["config"]))
         found_devs, unrecorded = runs.training_deviations(progress)
