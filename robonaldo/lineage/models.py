@@ -179,14 +179,9 @@ def parent_file(parent: dict, models_root: Path) -> Optional[Path]:
     recorded = Path(parent["checkpoint"])
     if recorded.is_file():
         return recorded
-    for path in sorted(Path(models_root).glob(f"*/{MANIFEST}")):
-        try:
-            m = json.loads(path.read_text())
-        except (OSError, ValueError):
-            continue
-        if (m.get("lineage") or {}).get("run") == parent.get("run") and m.get("iteration") == parent.get("iteration"):
-            return path.parent / m["checkpoint"]
-    return None
+    return next((Path(models_root) / m["name"] / m["checkpoint"] for m in manifests(models_root)
+                 if (m.get("lineage") or {}).get("run") == parent.get("run")
+                 and m.get("iteration") == parent.get("iteration")), None)
 
 
 def ancestor_deviations(lineage: dict, models_root: Path) -> list[str]:
