@@ -407,6 +407,39 @@ def test_appendix_stages_come_from_the_full_methods_runs_never_a_baselines(tmp_p
         stage_configs([ours], defaults)
 
 
+def test_appendix_finds_a_parent_trained_on_another_machine_among_the_shipped_models(tmp_path):
+    import dataclasses
+    import json
+
+    from robonaldo.lineage import runs
+    from robonaldo.cli.compose import compose_config
+    from robonaldo.results.report_tables import AppendixError, stage_configs
+    from robonaldo.learn.train import asdict_safe
+
+    defaults = {s: compose_config([f"stage={s}"]) for s in (1, 2)}
+    s1 = dataclasses.replace(defaults[1], stage=dataclasses.replace(defaults[1].stage, w_reg=0.2))
+    models = tmp_path / "models"
+    shipped = models / "stage1" / "model_9.pt"
+    shipped.parent.mkdir(parents=True)
+    chain1 = [{"stage": 1, "method": "robonaldo", "ablation": "none", "seed": 0, "run": "s1run"}]
+    runs.save_checkpoint({"infos": {"config": asdict_safe(s1), "lineage": {"run": "s1run", "chain": chain1}}}, shipped)
+    (models / "stage1" / "model.json").write_text(json.dumps(
+        {"name": "stage1", "checkpoint": "model_9.pt", "iteration": 9, "lineage": {"run": "s1run"}}))
+    child = tmp_path / "s2run" / "model_4.pt"
+    child.parent.mkdir()
+    lineage = {"run": "s2run", "chain": chain1 + [{"stage": 2, "method": "robonaldo", "ablation": "none", "seed": 0,
+                                                   "run": "s2run"}],
+               "parent": {"run": "s1run", "iteration": 9, "checkpoint": "/elsewhere/s1run/model_9.pt"}}
+    runs.save_checkpoint({"infos": {"config": asdict_safe(defaults[2]), "lineage": lineage}}, child)
+
+    assert stage_configs([child], defaults)[1][1].startswith("packaged default")   # the recorded file is gone
+    found = stage_configs([child], defaults, models)
+    assert found[1][0].stage.w_reg == 0.2 and found[1][1].startswith("run s1run")
+    (models / "stage1" / "model.json").write_text("{damaged")
+    with pytest.raises(AppendixError, match="model.json cannot be read"):
+        stage_configs([child], defaults, models)
+
+
 def test_figure_captions_name_the_row_in_words():
     from robonaldo.results.report import figure_caption
 

@@ -330,6 +330,7 @@ def report(results: Annotated[Optional[list[str]], typer.Argument(
     A result enters a row when its checkpoint's lineage (stages, method, ablation) and regime are the row's."""
     from robonaldo.core import jsonio
     from robonaldo.cli.compose import compose_config
+    from robonaldo.lineage.runs import models_dir
     from robonaldo.results.report import ReportError, make_report
 
     if not results:
@@ -343,7 +344,7 @@ def report(results: Annotated[Optional[list[str]], typer.Argument(
     try:
         result = make_report(results, out, cfg.report, cfg.scene.target_area, trials,
                              stage_defaults={s: compose_config([f"stage={s}"]) for s in stage_ids()},
-                             perception=cfg.deploy.perception)
+                             perception=cfg.deploy.perception, models_root=models_dir(cfg.train.models_root))
     except ReportError as e:
         fail("report", e)
     except OSError as e:

@@ -551,11 +551,13 @@ def _slug(name: str) -> str:
 
 
 def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area: list[float],
-                trials_csv: Path | None = None, stage_defaults: dict | None = None, perception=None) -> dict:
+                trials_csv: Path | None = None, stage_defaults: dict | None = None, perception=None,
+                models_root: Path | None = None) -> dict:
     """Everything ``robonaldo report`` writes into ``out``. ``settings``: conf's ``report``; ``target_area``:
     the goal-plane target area (``scene.target_area``, width and height in m); ``stage_defaults``: the packaged
     config of each stage, for the appendix tables' stages without a reported run; ``perception``: conf's
-    ``deploy.perception`` (the simulated perception of sim2sim, in the perception table)."""
+    ``deploy.perception`` (the simulated perception of sim2sim, in the perception table); ``models_root``: the
+    shipped models, where a reported run's parent trained on another machine is found."""
     trials = read_trials_csv(trials_csv) if trials_csv is not None else None   # before any work
     jsonio.make_dir(out)
     results = find_results(patterns)
@@ -599,7 +601,7 @@ def make_report(patterns: list[str], out: Path, settings: ReportCfg, target_area
         related += "\n" + perception_latex(dict(settings.perception_modules), perception)
     try:
         appendix = appendix_tables(stage_configs([r.summary.get("checkpoint") for r in results
-                                                  if r.summary.get("checkpoint")], stage_defaults))
+                                                  if r.summary.get("checkpoint")], stage_defaults, models_root))
     except AppendixError as e:
         raise ReportError(str(e)) from None
     jsonio.write_text(out / "appendix_tables.tex", appendix)

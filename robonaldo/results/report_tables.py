@@ -129,9 +129,12 @@ def perception_latex(modules: dict[str, list], perception) -> str:
 
 # -- appendix tables from the trained configs ------------------------------------------------------------------
 
-def with_ancestors(checkpoints: list[Path]) -> list[Path]:
-    """The checkpoints and, through their lineage records, the parent checkpoints they were initialised from."""
+def with_ancestors(checkpoints: list[Path], models_root: Path | None = None) -> list[Path]:
+    """The checkpoints and, through their lineage records, the parent checkpoints they were initialised from: each
+    parent's recorded file, or, with ``models_root``, the shipped model of the same run and iteration where that file
+    is of another machine (``models.parent_file``)."""
     from robonaldo.lineage import runs
+    from robonaldo.lineage.models import ShipError, parent_file
 
     out: list[Path] = []
     todo = [Path(c) for c in checkpoints]
@@ -144,8 +147,13 @@ def with_ancestors(checkpoints: list[Path]) -> list[Path]:
             parent = (runs.checkpoint_lineage(c) or {}).get("parent")
         except Exception:  # noqa: BLE001 - unreadable: no ancestors
             parent = None
-        if parent and parent.get("checkpoint"):
-            todo.append(Path(parent["checkpoint"]))
+        if not (parent and parent.get("checkpoint")):
+            continue
+        try:
+            found = parent_file(parent, models_root) if models_root is not None else None
+        except ShipError as e:   # a damaged models/<name>/model.json: said, not skipped
+            raise AppendixError(f"the parent of {c}: {e}") from None
+        todo.append(found or Path(parent["checkpoint"]))
     return out
 
 
@@ -166,8 +174,10 @@ class AppendixError(ValueError):
     """A reported run's config cannot be laid over its stage's default (another version's, or damaged)."""
 
 
-def stage_configs(checkpoints: list[Path], defaults: dict[int, Config] | None = None) -> dict[int, tuple[Config, str]]:
-    """The training config of each stage from the reported checkpoints and their ancestors whose chain is the full
+def stage_configs(checkpoints: list[Path], defaults: dict[int, Config] | None = None,
+                  models_root: Path | None = None) -> dict[int, tuple[Config, str]]:
+    """The training config of each stage from the reported checkpoints and their ancestors (``with_ancestors``,
+    shipped parents found in ``models_root``) whose chain is the full
     method's (RoboNaldo, no ablation: the method the appendix tables describe; a baseline's or an ablation's run
     never stands for a stage), else the stage's entry of ``defaults`` (the packaged configs): ``{stage: (config,
     source)}``, the source naming the run and its method. A saved config is laid over its stage's default, so keys
@@ -178,7 +188,7 @@ def stage_configs(checkpoints: list[Path], defaults: dict[int, Config] | None = 
 
     defaults = defaults or {}
     found: dict[int, tuple[Config, str]] = {}
-    for ckpt in with_ancestors(checkpoints):
+    for ckpt in with_ancestors(checkpoints, models_root):
         try:
             infos = runs.load_infos(Path(ckpt))
         except (OSError, runs.UnsafeCheckpoint):  # not on this machine, or damaged: its stage falls back (named)
