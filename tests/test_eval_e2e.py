@@ -3,6 +3,7 @@ launchers), then turned into a report that places each result by its checkpoint'
 
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 from typer.testing import CliRunner
@@ -91,6 +92,9 @@ def test_eval_both_regimes_writes_parquet_and_summary(stage1, regime_evals):
         df = pd.read_parquet(s.parent / "episodes.parquet")
         assert len(df) == 6 and {"shot_error", "failure", "target_y", "cross_y", "direction_cos"} <= set(df)
         assert 0 <= summary["contact"] <= 100 and summary["shot_error"] > 0
+        # every step measures the kick foot's gap to the ball, so each episode has a finite closest one
+        assert np.isfinite(df.kick_gap).all() and (df.kick_gap >= 0).all() and (df.kick_gap_drift >= 0).all()
+        assert summary["missed_balls"]["episodes"] == int((~df.contact).sum())
 
 
 def test_eval_sweeps(sweep_evals):

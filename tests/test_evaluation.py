@@ -157,3 +157,35 @@ def test_end_effector_ends_count_each_body_and_side_with_their_frames(cfg):
     assert got[f"{ee[1]} below"] == {"episodes": 3, "end_frame_quartiles": [270.5, 271.0, 271.5]}
     assert got[f"{ee[1]} above"]["episodes"] == 1 and got[f"{ee[0]} below"]["end_frame_quartiles"] == [100.0] * 3
     assert end_effector_columns({"contacted": np.zeros(2)}, ee) == {}   # records from before they were kept
+
+
+def test_missed_balls_give_the_closest_kick_gap_and_the_drift_then():
+    """SoccerState keeps each world's closest kick-ankle/ball gap and the anchor offset at that step (cleared with
+    the shot round); summarize's missed_balls gives their quartiles over the episodes without contact only."""
+    import pandas as pd
+
+    from robonaldo.results.metrics import kick_gap_columns, missed_balls, missed_line
+
+    s = SoccerState.zeros(2, "cpu")
+    common = dict(ball_pos=torch.zeros(2, 3), ball_vel=torch.zeros(2, 3), target=torch.ones(2, 3),
+                  kick_contact_found=torch.zeros(2, dtype=torch.bool), kick_force=torch.zeros(2), goal_plane_x=5.0,
+                  shot_threshold=0.5, burst_steps=0)
+    for k, (gap, drift) in enumerate([([0.5, 0.2], [0.1, 0.1]), ([0.3, 0.4], [0.2, 0.6]), ([0.4, 0.1], [0.9, 0.7])]):
+        s.update(step=torch.tensor([k + 1, k + 1]), kick_gap=torch.tensor(gap), anchor_drift=torch.tensor(drift),
+                 **common)
+    assert s.min_kick_gap.tolist() == pytest.approx([0.3, 0.1]) and s.drift_at_min_kick_gap.tolist() == pytest.approx([0.2, 0.7])
+    s.reset_round(torch.tensor([True, False]))
+    assert s.min_kick_gap[0] == float("inf") and s.min_kick_gap[1] == pytest.approx(0.1)
+
+    rec = {"min_kick_gap": np.array([0.3, 0.1, 0.02, 0.5]), "drift_at_min_kick_gap": np.array([0.2, 0.7, 0.1, 0.4])}
+    df = pd.DataFrame({**kick_gap_columns(rec), "contact": [False, False, True, False],
+                       "alive": [True, False, True, True]})
+    got = missed_balls(df)
+    assert got["episodes"] == 3 and got["alive"] == 2
+    assert got["kick_gap_quartiles"] == pytest.approx([0.2, 0.3, 0.4])
+    assert got["drift_quartiles"] == pytest.approx([0.3, 0.4, 0.55])
+    assert missed_balls(df.assign(contact=True))["kick_gap_quartiles"] == []
+    line = missed_line({"missed_balls": got})
+    assert line.startswith("3 episodes without contact (2 alive): closest kick-ankle to ball gap 0.30 m") and "0.40 m" in line
+    assert missed_line({"missed_balls": missed_balls(df.assign(contact=True))}) == "" == missed_line({})
+    assert kick_gap_columns({"contacted": np.zeros(2)}) == {}   # records from before they were kept

@@ -19,7 +19,7 @@ from robonaldo.lineage import runs
 from robonaldo.core.config import AliveRule, Config, EvalTerminations
 from robonaldo.core.chain import describe_chain, unbuilt_steps
 from robonaldo.lineage.experiments import plain_label
-from robonaldo.results.metrics import episode_table, metrics_line, summarize, termination_names
+from robonaldo.results.metrics import episode_table, metrics_line, missed_line, summarize, termination_names
 
 class EvalError(RuntimeError):
     pass
@@ -146,6 +146,8 @@ def run_eval(cfg: Config, run_dir: Path, conf_terminations: ConfTerminations,
                "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
     print(metrics_line(summary))
+    if missed_line(summary):
+        print(missed_line(summary))
     print(f"wrote {run_dir / 'summary.json'} and {run_dir / 'episodes.parquet'}")
     return summary
 

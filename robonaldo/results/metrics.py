@@ -10,6 +10,8 @@ Per episode:
 - ``peak_speed``: the peak ball speed over the episode (the paper's PPO rows report ball speed without
   foot contact, so it is not gated on contact; ``peak_speed_post`` is the post-contact one);
 - ``alive``: the episode ended by time-out, not by a termination (fall);
+- ``kick_gap`` / ``kick_gap_drift``: the closest kick-ankle/ball-surface gap, and the anchor's horizontal offset
+  from the reference's at that step (why a ball was missed: the foot's path, or the robot standing off it);
 - ``action_rate``: the episode's mean |a_t - a_{t-1}|^2 per step (Table "Reward terms", unweighted; how jerky
   the policy is, whether or not its stage penalises it);
 - the target, the goal-plane crossing point, a failure label and PAiD's ball-direction cosine.
@@ -34,6 +36,17 @@ def metrics_line(summary: dict) -> str:
         return f"{k} --" if v is None or v != v else f"{k} {v:.3g} {UNITS[k]}"
 
     return f"{summary['episodes']} episodes: " + ", ".join(fmt(k) for k in UNITS if k in summary)
+
+
+def missed_line(summary: dict) -> str:
+    """The episodes without contact, one line: how close the kick foot came and how far the robot stood off its
+    reference then (summary.json's ``missed_balls``); "" where none missed or the records predate it."""
+    m = summary.get("missed_balls") or {}
+    if not m.get("kick_gap_quartiles"):
+        return ""
+    (g1, g2, g3), (d1, d2, d3) = m["kick_gap_quartiles"], m["drift_quartiles"] or [float("nan")] * 3
+    return (f"{m['episodes']} episodes without contact ({m['alive']} alive): closest kick-ankle to ball gap {g2:.2f} m "
+            f"(quartiles {g1:.2f}-{g3:.2f}), the anchor {d2:.2f} m ({d1:.2f}-{d3:.2f}) off the reference's then")
 
 
 def termination_names(codes: np.ndarray, names: list[str], fell: np.ndarray) -> np.ndarray:
@@ -63,7 +76,7 @@ def episode_table(rec: dict[str, np.ndarray], cfg: Config) -> pd.DataFrame:
         "length_steps": rec["length"], "trigger_step": rec.get("trigger_step", np.full(len(contacted), -1)),   # Stage 3's kick trigger (-1: none)
         "contact_step": rec.get("contact_step", np.full(len(contacted), -1)),   # first ball contact (-1: none)
         "ended_by": rec.get("ended_by", np.full(len(contacted), "", dtype=object)),   # the termination ("": none)
-        **end_effector_columns(rec, cfg.robot.ee_bodies), **ball_start_columns(rec),
+        **end_effector_columns(rec, cfg.robot.ee_bodies), **ball_start_columns(rec), **kick_gap_columns(rec),
         **({"action_rate": rec["action_rate"]} if "action_rate" in rec else {}),   # absent in older records
     })
 
@@ -74,6 +87,15 @@ def ball_start_columns(rec: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     if "ball_start" not in rec:
         return {}
     return {"ball_x": rec["ball_start"][:, 0], "ball_y": rec["ball_start"][:, 1]}
+
+
+def kick_gap_columns(rec: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The episode's closest kick-ankle to ball-surface gap (``kick_gap``, m) and the anchor's horizontal offset
+    from the reference's at that step (``kick_gap_drift``, m): how far a missed ball was missed, and whether the
+    robot stood off its reference then; absent in records from before they were kept."""
+    if "min_kick_gap" not in rec:
+        return {}
+    return {"kick_gap": rec["min_kick_gap"], "kick_gap_drift": rec["drift_at_min_kick_gap"]}
 
 
 def end_effector_columns(rec: dict[str, np.ndarray], ee_bodies: list[str]) -> dict[str, np.ndarray]:
@@ -104,7 +126,19 @@ def summarize(df: pd.DataFrame) -> dict:
         out["ended_by"] = {k: int(v) for k, v in df.ended_by[df.ended_by != ""].value_counts().items()}
     if "worst_ee" in df and "ended_by" in df:
         out["end_effector_ends"] = end_effector_ends(df)
+    if "kick_gap" in df:
+        out["missed_balls"] = missed_balls(df)
     return out
+
+
+def missed_balls(df: pd.DataFrame) -> dict:
+    """Of the episodes without a kick-foot contact: how many, how many of them lived, and the quartiles of their
+    closest kick-ankle/ball-surface gap (``kick_gap``) and of the anchor's offset from the reference's then
+    (``kick_gap_drift``), in m; empty quartiles where every episode touched."""
+    missed = df[~df.contact.astype(bool)]
+    q = lambda col: np.percentile(missed[col].dropna(), [25, 50, 75]).tolist() if missed[col].notna().any() else []
+    return {"episodes": int(len(missed)), "alive": int(missed.alive.sum()), "kick_gap_quartiles": q("kick_gap"),
+            "drift_quartiles": q("kick_gap_drift")}
 
 
 def end_effector_side(dz) -> np.ndarray:

@@ -22,7 +22,7 @@ from robonaldo.task.managers import EventManager, ObservationManager, RewardMana
 from robonaldo.task.modes import FrameClock, KickModes, planner_active
 from robonaldo.sim.physics import check_device, make_backend, may_be_set
 from robonaldo.sim.scene import actuator_params, build_scene, default_joint_pos, joint_names
-from robonaldo.task.soccer_state import SoccerState
+from robonaldo.task.soccer_state import SoccerState, kick_foot_ball_gap
 from robonaldo.core.streams import WorldStreams
 from robonaldo.task.context import BallState, Contacts, Reference, RobotState, end_effector_dz
 
@@ -224,7 +224,9 @@ class SoccerEnv:
                            kick_force=self.contacts.kick_force, goal_plane_x=self.goal_plane_x,
                            shot_threshold=self.cfg.stage.shot_threshold, burst_steps=self.cfg.reward.goal_burst_steps,
                            direction_delay=self.cfg.eval.direction_delay_steps,
-                           round_reset_delay=self.round_reset_delay, anchor_pos=self.robot.anchor_pos_w)
+                           round_reset_delay=self.round_reset_delay, anchor_pos=self.robot.anchor_pos_w,
+                           kick_gap=kick_foot_ball_gap(self.robot.kick_foot_pos, self.ball.pos, self.ball.radius),
+                           anchor_drift=terminations.anchor_offset_xy(self))
 
         unstable = terminations.instability(self, self.cfg.env.max_qvel)
         self.terminated = self.terminations.compute(self) | unstable
@@ -309,6 +311,7 @@ class SoccerEnv:
                 "length": self.episode_length_buf[ids].clone(), "ended_by": self.terminations.first_fired(ids),
                 "trigger_step": self.clock.trigger_steps(ids), "contact_step": s.contact_step[ids].clone(),
                 "end_frame": self.compared_frame[ids].clone(), "ball_start": self.ball_start[ids].clone(),
+                "min_kick_gap": s.min_kick_gap[ids].clone(), "drift_at_min_kick_gap": s.drift_at_min_kick_gap[ids].clone(),
                 "action_rate": self.action_rate_sum[ids] / self.episode_length_buf[ids].clamp(min=1),
                 **self._worst_end_effector(ids)}
 

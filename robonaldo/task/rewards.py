@@ -13,7 +13,7 @@ import torch
 
 from robonaldo.task.observations import projected_gravity
 from robonaldo.core.rotations import quat_apply, quat_error_angle
-from robonaldo.task.soccer_state import ball_direction_cos
+from robonaldo.task.soccer_state import ball_direction_cos, kick_foot_ball_gap
 
 if TYPE_CHECKING:
     from robonaldo.task.context import TaskContext
@@ -107,7 +107,7 @@ def goal_reward_burst(env: "TaskContext") -> torch.Tensor:
 
 def _kick_foot_ball_gap(env: "TaskContext") -> torch.Tensor:
     """Kick-ankle to ball-surface distance, >= 0."""
-    return ((env.robot.kick_foot_pos - env.ball.pos).norm(dim=-1) - env.ball.radius).clamp(min=0.0)
+    return kick_foot_ball_gap(env.robot.kick_foot_pos, env.ball.pos, env.ball.radius)
 
 
 def robot_ball_contact(env: "TaskContext", sigma_f: float, sigma_g: float, v_min: float, f_thresh: float) -> torch.Tensor:

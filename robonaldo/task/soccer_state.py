@@ -21,6 +21,11 @@ def ball_direction_cos(target: torch.Tensor, ball_at_contact: torch.Tensor, ball
     return (aim * v).sum(-1) / (aim.norm(dim=-1) * v.norm(dim=-1)).clamp(min=1e-9)
 
 
+def kick_foot_ball_gap(kick_foot_pos: torch.Tensor, ball_pos: torch.Tensor, ball_radius: float) -> torch.Tensor:
+    """[N] kick-ankle to ball-surface distance, >= 0 (the interaction rewards' d_f)."""
+    return ((kick_foot_pos - ball_pos).norm(dim=-1) - ball_radius).clamp(min=0.0)
+
+
 @dataclass
 class SoccerState:
     contacted: torch.Tensor          # [N] bool: a valid (kick-foot) ball contact happened this episode
@@ -38,8 +43,11 @@ class SoccerState:
     ball_at_contact: torch.Tensor    # [N, 3] ball position at the first contact
     anchor_at_contact: torch.Tensor  # [N, 3] robot anchor position at the first contact (PAiD's frozen approach)
     direction_cos: torch.Tensor      # [N] PAiD's ball-direction cosine, ``direction_delay`` steps after contact
+    min_kick_gap: torch.Tensor       # [N] closest kick-ankle to ball-surface gap so far (m; why a ball was missed)
+    drift_at_min_kick_gap: torch.Tensor  # [N] horizontal anchor offset from the reference's at that step (m)
 
-    _fill = {"contact_step": -1, "success_step": -1, "min_dist_all": _INF, "min_dist_post": _INF, "direction_cos": float("nan")}
+    _fill = {"contact_step": -1, "success_step": -1, "min_dist_all": _INF, "min_dist_post": _INF,
+             "direction_cos": float("nan"), "min_kick_gap": _INF, "drift_at_min_kick_gap": float("nan")}
 
     @classmethod
     def zeros(cls, n: int, device) -> "SoccerState":
@@ -58,10 +66,17 @@ class SoccerState:
     def update(self, *, step: torch.Tensor, ball_pos: torch.Tensor, ball_vel: torch.Tensor, target: torch.Tensor,
                kick_contact_found: torch.Tensor, kick_force: torch.Tensor, goal_plane_x: float,
                shot_threshold: float, burst_steps: int, direction_delay: int = 5, round_reset_delay: int = 0,
-               anchor_pos: torch.Tensor | None = None) -> None:
+               anchor_pos: torch.Tensor | None = None, kick_gap: torch.Tensor | None = None,
+               anchor_drift: torch.Tensor | None = None) -> None:
         """Fold one control step into the state (per world, no Python loop). ``round_reset_delay`` > 0: that
-        many steps after a success the shot round is cleared (paper "delay 100"), so a later shot can score."""
+        many steps after a success the shot round is cleared (paper "delay 100"), so a later shot can score.
+        ``kick_gap`` (``kick_foot_ball_gap``) and ``anchor_drift`` (m): this step's, for the closest approach."""
         self.kick_force = kick_force
+        if kick_gap is not None:
+            closer = kick_gap < self.min_kick_gap
+            self.min_kick_gap = torch.where(closer, kick_gap, self.min_kick_gap)
+            if anchor_drift is not None:
+                self.drift_at_min_kick_gap = torch.where(closer, anchor_drift, self.drift_at_min_kick_gap)
         new_contact = kick_contact_found & ~self.contacted
         self.contact_step = torch.where(new_contact, step, self.contact_step)
         self.ball_at_contact = torch.where(new_contact[:, None], ball_pos, self.ball_at_contact)
@@ -95,7 +110,8 @@ class SoccerState:
                 self.reset_round(done)
 
     ROUND = ("contacted", "contact_step", "min_dist_all", "min_dist_post", "crossed", "cross_point", "success",
-             "success_step", "peak_speed", "ball_at_contact", "anchor_at_contact", "direction_cos")
+             "success_step", "peak_speed", "ball_at_contact", "anchor_at_contact", "direction_cos", "min_kick_gap",
+             "drift_at_min_kick_gap")
 
     def reset_round(self, mask: torch.Tensor) -> None:
         """Clear the shot round (contact, minima, crossing, success) where ``mask``; the burst runs out."""

@@ -25,10 +25,15 @@ def anchor_orientation(env: "TaskContext", threshold: float) -> torch.Tensor:
     return (down_z_in_frame(env.ref.anchor_quat_w) - down_z_in_frame(env.robot.anchor_quat_w)).abs() > threshold
 
 
+def anchor_offset_xy(env: "TaskContext") -> torch.Tensor:
+    """[N] horizontal distance (m) of the robot's anchor from the reference's."""
+    return (env.ref.anchor_pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]).norm(dim=-1)
+
+
 def anchor_drift(env: "TaskContext", threshold: float) -> torch.Tensor:
     """The anchor more than ``threshold`` (m) from the reference's in the horizontal plane (not in the paper, whose
     BeyondMimic terminations look at heights only): a robot that does not walk the approach ends there."""
-    return (env.ref.anchor_pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]).norm(dim=-1) > threshold
+    return anchor_offset_xy(env) > threshold
 
 
 def end_effector_height(env: "TaskContext", threshold: float) -> torch.Tensor:
