@@ -190,6 +190,12 @@ class TaskContext(ObservationContext, Protocol):
     contacts: Contacts
 
 
+def anchor_offset_xy(env: "TaskContext") -> torch.Tensor:
+    """[N] horizontal distance (m) of the robot's anchor from the reference's (the drift termination's, and the
+    evaluator's ``kick_gap_drift``)."""
+    return (env.ref.anchor_pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]).norm(dim=-1)
+
+
 def end_effector_dz(env: "TaskContext") -> torch.Tensor:
     """[N, E] z^relref - z of each end effector (m), the quantity of the paper's EEF Delta p_z termination:
     positive where the robot's end effector is below the reference's."""

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from robonaldo.core.rotations import down_z_in_frame
-from robonaldo.task.context import end_effector_dz
+from robonaldo.task.context import anchor_offset_xy, end_effector_dz
 
 if TYPE_CHECKING:
     from robonaldo.task.context import TaskContext
@@ -23,11 +23,6 @@ def anchor_height(env: "TaskContext", threshold: float) -> torch.Tensor:
 def anchor_orientation(env: "TaskContext", threshold: float) -> torch.Tensor:
     """|g_z^ref - g_z^rob|: gravity projected into the reference and the robot anchor frames."""
     return (down_z_in_frame(env.ref.anchor_quat_w) - down_z_in_frame(env.robot.anchor_quat_w)).abs() > threshold
-
-
-def anchor_offset_xy(env: "TaskContext") -> torch.Tensor:
-    """[N] horizontal distance (m) of the robot's anchor from the reference's."""
-    return (env.ref.anchor_pos_w[:, :2] - env.robot.anchor_pos_w[:, :2]).norm(dim=-1)
 
 
 def anchor_drift(env: "TaskContext", threshold: float) -> torch.Tensor:
