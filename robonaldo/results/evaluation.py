@@ -146,8 +146,9 @@ def run_eval(cfg: Config, run_dir: Path, conf_terminations: ConfTerminations,
                "controller": cfg.controller.name if planner_active(cfg) else None, **summarize(df)}
     jsonio.write(run_dir / "summary.json", summary)
     print(metrics_line(summary))
-    if missed_line(summary):
-        print(missed_line(summary))
+    missed = missed_line(summary)
+    if missed:
+        print(missed)
     print(f"wrote {run_dir / 'summary.json'} and {run_dir / 'episodes.parquet'}")
     return summary
 
