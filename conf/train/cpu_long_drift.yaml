@@ -1,6 +1,6 @@
 # @package _global_
-# A CPU preset for long Stage-1 trainings in pieces (issue 22): train=cpu_long (uniform start frames) plus a
-# termination that is not in the paper, the anchor more than 0.5 m from the reference's in the horizontal plane
+# A CPU preset for long Stage-1 (and Stage-2) trainings in pieces (issue 22): train=cpu_long (uniform start frames)
+# plus a termination that is not in the paper, the anchor more than 0.5 m from the reference's in the horizontal plane
 # (robonaldo/task/terminations.py: anchor_drift):
 #   robonaldo train stage=1 train=cpu_long_drift env.num_envs=256 resume=true checkpoint=models:stage1
 # Why: the paper's (BeyondMimic's) terminations look at heights only, so a policy that kicks in place, 0.8-1.0 m
@@ -19,6 +19,11 @@
 # (half rsl-rl's adaptive floor; measured from piece 15's mean only, not from the start, so not in this preset):
 # alive 73.6 %, contact 20.1 % for the mean of its five, against 64.8 % and 21.7 % with the adaptive rate.
 # Piece 17 the same (5e-6): 75.3 % and 21.4 %, against 73.1 % and 22.6 % at 2.5e-6.
+# Stage 2 too (docs/training_log.md, session 30): from models:stage1_reg, seed 1, 1,000 iterations each on one core
+# each, side by side with train=cpu_long, at 0.8 m with method.ppo.schedule=fixed method.ppo.learning_rate=5e-6
+# method.ppo.init_from_noise_std=0.3, the mean of 500-1,000 judged by Stage 2's terminations (the paper's) on 1,024
+# free kicks: contact 23.7 % against 18.7 %, alive 81.3 % against 83.8 %; its parent, not trained on Stage 2, 23.1 %
+# and 78.2 %. Its mean is models:stage2. One seed.
 # Measured and not faster with it (piece 14): motion.sampling=adaptive motion.adaptive_uniform_ratio=0.5, alive
 # 34.6 % against 47.5 %, each the mean of eight checkpoints (16,250-18,000).
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
