@@ -24,7 +24,8 @@
 # method.ppo.init_from_noise_std=0.3, the mean of 500-1,000 judged by Stage 2's terminations (the paper's) on 1,024
 # free kicks: contact 23.7 % against 18.7 %, alive 81.3 % against 83.8 %; its parent, not trained on Stage 2, 23.1 %
 # and 78.2 %. Its mean is models:stage2. At 200 iterations with seed 2 too: contact 24.4 % against 18.8 % (seed 1:
-# 25.5 % against 20.6 %).
+# 25.5 % against 20.6 %). At 0.5 m instead (200 iterations, seeds 1 and 2): contact 23.6 and 22.4 %, alive 76.8 and
+# 73.4 %, against 0.8 m's 25.5 and 24.4 %, 78.6 and 82.1 %.
 # Measured and not faster with it (piece 14): motion.sampling=adaptive motion.adaptive_uniform_ratio=0.5, alive
 # 34.6 % against 47.5 %, each the mean of eight checkpoints (16,250-18,000).
 # A piece trained with it records both values other than conf/'s in its checkpoints' lineage, and the evaluation of
