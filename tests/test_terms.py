@@ -542,6 +542,7 @@ def test_bind_rejects_an_unknown_term_naming_the_valid_ones():
     for name in ("ball_velocity", "alive", "joint_limit", "motion_body_pos"):
         assert repr(name) in msg
     assert "_kick_foot_ball_gap" not in msg  # private helpers are not terms
+    assert "_command_xy" not in msg
     with pytest.raises(TermTableError, match="valid terms: .*'ball_pos_b'"):
         bind(observations, "observation.actor", "x", "ball_pos_world", {}, leading=1)
 

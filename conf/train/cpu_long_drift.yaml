@@ -22,7 +22,7 @@
 # Stage 2 too (docs/training_log.md, session 30): from models:stage1_reg, seed 1, 1,000 iterations each on one core
 # each, side by side with train=cpu_long, at 0.8 m with method.ppo.schedule=fixed method.ppo.learning_rate=5e-6
 # method.ppo.init_from_noise_std=0.3, the mean of 500-1,000 judged by Stage 2's terminations (the paper's) on 1,024
-# free kicks: contact 23.7 % against 18.7 %, alive 81.3 % against 83.8 %; its parent, not trained on Stage 2, 23.1 %
+# free kicks: contact 23.7 % against 18.8 %, alive 81.3 % against 83.8 %; its parent, not trained on Stage 2, 23.1 %
 # and 78.2 %. Its mean is models:stage2. At 200 iterations with seed 2 too: contact 24.4 % against 18.8 % (seed 1:
 # 25.5 % against 20.6 %). At 0.5 m instead (200 iterations, seeds 1 and 2): contact 23.6 and 22.4 %, alive 76.8 and
 # 73.4 %, against 0.8 m's 25.5 and 24.4 %, 78.6 and 82.1 %.

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Callable, Protocol
 import torch
 
 from robonaldo.sim.scene.soccer import BodyStates
+from robonaldo.task.soccer_state import kick_foot_ball_gap
 
 if TYPE_CHECKING:
     from robonaldo.core.config import Config
@@ -188,6 +189,12 @@ class TaskContext(ObservationContext, Protocol):
     target_area: Any
     soccer: "SoccerState"
     contacts: Contacts
+
+
+def kick_gap(env: "TaskContext") -> torch.Tensor:
+    """[N] kick-ankle to ball-surface distance (m), >= 0 (the interaction rewards', and the evaluator's
+    ``kick_gap``)."""
+    return kick_foot_ball_gap(env.robot.kick_foot_pos, env.ball.pos, env.ball.radius)
 
 
 def anchor_offset_xy(env: "TaskContext") -> torch.Tensor:

@@ -22,10 +22,10 @@ from robonaldo.task.managers import EventManager, ObservationManager, RewardMana
 from robonaldo.task.modes import FrameClock, KickModes, planner_active
 from robonaldo.sim.physics import check_device, make_backend, may_be_set
 from robonaldo.sim.scene import actuator_params, build_scene, default_joint_pos, joint_names
-from robonaldo.task.soccer_state import SoccerState, kick_foot_ball_gap
+from robonaldo.task.soccer_state import SoccerState
 from robonaldo.core.streams import WorldStreams
 from robonaldo.task.context import (BallState, Contacts, Reference, RobotState, anchor_offset_xy,
-                                    end_effector_dz)
+                                    end_effector_dz, kick_gap)
 
 
 def _finite_float32(xs: tuple[torch.Tensor, ...], device: torch.device,
@@ -226,7 +226,7 @@ class SoccerEnv:
                            shot_threshold=self.cfg.stage.shot_threshold, burst_steps=self.cfg.reward.goal_burst_steps,
                            direction_delay=self.cfg.eval.direction_delay_steps,
                            round_reset_delay=self.round_reset_delay, anchor_pos=self.robot.anchor_pos_w,
-                           kick_gap=kick_foot_ball_gap(self.robot.kick_foot_pos, self.ball.pos, self.ball.radius),
+                           kick_gap=kick_gap(self),
                            anchor_drift=anchor_offset_xy(self))
 
         unstable = terminations.instability(self, self.cfg.env.max_qvel)

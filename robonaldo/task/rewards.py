@@ -13,7 +13,8 @@ import torch
 
 from robonaldo.task.observations import projected_gravity
 from robonaldo.core.rotations import quat_apply, quat_error_angle
-from robonaldo.task.soccer_state import ball_direction_cos, kick_foot_ball_gap
+from robonaldo.task.context import kick_gap
+from robonaldo.task.soccer_state import ball_direction_cos
 
 if TYPE_CHECKING:
     from robonaldo.task.context import TaskContext
@@ -105,14 +106,9 @@ def goal_reward_burst(env: "TaskContext") -> torch.Tensor:
     return (env.soccer.burst_left > 0).float()
 
 
-def _kick_foot_ball_gap(env: "TaskContext") -> torch.Tensor:
-    """Kick-ankle to ball-surface distance, >= 0."""
-    return kick_foot_ball_gap(env.robot.kick_foot_pos, env.ball.pos, env.ball.radius)
-
-
 def robot_ball_contact(env: "TaskContext", sigma_f: float, sigma_g: float, v_min: float, f_thresh: float) -> torch.Tensor:
     """Instant Interaction Reward (Eq. interact) with the factors of Eq. factors."""
-    r_contact = torch.exp(-_kick_foot_ball_gap(env) / sigma_f)
+    r_contact = torch.exp(-kick_gap(env) / sigma_f)
     r_contact = torch.where(env.soccer.contacted, torch.ones_like(r_contact), r_contact)
     d_hat = env.soccer.min_dist_all
     r_goal = torch.exp(-(d_hat - sigma_g / 2).clamp(min=0.0).square() / (2 * sigma_g) ** 2)
@@ -128,13 +124,13 @@ def contact_orientation(env: "TaskContext", sigma_f: float) -> torch.Tensor:
     u = u / u.norm(dim=-1, keepdim=True).clamp(min=1e-6)
     v = env.robot.kick_foot_vel
     cos = (v * u).sum(-1) / v.norm(dim=-1).clamp(min=1e-6)
-    r = cos.clamp(min=0.0) * torch.exp(-_kick_foot_ball_gap(env) / sigma_f)
+    r = cos.clamp(min=0.0) * torch.exp(-kick_gap(env) / sigma_f)
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 
 def ankle_ball_distance(env: "TaskContext", sigma: float) -> torch.Tensor:
     """1 / (1 + (d / sigma)^2) with d the kick-ankle to ball-surface distance, before contact (official form)."""
-    r = 1.0 / (1.0 + (_kick_foot_ball_gap(env) / sigma).square())
+    r = 1.0 / (1.0 + (kick_gap(env) / sigma).square())
     return torch.where(env.soccer.contacted, torch.zeros_like(r), r)
 
 
